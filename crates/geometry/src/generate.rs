@@ -1,0 +1,121 @@
+//! Deterministic generated shapes: icospheres, tori, boxes. Used by tests, the demo and
+//! `cargo xtask fixtures`.
+
+use crate::vec3::{normalize, scale};
+use crate::TriMesh;
+use std::collections::HashMap;
+
+/// Unit icosphere after `level` rounds of 1→4 subdivision with projection to the sphere:
+/// 20·4^level triangles, outward-oriented.
+pub fn icosphere(level: u32) -> TriMesh {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut positions: Vec<[f64; 3]> = [
+        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
+        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
+        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|&p| normalize(p))
+    .collect();
+    let mut triangles: Vec<[u32; 3]> = vec![
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut next = Vec::with_capacity(triangles.len() * 4);
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<[f64; 3]>| {
+            let key = (a.min(b), a.max(b));
+            *mid.entry(key).or_insert_with(|| {
+                let p = normalize(crate::vec3::add(positions[a as usize], positions[b as usize]));
+                positions.push(p);
+                (positions.len() - 1) as u32
+            })
+        };
+        for &[a, b, c] in &triangles {
+            let ab = midpoint(a, b, &mut positions);
+            let bc = midpoint(b, c, &mut positions);
+            let ca = midpoint(c, a, &mut positions);
+            next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        triangles = next;
+    }
+    TriMesh::new(positions, triangles)
+}
+
+/// Torus around the z axis with tube centre radius `major` and tube radius `minor`, `nu`
+/// segments around z and `nv` around the tube; outward-oriented, genus 1.
+pub fn torus(major: f64, minor: f64, nu: u32, nv: u32) -> TriMesh {
+    let mut positions = Vec::with_capacity((nu * nv) as usize);
+    for i in 0..nu {
+        let u = 2.0 * std::f64::consts::PI * i as f64 / nu as f64;
+        for j in 0..nv {
+            let v = 2.0 * std::f64::consts::PI * j as f64 / nv as f64;
+            let r = major + minor * v.cos();
+            positions.push([r * u.cos(), r * u.sin(), minor * v.sin()]);
+        }
+    }
+    let id = |i: u32, j: u32| (i % nu) * nv + (j % nv);
+    let mut triangles = Vec::with_capacity((2 * nu * nv) as usize);
+    for i in 0..nu {
+        for j in 0..nv {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+    }
+    TriMesh::new(positions, triangles)
+}
+
+/// Axis-aligned box `[0, size]` with each face split into `n×n` squares (2 triangles each),
+/// outward-oriented, vertices shared along edges.
+pub fn box_mesh(size: [f64; 3], n: u32) -> TriMesh {
+    let n = n.max(1);
+    let mut index: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    let mut vid = |g: [u32; 3], positions: &mut Vec<[f64; 3]>| {
+        *index.entry(g).or_insert_with(|| {
+            positions.push([0, 1, 2].map(|k| size[k] * g[k] as f64 / n as f64));
+            (positions.len() - 1) as u32
+        })
+    };
+    // For each axis and side: the two in-plane axes in an order that makes the normal outward.
+    for axis in 0..3 {
+        let (p, q) = ((axis + 1) % 3, (axis + 2) % 3);
+        for side in [0, n] {
+            for i in 0..n {
+                for j in 0..n {
+                    let g = |di: u32, dj: u32| {
+                        let mut c = [0; 3];
+                        c[axis] = side;
+                        c[p] = i + di;
+                        c[q] = j + dj;
+                        c
+                    };
+                    let a = vid(g(0, 0), &mut positions);
+                    let b = vid(g(1, 0), &mut positions);
+                    let c = vid(g(1, 1), &mut positions);
+                    let d = vid(g(0, 1), &mut positions);
+                    if side == n {
+                        triangles.push([a, b, c]);
+                        triangles.push([a, c, d]);
+                    } else {
+                        triangles.push([a, c, b]);
+                        triangles.push([a, d, c]);
+                    }
+                }
+            }
+        }
+    }
+    TriMesh::new(positions, triangles)
+}
+
+/// Scales and translates a mesh in place: x ↦ s·x + t.
+pub fn transform(mesh: &mut TriMesh, s: f64, t: [f64; 3]) {
+    for p in &mut mesh.positions {
+        *p = crate::vec3::add(scale(*p, s), t);
+    }
+}

@@ -1,0 +1,48 @@
+//! # geometry — shared types, topology, quality metrics and file formats of cvtmesh
+//!
+//! Every other cvtmesh crate builds on these types:
+//! - [`TriMesh`] (positions f64, triangles u32) and its derived [`Topology`]: edges, edge→faces,
+//!   face adjacency, vertex→faces and vertex→vertices (CSR), boundary loops, components, Euler
+//!   characteristic, genus, manifoldness, orientation; k-rings of vertices and triangles (the
+//!   vertex-sharing ω-rings of the thesis' boundary terms, ch. 3.2, 4.2).
+//! - [`Grid2`] / [`Grid3`] images and volumes with spacing and origin.
+//! - [`TetMesh`], [`HexMesh`] (8-node, VTK order), [`QuadMesh`], each with per-element labels,
+//!   and [`CellMesh`], the mixed container of the VTK/MEDIT formats.
+//! - [`quality`]: hex scaled Jacobian and condition number, tet dihedral angles and the Joe–Liu
+//!   parameter (thesis 7.3), quad scaled Jacobian, triangle aspect ratio, [`quality::Summary`].
+//! - [`io`]: OBJ, OFF, PLY, STL, VTK, MEDIT, PNG/JPEG/TIFF, NIfTI-1, MetaImage, INRIMAGE-4.
+//! - [`validate`]: checks that name the problem and its location.
+//!
+//! ```
+//! use geometry::{TriMesh, Topology};
+//! // A tetrahedron's surface: closed, genus 0.
+//! let mesh = TriMesh::new(
+//!     vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+//!     vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+//! );
+//! let topo = Topology::new(&mesh).unwrap();
+//! assert_eq!(topo.euler_characteristic(), 2);
+//! assert_eq!(topo.genus(), Some(0));
+//! assert!(topo.is_closed() && topo.is_oriented());
+//! ```
+
+pub mod cells;
+pub mod csr;
+pub mod error;
+pub mod generate;
+pub mod grid;
+pub mod io;
+pub mod quality;
+pub mod rings;
+pub mod topology;
+pub mod trimesh;
+pub mod validate;
+pub mod vec3;
+
+pub use cells::{CellMesh, HexMesh, QuadMesh, TetMesh};
+pub use csr::Csr;
+pub use error::{GeometryError, Location, Result};
+pub use grid::{Grid2, Grid3};
+pub use topology::Topology;
+pub use trimesh::TriMesh;
+pub use vec3::Aabb;

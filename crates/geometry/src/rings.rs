@@ -1,0 +1,1 @@
+//! k-ring neighbourhoods (placeholder)
