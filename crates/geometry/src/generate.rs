@@ -119,3 +119,63 @@ pub fn transform(mesh: &mut TriMesh, s: f64, t: [f64; 3]) {
         *p = crate::vec3::add(scale(*p, s), t);
     }
 }
+
+/// The boundary surface of a set of voxels (`true` cells of `solid`, unit cubes at integer
+/// coordinates scaled by the grid's spacing and shifted by its origin): two triangles per
+/// exposed voxel face, outward-oriented, vertices shared. The surface is a 2-manifold when no
+/// two voxels touch only along an edge or at a corner; `xtask fixtures` builds the two-torus
+/// from it.
+pub fn voxel_surface(solid: &crate::Grid3<bool>) -> TriMesh {
+    let [nx, ny, nz] = solid.dims;
+    let inside = |x: i64, y: i64, z: i64| {
+        x >= 0 && y >= 0 && z >= 0 && (x as usize) < nx && (y as usize) < ny && (z as usize) < nz && *solid.get(x as usize, y as usize, z as usize)
+    };
+    let mut index: HashMap<[i64; 3], u32> = HashMap::new();
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    let mut vid = |g: [i64; 3], positions: &mut Vec<[f64; 3]>| {
+        *index.entry(g).or_insert_with(|| {
+            positions.push([0, 1, 2].map(|k| solid.origin[k] + solid.spacing[k] * g[k] as f64));
+            (positions.len() - 1) as u32
+        })
+    };
+    for z in 0..nz as i64 {
+        for y in 0..ny as i64 {
+            for x in 0..nx as i64 {
+                if !inside(x, y, z) {
+                    continue;
+                }
+                for axis in 0..3 {
+                    for dir in [-1i64, 1] {
+                        let mut n = [x, y, z];
+                        n[axis] += dir;
+                        if inside(n[0], n[1], n[2]) {
+                            continue;
+                        }
+                        let (p, q) = ((axis + 1) % 3, (axis + 2) % 3);
+                        let corner = |dp: i64, dq: i64| {
+                            let mut c = [x, y, z];
+                            c[axis] += (dir + 1) / 2;
+                            c[p] += dp;
+                            c[q] += dq;
+                            c
+                        };
+                        let a = vid(corner(0, 0), &mut positions);
+                        let b = vid(corner(1, 0), &mut positions);
+                        let c = vid(corner(1, 1), &mut positions);
+                        let d = vid(corner(0, 1), &mut positions);
+                        // (p, q, axis) is right-handed, so a→b→c faces +axis.
+                        if dir > 0 {
+                            triangles.push([a, b, c]);
+                            triangles.push([a, c, d]);
+                        } else {
+                            triangles.push([a, c, b]);
+                            triangles.push([a, d, c]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    TriMesh::new(positions, triangles)
+}

@@ -31,6 +31,7 @@ pub mod csr;
 pub mod error;
 pub mod generate;
 pub mod grid;
+pub mod info;
 pub mod io;
 pub mod quality;
 pub mod rings;

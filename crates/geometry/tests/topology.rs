@@ -196,3 +196,17 @@ fn rings_grow_and_match_single_queries() {
         }
     }
 }
+
+#[test]
+fn voxel_slab_with_two_holes_is_a_two_torus() {
+    let mut g = geometry::Grid3::filled([5, 3, 1], true);
+    let (i1, i3) = (g.index(1, 1, 0), g.index(3, 1, 0));
+    g.data[i1] = false;
+    g.data[i3] = false;
+    let m = geometry::generate::voxel_surface(&g);
+    let t = Topology::new(&m).unwrap();
+    assert!(t.is_manifold() && t.is_closed() && t.is_oriented());
+    assert_eq!(t.genus(), Some(2));
+    // 15 − 2 voxels of volume 1
+    assert!((m.signed_volume() - 13.0).abs() < 1e-12);
+}

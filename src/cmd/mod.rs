@@ -1,0 +1,98 @@
+//! Subcommands and the options every one of them shares.
+
+mod convert;
+mod demo;
+mod image_info;
+mod mesh_info;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use serde::Serialize;
+
+/// Centroidal Voronoi tessellation for image and mesh processing.
+#[derive(Debug, Parser)]
+#[command(name = "cvtmesh", version, about, max_term_width = 100)]
+pub struct Cli {
+    /// Write the command's result as JSON to this file.
+    #[arg(long, global = true, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true, value_name = "N")]
+    pub threads: Option<usize>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Counts, topology and geometry of a surface (.obj .off .ply .stl) or volume mesh (.vtk .mesh).
+    MeshInfo(mesh_info::Args),
+    /// Size, spacing and value range of an image (.png .jpg .tif) or volume (.nii[.gz] .mha .mhd .inr[.gz]).
+    ImageInfo(image_info::Args),
+    /// Convert meshes, volume meshes or volumes between formats, chosen by extension.
+    Convert(convert::Args),
+    /// Run the main jobs on built-in generated inputs.
+    Demo(demo::Args),
+}
+
+/// What every subcommand gets besides its own arguments.
+pub struct Ctx {
+    pub quiet: bool,
+}
+
+impl Ctx {
+    /// Human-readable output on stdout unless `--quiet`.
+    pub fn say(&self, text: impl AsRef<str>) {
+        if !self.quiet {
+            println!("{}", text.as_ref());
+        }
+    }
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            return Err(crate::outcome::input("--threads must be at least 1"));
+        }
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("setting up the thread pool")?;
+    }
+    let ctx = Ctx { quiet: cli.quiet };
+    let report = match cli.command {
+        Command::MeshInfo(a) => mesh_info::run(&a, &ctx)?,
+        Command::ImageInfo(a) => image_info::run(&a, &ctx)?,
+        Command::Convert(a) => convert::run(&a, &ctx)?,
+        Command::Demo(a) => demo::run(&a, &ctx)?,
+    };
+    if let Some(path) = &cli.report {
+        write_report(path, &report)?;
+    }
+    Ok(())
+}
+
+/// Serialises a report value (non-finite floats become `null`, as JSON has no NaN).
+pub fn to_report<T: Serialize>(value: &T) -> Result<serde_json::Value> {
+    serde_json::to_value(value).context("serialising the report")
+}
+
+fn write_report(path: &Path, report: &serde_json::Value) -> Result<()> {
+    let text = serde_json::to_string_pretty(report).context("serialising the report")?;
+    geometry::io::atomic::write_atomic(path, |w| {
+        w.write_all(text.as_bytes())?;
+        w.write_all(b"\n")
+    })
+    .with_context(|| format!("writing report {}", path.display()))
+}
+
+/// Fails with an input error unless the path exists, so every subcommand says the same.
+pub fn require_file(path: &Path) -> Result<()> {
+    if path.is_file() {
+        Ok(())
+    } else {
+        Err(crate::outcome::input(format!("{}: no such file", path.display())))
+    }
+}

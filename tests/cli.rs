@@ -1,0 +1,176 @@
+//! End-to-end tests of the `cvtmesh` binary: exit codes, one-line errors, reports, and the
+//! shared fixtures' truths (from their MANIFEST, not copied here).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn exe() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cvtmesh"))
+}
+
+fn run(args: &[&str]) -> Output {
+    exe().args(args).output().expect("spawn cvtmesh")
+}
+
+/// The shared fixtures, or `None` (skip) — except under CI, where their absence fails.
+fn fixtures() -> Option<PathBuf> {
+    let dir = std::env::var_os("CVTMESH_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures")));
+    if dir.join("MANIFEST.md").is_file() {
+        Some(dir)
+    } else if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("shared fixtures not found at {} (CI=true)", dir.display());
+    } else {
+        eprintln!("skipped: shared fixtures not found at {}", dir.display());
+        None
+    }
+}
+
+fn report(args: &[&str], dir: &Path) -> serde_json::Value {
+    let path = dir.join("r.json");
+    let mut full: Vec<&str> = args.to_vec();
+    let p = path.to_str().expect("utf-8 temp path");
+    full.extend(["--quiet", "--report", p]);
+    let out = run(&full);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.stdout.is_empty(), "--quiet prints nothing");
+    serde_json::from_str(&std::fs::read_to_string(&path).expect("report written")).expect("report is JSON")
+}
+
+fn assert_one_line_error(out: &Output, code: i32, what: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{what}: exit code; stderr: {err}");
+    assert_eq!(err.lines().count(), 1, "{what}: one line on stderr, got: {err}");
+    assert!(!err.contains("panicked"), "{what}: {err}");
+}
+
+#[test]
+fn demo_runs_and_writes_viewable_meshes() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("demo");
+    let r = report(&["demo", "--out", out.to_str().expect("utf-8")], dir.path());
+    let steps = r["steps"].as_array().expect("steps");
+    assert_eq!(steps[0]["info"]["genus"], 0);
+    assert_eq!(steps[1]["info"]["genus"], 1);
+    // what demo wrote reads back with the same topology
+    let r = report(&["mesh-info", out.join("torus.ply").to_str().expect("utf-8")], dir.path());
+    assert_eq!((r["genus"].as_i64(), r["closed"].as_bool()), (Some(1), Some(true)));
+}
+
+#[test]
+fn usage_and_missing_files_exit_2_with_one_line() {
+    assert_one_line_error(&run(&["mesh-info", "/definitely/not/here.off"]), 2, "missing file");
+    assert_one_line_error(&run(&["image-info", "/definitely/not/here.png"]), 2, "missing image");
+    assert_eq!(run(&["mesh-info"]).status.code(), Some(2));
+    assert_eq!(run(&["no-such-command"]).status.code(), Some(2));
+    assert_one_line_error(&run(&["--threads", "0", "demo"]), 2, "zero threads");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let f = dir.path().join("x.xyz");
+    std::fs::write(&f, "1 2 3").expect("write");
+    assert_one_line_error(&run(&["mesh-info", f.to_str().expect("utf-8")]), 2, "unknown extension");
+    assert!(run(&["--help"]).status.success());
+}
+
+#[test]
+fn convert_round_trip_keeps_the_mesh() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    report(&["demo", "--out", d.to_str().expect("utf-8")], d);
+    let mut prev = d.join("sphere.ply");
+    for ext in ["obj", "off", "stl", "ply"] {
+        let next = d.join(format!("sphere_c.{ext}"));
+        report(&["convert", prev.to_str().expect("utf-8"), next.to_str().expect("utf-8")], d);
+        let r = report(&["mesh-info", next.to_str().expect("utf-8")], d);
+        assert_eq!((r["vertices"].as_u64(), r["faces"].as_u64()), (Some(642), Some(1280)), "{ext}");
+        assert_eq!(r["genus"], 0, "{ext}");
+        prev = next;
+    }
+}
+
+#[test]
+fn same_output_for_one_and_two_threads() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let a = report(&["--threads", "1", "demo"], dir.path());
+    let b = report(&["--threads", "2", "demo"], dir.path());
+    assert_eq!(a, b);
+}
+
+/// Rows of the MANIFEST's mesh table: (path, faces, genus).
+fn manifest_meshes(dir: &Path) -> Vec<(String, u64, Option<i64>)> {
+    let text = std::fs::read_to_string(dir.join("MANIFEST.md")).expect("MANIFEST.md");
+    let mut rows = Vec::new();
+    let mut in_meshes = false;
+    for line in text.lines() {
+        if line.starts_with("## ") {
+            in_meshes = line.starts_with("## meshes/");
+            continue;
+        }
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if !in_meshes || cells.len() < 4 || !cells[1].ends_with(".off") {
+            continue;
+        }
+        let faces = cells[2].split_whitespace().next().and_then(|n| n.parse().ok());
+        if let Some(faces) = faces {
+            rows.push((format!("meshes/{}", cells[1]), faces, cells[3].parse().ok()));
+        }
+    }
+    rows
+}
+
+#[test]
+fn shared_meshes_report_manifest_counts_and_genus() {
+    let Some(fx) = fixtures() else { return };
+    let rows = manifest_meshes(&fx);
+    assert!(rows.len() >= 16, "MANIFEST lists the meshes ({} found)", rows.len());
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (rel, faces, genus) in rows {
+        let r = report(&["mesh-info", fx.join(&rel).to_str().expect("utf-8")], dir.path());
+        assert_eq!(r["faces"].as_u64(), Some(faces), "{rel} faces");
+        assert_eq!(r["genus"].as_i64(), genus, "{rel} genus");
+        assert_eq!(r["closed"], true, "{rel} closed");
+        assert_eq!(r["manifold"], true, "{rel} manifold");
+        assert_eq!(r["euler"].as_i64(), genus.map(|g| 2 - 2 * g), "{rel} χ");
+    }
+}
+
+#[test]
+fn bad_fixtures_exit_2_with_one_line() {
+    let Some(fx) = fixtures() else { return };
+    let mut n = 0;
+    for e in std::fs::read_dir(fx.join("bad")).expect("bad/") {
+        let p = e.expect("entry").path();
+        let name = p.to_string_lossy().to_string();
+        let cmd = if geometry::io::is_image_path(&p) || geometry::io::is_volume_path(&p) { "image-info" } else { "mesh-info" };
+        assert_one_line_error(&run(&[cmd, &name]), 2, &name);
+        n += 1;
+    }
+    assert!(n >= 17, "all bad fixtures visited ({n})");
+}
+
+#[test]
+fn hard_fixtures_are_read_and_reported_truthfully() {
+    let Some(fx) = fixtures() else { return };
+    let dir = tempfile::tempdir().expect("temp dir");
+    let info = |f: &str| report(&["mesh-info", fx.join("hard").join(f).to_str().expect("utf-8")], dir.path());
+    let r = info("bowtie_vertex.off");
+    assert_eq!((r["manifold"].as_bool(), r["nonmanifold_vertices"].as_u64(), r["closed"].as_bool()), (Some(false), Some(1), Some(true)));
+    assert!(r["genus"].is_null());
+    let r = info("nonmanifold_edge.obj");
+    assert_eq!((r["manifold"].as_bool(), r["nonmanifold_edges"].as_u64()), (Some(false), Some(1)));
+    let r = info("degenerate_triangles.obj");
+    assert_eq!(r["degenerate_faces"], 1);
+    let r = info("inconsistent_orientation.obj");
+    assert_eq!((r["oriented"].as_bool(), r["orientable"].as_bool(), r["closed"].as_bool()), (Some(false), Some(true), Some(true)));
+    let r = info("open_single_triangle.obj");
+    assert_eq!((r["closed"].as_bool(), r["boundary_loops"].as_u64(), r["genus"].as_i64()), (Some(false), Some(1), Some(0)));
+    let r = info("cheese_genus133.off");
+    assert_eq!((r["genus"].as_i64(), r["closed"].as_bool()), (Some(133), Some(true)));
+    for f in ["dragon_nonmanifold.ply", "bunny_open_nonmanifold.ply"] {
+        let r = info(f);
+        assert_eq!(r["manifold"], false, "{f}");
+        assert!(r["genus"].is_null(), "{f}");
+    }
+    let r = info("bunny_open_nonmanifold.ply");
+    assert_eq!(r["closed"], false);
+}
