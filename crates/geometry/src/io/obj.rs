@@ -83,6 +83,9 @@ pub fn read_coloured(bytes: &[u8]) -> Result<(TriMesh, Colours)> {
 
 fn obj_message(e: &obj::ObjError) -> String {
     match e {
+        obj::ObjError::Load(l) if *l.kind() == obj::LoadErrorKind::IndexOutOfRange => {
+            format!("a face or line refers to a vertex, texture coordinate or normal that does not exist ({l})")
+        }
         obj::ObjError::ParseFloat(p) => format!("bad number ({p})"),
         obj::ObjError::ParseInt(p) => format!("bad index or integer ({p})"),
         other => other.to_string(),
@@ -240,6 +243,7 @@ pub fn write_file(path: &Path, mesh: &TriMesh, colours: &Colours) -> Result<()> 
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failing unwrap is a failing test
 mod tests {
     use super::*;
 

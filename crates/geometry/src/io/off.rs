@@ -26,18 +26,17 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh> {
         return Err(t.error("empty file"));
     }
     let first = t.expect_token("the OFF header")?;
-    let nv: u64;
-    if first.parse::<u64>().is_ok() {
+    let nv = if first.parse::<u64>().is_ok() {
         // Some writers omit the header keyword and start with the counts.
-        nv = parse_count(first, &t, "the vertex count")?;
+        parse_count(first, &t, "the vertex count")?
     } else {
         check_header(first, &t)?;
         let token = t.expect_token("the vertex count")?;
         if token.eq_ignore_ascii_case("BINARY") {
             return Err(t.error("binary OFF is not supported; convert it to ASCII OFF or PLY"));
         }
-        nv = parse_count(token, &t, "the vertex count")?;
-    }
+        parse_count(token, &t, "the vertex count")?
+    };
     let nf: u64 = t.parse("face count")?;
     let _ne: u64 = t.parse("edge count")?;
 
@@ -169,6 +168,7 @@ pub fn write(w: &mut dyn Write, mesh: &TriMesh, colours: &Colours) -> std::io::R
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failing unwrap is a failing test
 mod tests {
     use super::*;
     use crate::{GeometryError, Location};

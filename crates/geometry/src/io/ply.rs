@@ -598,6 +598,7 @@ pub fn write_ascii(w: &mut dyn Write, mesh: &TriMesh, colours: &Colours) -> std:
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failing unwrap is a failing test
 mod tests {
     use super::*;
 

@@ -216,6 +216,7 @@ pub fn write_ascii(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failing unwrap is a failing test
 mod tests {
     use super::*;
 
