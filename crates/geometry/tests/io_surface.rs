@@ -279,6 +279,17 @@ proptest! {
     }
 
     #[test]
+    fn random_obj_statements_never_panic(lines in prop::collection::vec(prop::sample::select(vec![
+        "v 0 0 0", "v 1 0 0 1", "v 0 1 0 0.5 0.5 0.5", "v nan 1 2", "vt 0 0", "vn 0 0 1", "vp 0.5",
+        "f 1 2 3", "f -1 -2 -3", "f 1/1 2/1 3/1", "f 1//1 2//1 3//1", "f 1/1/1 2/1/1 3/1/1 1/1/1", "f 1 2", "f 0 1 2",
+        "f 99999999999999999999 1 1", "l 1 2", "p 1", "g a", "g b", "g", "o x", "o", "s 1", "s off", "s 0", "s 00",
+        "mg 1", "mg off", "usemtl a", "usemtl b", "usemtl", "mtllib a.mtl b.mtl", "bevel on", "curv 0 1 1 2",
+        "cstype bspline", "# comment", "v 1 2 3 \\", "", "\r", "xyz 1",
+    ]), 0..40)) {
+        read_all(lines.join("\n").as_bytes());
+    }
+
+    #[test]
     fn mutated_valid_files_never_panic(
         file in prop::sample::Index::arbitrary(),
         edits in prop::collection::vec((prop::sample::Index::arbitrary(), any::<u8>()), 0..8),

@@ -132,15 +132,15 @@ fn prepass(bytes: &[u8]) -> Result<(String, Option<Vec<[u8; 3]>>)> {
         let mut statement = strip(raw).map_err(|()| err("invalid UTF-8".into()))?.to_string();
         let mut extra_lines = 0;
         // Mirrors obj-rs: a line ending in `\` (after the comment is cut) continues on the next.
-        while let Some(stripped) = statement.strip_suffix('\\') {
-            let mut joined = stripped.to_string();
-            joined.push(' ');
+        // Joined in place: re-copying the statement per line would be quadratic.
+        while statement.ends_with('\\') {
+            statement.pop();
+            statement.push(' ');
             let Some((_, next)) = lines.next() else {
                 return Err(err("line continuation '\\' at the end of the file".into()));
             };
             extra_lines += 1;
-            joined.push_str(strip(next).map_err(|()| GeometryError::parse(FORMAT, Location::Line(line_no + extra_lines), "invalid UTF-8"))?);
-            statement = joined;
+            statement.push_str(strip(next).map_err(|()| GeometryError::parse(FORMAT, Location::Line(line_no + extra_lines), "invalid UTF-8"))?);
         }
         let words: Vec<&str> = statement.split_whitespace().collect();
         match words.as_slice() {
