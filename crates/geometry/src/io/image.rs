@@ -31,15 +31,28 @@ fn parse_err(msg: impl Into<String>) -> GeometryError {
 fn map_err(e: ImageError) -> GeometryError {
     match e {
         ImageError::Unsupported(u) => GeometryError::Unsupported(format!("image: {u}")),
-        ImageError::Limits(l) => GeometryError::Unsupported(format!("image exceeds decoder limits: {l}")),
+        ImageError::Limits(l) => {
+            GeometryError::Unsupported(format!("image exceeds decoder limits: {l}"))
+        }
         other => parse_err(other.to_string()),
     }
 }
 
 /// Splits interleaved samples (`stride` per pixel) into the first `take` channels.
-fn channels<T: Copy>(raw: &[T], dims: [usize; 2], stride: usize, take: usize, f: impl Fn(T) -> f64) -> Result<Vec<Grid2<f64>>> {
+fn channels<T: Copy>(
+    raw: &[T],
+    dims: [usize; 2],
+    stride: usize,
+    take: usize,
+    f: impl Fn(T) -> f64,
+) -> Result<Vec<Grid2<f64>>> {
     (0..take)
-        .map(|c| Grid2::from_vec(dims, raw.iter().skip(c).step_by(stride).map(|&v| f(v)).collect()))
+        .map(|c| {
+            Grid2::from_vec(
+                dims,
+                raw.iter().skip(c).step_by(stride).map(|&v| f(v)).collect(),
+            )
+        })
         .collect()
 }
 
@@ -52,7 +65,9 @@ pub fn read(bytes: &[u8]) -> Result<Raster> {
         .with_guessed_format()
         .map_err(|e| parse_err(format!("cannot read image: {e}")))?;
     if reader.format().is_none() {
-        return Err(parse_err("not a PNG, JPEG or TIFF image (unrecognised signature)"));
+        return Err(parse_err(
+            "not a PNG, JPEG or TIFF image (unrecognised signature)",
+        ));
     }
     let img = reader.decode().map_err(map_err)?;
     let dims = [img.width() as usize, img.height() as usize];
@@ -76,21 +91,39 @@ pub fn read(bytes: &[u8]) -> Result<Raster> {
         // `DynamicImage` is non-exhaustive; a future variant is read through float RGB.
         other => (channels(other.to_rgb32f().as_raw(), dims, 3, 3, f32f)?, 32),
     };
-    Ok(Raster { channels, bit_depth })
+    Ok(Raster {
+        channels,
+        bit_depth,
+    })
 }
 
-fn encode(path: &Path, dims: [usize; 2], len: usize, buf: &[u8], color: ExtendedColorType) -> Result<()> {
+fn encode(
+    path: &Path,
+    dims: [usize; 2],
+    len: usize,
+    buf: &[u8],
+    color: ExtendedColorType,
+) -> Result<()> {
     let (Ok(w), Ok(h)) = (u32::try_from(dims[0]), u32::try_from(dims[1])) else {
-        return Err(GeometryError::InvalidParameter { name: "image", message: format!("{}×{} is too large for PNG", dims[0], dims[1]) });
+        return Err(GeometryError::InvalidParameter {
+            name: "image",
+            message: format!("{}×{} is too large for PNG", dims[0], dims[1]),
+        });
     };
     if w == 0 || h == 0 {
         return Err(GeometryError::Empty("image"));
     }
     if len != dims[0] * dims[1] {
-        return Err(GeometryError::SizeMismatch { what: "image data", expected: dims[0] * dims[1], got: len });
+        return Err(GeometryError::SizeMismatch {
+            what: "image data",
+            expected: dims[0] * dims[1],
+            got: len,
+        });
     }
     write_atomic(path, |out: &mut dyn Write| {
-        image::codecs::png::PngEncoder::new(&mut *out).write_image(buf, w, h, color).map_err(std::io::Error::other)?;
+        image::codecs::png::PngEncoder::new(&mut *out)
+            .write_image(buf, w, h, color)
+            .map_err(std::io::Error::other)?;
         out.flush()
     })
 }
@@ -98,7 +131,13 @@ fn encode(path: &Path, dims: [usize; 2], len: usize, buf: &[u8], color: Extended
 /// Writes an 8-bit RGB PNG atomically.
 pub fn write_png_rgb8(path: &Path, img: &Grid2<[u8; 3]>) -> Result<()> {
     let buf: Vec<u8> = img.data.iter().flatten().copied().collect();
-    encode(path, img.dims, img.data.len(), &buf, ExtendedColorType::Rgb8)
+    encode(
+        path,
+        img.dims,
+        img.data.len(),
+        &buf,
+        ExtendedColorType::Rgb8,
+    )
 }
 
 /// Writes a 16-bit grey PNG (label images) atomically.
@@ -110,5 +149,11 @@ pub fn write_png_gray16(path: &Path, img: &Grid2<u16>) -> Result<()> {
 
 /// Writes an 8-bit grey PNG atomically.
 pub fn write_png_gray8(path: &Path, img: &Grid2<u8>) -> Result<()> {
-    encode(path, img.dims, img.data.len(), &img.data, ExtendedColorType::L8)
+    encode(
+        path,
+        img.dims,
+        img.data.len(),
+        &img.data,
+        ExtendedColorType::L8,
+    )
 }

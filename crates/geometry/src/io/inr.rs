@@ -36,7 +36,10 @@ fn line_err(line: usize, msg: impl Into<String>) -> GeometryError {
 fn header_len(head: &[u8]) -> Option<usize> {
     let mut start = 0;
     while start < head.len() {
-        let end = head[start..].iter().position(|&c| c == b'\n').map_or(head.len(), |i| start + i);
+        let end = head[start..]
+            .iter()
+            .position(|&c| c == b'\n')
+            .map_or(head.len(), |i| start + i);
         if head[start..end].trim_ascii() == b"##}" {
             return Some((end + 1).div_ceil(BLOCK) * BLOCK);
         }
@@ -53,7 +56,11 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
     let mut src = Source::new(bytes);
     let first = src.prefix(BLOCK, FORMAT)?;
     if !first.starts_with(MAGIC) {
-        return Err(GeometryError::parse(FORMAT, Location::Byte(0), "missing '#INRIMAGE-4#{' magic"));
+        return Err(GeometryError::parse(
+            FORMAT,
+            Location::Byte(0),
+            "missing '#INRIMAGE-4#{' magic",
+        ));
     }
     let mut hlen = None;
     for blocks in 1..=MAX_BLOCKS {
@@ -67,7 +74,11 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
         }
     }
     let Some(hlen) = hlen else {
-        return Err(GeometryError::parse(FORMAT, Location::File, "no '##}' line ends the header within 16 KiB"));
+        return Err(GeometryError::parse(
+            FORMAT,
+            Location::File,
+            "no '##}' line ends the header within 16 KiB",
+        ));
     };
 
     let head = src.prefix(hlen, FORMAT)?;
@@ -82,35 +93,93 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
         if raw.trim_ascii() == b"##}" {
             break;
         }
-        let text = std::str::from_utf8(raw).map_err(|_| line_err(line, "header line is not text"))?.trim();
+        let text = std::str::from_utf8(raw)
+            .map_err(|_| line_err(line, "header line is not text"))?
+            .trim();
         if text.is_empty() || text.starts_with('#') {
             continue;
         }
         let Some((key, value)) = text.split_once('=') else {
-            return Err(line_err(line, format!("expected KEY=VALUE, found '{}'", crate::io::text::truncate(text))));
+            return Err(line_err(
+                line,
+                format!(
+                    "expected KEY=VALUE, found '{}'",
+                    crate::io::text::truncate(text)
+                ),
+            ));
         };
         let (key, value) = (key.trim(), value.trim());
-        let int = || value.parse::<usize>().ok().filter(|&n| n > 0).ok_or_else(|| line_err(line, format!("{key} must be a positive integer, found '{}'", crate::io::text::truncate(value))));
-        let float = || value.parse::<f64>().ok().filter(|f| f.is_finite()).ok_or_else(|| line_err(line, format!("{key} must be a number, found '{}'", crate::io::text::truncate(value))));
+        let int = || {
+            value
+                .parse::<usize>()
+                .ok()
+                .filter(|&n| n > 0)
+                .ok_or_else(|| {
+                    line_err(
+                        line,
+                        format!(
+                            "{key} must be a positive integer, found '{}'",
+                            crate::io::text::truncate(value)
+                        ),
+                    )
+                })
+        };
+        let float = || {
+            value
+                .parse::<f64>()
+                .ok()
+                .filter(|f| f.is_finite())
+                .ok_or_else(|| {
+                    line_err(
+                        line,
+                        format!(
+                            "{key} must be a number, found '{}'",
+                            crate::io::text::truncate(value)
+                        ),
+                    )
+                })
+        };
         match key.to_ascii_uppercase().as_str() {
             "XDIM" => dims[0] = Some(int()?),
             "YDIM" => dims[1] = Some(int()?),
             "ZDIM" => dims[2] = Some(int()?),
-            "VDIM" => {
-                if int()? != 1 {
-                    return Err(GeometryError::Unsupported(format!("INRIMAGE with VDIM={value} (only scalar volumes, VDIM=1)")));
-                }
+            "VDIM" if int()? != 1 => {
+                return Err(GeometryError::Unsupported(format!(
+                    "INRIMAGE with VDIM={value} (only scalar volumes, VDIM=1)"
+                )));
             }
             "TYPE" => kind = Some((value.to_ascii_lowercase(), line)),
             "PIXSIZE" => {
-                let n = value.split_whitespace().next().and_then(|t| t.parse::<usize>().ok());
-                bits = Some((n.ok_or_else(|| line_err(line, format!("PIXSIZE must be like '8 bits', found '{}'", crate::io::text::truncate(value))))?, line));
+                let n = value
+                    .split_whitespace()
+                    .next()
+                    .and_then(|t| t.parse::<usize>().ok());
+                bits = Some((
+                    n.ok_or_else(|| {
+                        line_err(
+                            line,
+                            format!(
+                                "PIXSIZE must be like '8 bits', found '{}'",
+                                crate::io::text::truncate(value)
+                            ),
+                        )
+                    })?,
+                    line,
+                ));
             }
             "CPU" => {
                 big_endian = match value.to_ascii_lowercase().as_str() {
                     "decm" | "pc" | "alpha" => false,
                     "sun" | "sgi" => true,
-                    _ => return Err(line_err(line, format!("unknown CPU '{}' (decm, pc, alpha, sun, sgi)", crate::io::text::truncate(value)))),
+                    _ => {
+                        return Err(line_err(
+                            line,
+                            format!(
+                                "unknown CPU '{}' (decm, pc, alpha, sun, sgi)",
+                                crate::io::text::truncate(value)
+                            ),
+                        ));
+                    }
                 }
             }
             "VX" => spacing[0] = float()?.abs(),
@@ -123,11 +192,17 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
         }
     }
     let [Some(nx), Some(ny), Some(nz)] = dims else {
-        return Err(GeometryError::parse(FORMAT, Location::File, "header lacks XDIM or YDIM"));
+        return Err(GeometryError::parse(
+            FORMAT,
+            Location::File,
+            "header lacks XDIM or YDIM",
+        ));
     };
     let dims = [nx, ny, nz];
-    let (kind, kind_line) = kind.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "header lacks TYPE"))?;
-    let (bits, _) = bits.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "header lacks PIXSIZE"))?;
+    let (kind, kind_line) =
+        kind.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "header lacks TYPE"))?;
+    let (bits, _) =
+        bits.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "header lacks PIXSIZE"))?;
     let scalar = match (kind.as_str(), bits) {
         ("unsigned fixed", 8) => ScalarType::U8,
         ("unsigned fixed", 16) => ScalarType::U16,
@@ -138,24 +213,41 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
         ("float", 32) => ScalarType::F32,
         ("float", 64) => ScalarType::F64,
         ("unsigned fixed" | "signed fixed" | "float", _) => {
-            return Err(GeometryError::Unsupported(format!("INRIMAGE TYPE={kind} with PIXSIZE={bits} bits")));
+            return Err(GeometryError::Unsupported(format!(
+                "INRIMAGE TYPE={kind} with PIXSIZE={bits} bits"
+            )));
         }
-        _ => return Err(line_err(kind_line, format!("unknown TYPE '{}' (unsigned fixed, signed fixed, float)", crate::io::text::truncate(&kind)))),
+        _ => {
+            return Err(line_err(
+                kind_line,
+                format!(
+                    "unknown TYPE '{}' (unsigned fixed, signed fixed, float)",
+                    crate::io::text::truncate(&kind)
+                ),
+            ));
+        }
     };
     for s in &mut spacing {
         if *s == 0.0 {
             *s = 1.0;
         }
     }
-    let n = data_size(dims, 1).ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "XDIM·YDIM·ZDIM overflows"))?;
-    let size = data_size(dims, scalar.size()).ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "image size overflows"))?;
-    let end = hlen.checked_add(size).ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "image size overflows"))?;
+    let n = data_size(dims, 1)
+        .ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "XDIM·YDIM·ZDIM overflows"))?;
+    let size = data_size(dims, scalar.size())
+        .ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "image size overflows"))?;
+    let end = hlen
+        .checked_add(size)
+        .ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "image size overflows"))?;
     let all = src.prefix(end, FORMAT)?;
     if all.len() < end {
         return Err(GeometryError::parse(
             FORMAT,
             Location::Byte(all.len() as u64),
-            format!("voxel data ran out at byte {}: {nx}×{ny}×{nz} {scalar:?} voxels need bytes {hlen}..{end}", all.len()),
+            format!(
+                "voxel data ran out at byte {}: {nx}×{ny}×{nz} {scalar:?} voxels need bytes {hlen}..{end}",
+                all.len()
+            ),
         ));
     }
     let data = decode_samples(&all[hlen..end], scalar, big_endian, n);
@@ -191,7 +283,10 @@ fn header(v: &Volume) -> Vec<u8> {
 /// Writes the volume, gzip-compressed when `gz`.
 pub fn write(w: &mut dyn Write, v: &Volume, gz: bool) -> std::io::Result<()> {
     if v.grid.data.len() != v.grid.dims.iter().product::<usize>() || v.grid.data.is_empty() {
-        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "volume data length does not match its dims"));
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "volume data length does not match its dims",
+        ));
     }
     let h = header(v);
     if gz {
@@ -214,7 +309,10 @@ mod tests {
     fn header_is_a_block_and_big_endian_reads() {
         let mut grid = Grid3::from_vec([2, 1, 1], vec![1.0, 258.0]).expect("grid");
         grid.spacing = [0.25, 1.0, 3.0];
-        let v = Volume { grid, scalar: ScalarType::U16 };
+        let v = Volume {
+            grid,
+            scalar: ScalarType::U16,
+        };
         let mut b = Vec::new();
         write(&mut b, &v, false).expect("write");
         assert_eq!(b.len(), 256 + 4);

@@ -48,13 +48,21 @@ pub fn is_gzip(bytes: &[u8]) -> bool {
 /// memory than its own header justifies.
 pub(crate) enum Source<'a> {
     Plain(&'a [u8]),
-    Gzip { decoder: Box<MultiGzDecoder<&'a [u8]>>, buf: Vec<u8>, finished: bool },
+    Gzip {
+        decoder: Box<MultiGzDecoder<&'a [u8]>>,
+        buf: Vec<u8>,
+        finished: bool,
+    },
 }
 
 impl<'a> Source<'a> {
     pub(crate) fn new(bytes: &'a [u8]) -> Self {
         if is_gzip(bytes) {
-            Source::Gzip { decoder: Box::new(MultiGzDecoder::new(bytes)), buf: Vec::new(), finished: false }
+            Source::Gzip {
+                decoder: Box::new(MultiGzDecoder::new(bytes)),
+                buf: Vec::new(),
+                finished: false,
+            }
         } else {
             Source::Plain(bytes)
         }
@@ -65,7 +73,11 @@ impl<'a> Source<'a> {
     pub(crate) fn prefix(&mut self, n: usize, format: &'static str) -> Result<&[u8]> {
         match self {
             Source::Plain(b) => Ok(&b[..n.min(b.len())]),
-            Source::Gzip { decoder, buf, finished } => {
+            Source::Gzip {
+                decoder,
+                buf,
+                finished,
+            } => {
                 if buf.len() < n && !*finished {
                     let want = (n - buf.len()) as u64;
                     let got = Read::by_ref(decoder.as_mut()).take(want).read_to_end(buf).map_err(|e| {
@@ -96,7 +108,11 @@ pub(crate) fn decode_samples(bytes: &[u8], t: ScalarType, big_endian: bool, n: u
                 .map(|c| {
                     let mut a = [0u8; S];
                     a.copy_from_slice(c);
-                    (if big_endian { <$ty>::from_be_bytes(a) } else { <$ty>::from_le_bytes(a) }) as f64
+                    (if big_endian {
+                        <$ty>::from_be_bytes(a)
+                    } else {
+                        <$ty>::from_le_bytes(a)
+                    }) as f64
                 })
                 .collect()
         }};
@@ -116,7 +132,12 @@ pub(crate) fn decode_samples(bytes: &[u8], t: ScalarType, big_endian: bool, n: u
 /// Encodes values as type `t`. Integer types round to nearest and saturate at the type's range
 /// (NaN becomes 0), so a volume whose values do not fit its declared type is written as close
 /// as the type allows rather than wrapping.
-pub(crate) fn encode_samples(w: &mut dyn Write, data: &[f64], t: ScalarType, big_endian: bool) -> std::io::Result<()> {
+pub(crate) fn encode_samples(
+    w: &mut dyn Write,
+    data: &[f64],
+    t: ScalarType,
+    big_endian: bool,
+) -> std::io::Result<()> {
     macro_rules! enc {
         ($ty:ty, $conv:expr) => {{
             const S: usize = std::mem::size_of::<$ty>();
@@ -126,7 +147,11 @@ pub(crate) fn encode_samples(w: &mut dyn Write, data: &[f64], t: ScalarType, big
                 buf.clear();
                 for &v in chunk {
                     let x: $ty = $conv(v);
-                    buf.extend_from_slice(&if big_endian { x.to_be_bytes() } else { x.to_le_bytes() });
+                    buf.extend_from_slice(&if big_endian {
+                        x.to_be_bytes()
+                    } else {
+                        x.to_le_bytes()
+                    });
                 }
                 w.write_all(&buf)?;
             }
@@ -148,7 +173,10 @@ pub(crate) fn encode_samples(w: &mut dyn Write, data: &[f64], t: ScalarType, big
 
 /// `nx · ny · nz · size`, or `None` on overflow.
 pub(crate) fn data_size(dims: [usize; 3], size: usize) -> Option<usize> {
-    dims[0].checked_mul(dims[1])?.checked_mul(dims[2])?.checked_mul(size)
+    dims[0]
+        .checked_mul(dims[1])?
+        .checked_mul(dims[2])?
+        .checked_mul(size)
 }
 
 /// Little/big-endian field access on the header bytes.
@@ -160,11 +188,24 @@ struct Header<'a> {
 impl Header<'_> {
     fn i16(&self, off: usize) -> i16 {
         let a = [self.h[off], self.h[off + 1]];
-        if self.be { i16::from_be_bytes(a) } else { i16::from_le_bytes(a) }
+        if self.be {
+            i16::from_be_bytes(a)
+        } else {
+            i16::from_le_bytes(a)
+        }
     }
     fn f32(&self, off: usize) -> f32 {
-        let a = [self.h[off], self.h[off + 1], self.h[off + 2], self.h[off + 3]];
-        if self.be { f32::from_be_bytes(a) } else { f32::from_le_bytes(a) }
+        let a = [
+            self.h[off],
+            self.h[off + 1],
+            self.h[off + 2],
+            self.h[off + 3],
+        ];
+        if self.be {
+            f32::from_be_bytes(a)
+        } else {
+            f32::from_le_bytes(a)
+        }
     }
 }
 
@@ -207,7 +248,10 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
     let mut src = Source::new(bytes);
     let head = src.prefix(HEADER_SIZE, FORMAT)?;
     if head.len() < HEADER_SIZE {
-        return Err(err(head.len(), format!("header ends after {} of {HEADER_SIZE} bytes", head.len())));
+        return Err(err(
+            head.len(),
+            format!("header ends after {} of {HEADER_SIZE} bytes", head.len()),
+        ));
     }
     let sizeof = [head[0], head[1], head[2], head[3]];
     let be = if i32::from_le_bytes(sizeof) == 348 {
@@ -215,9 +259,17 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
     } else if i32::from_be_bytes(sizeof) == 348 {
         true
     } else if i32::from_le_bytes(sizeof) == 540 || i32::from_be_bytes(sizeof) == 540 {
-        return Err(GeometryError::Unsupported("NIfTI-2 files (sizeof_hdr 540); convert to NIfTI-1".into()));
+        return Err(GeometryError::Unsupported(
+            "NIfTI-2 files (sizeof_hdr 540); convert to NIfTI-1".into(),
+        ));
     } else {
-        return Err(err(0, format!("sizeof_hdr is {} (expected 348 in either byte order)", i32::from_le_bytes(sizeof))));
+        return Err(err(
+            0,
+            format!(
+                "sizeof_hdr is {} (expected 348 in either byte order)",
+                i32::from_le_bytes(sizeof)
+            ),
+        ));
     };
     let h = Header { h: head, be };
     match &head[344..348] {
@@ -227,7 +279,15 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
                 "NIfTI-1 header/image pair (magic 'ni1', .hdr + .img); convert to a single .nii file".into(),
             ));
         }
-        m => return Err(err(344, format!("bad magic {:?} (expected \"n+1\\0\")", String::from_utf8_lossy(m)))),
+        m => {
+            return Err(err(
+                344,
+                format!(
+                    "bad magic {:?} (expected \"n+1\\0\")",
+                    String::from_utf8_lossy(m)
+                ),
+            ));
+        }
     }
 
     let ndim = h.i16(40);
@@ -238,7 +298,10 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
     for i in 1..=ndim as usize {
         let d = h.i16(40 + 2 * i);
         if d < 1 {
-            return Err(err(40 + 2 * i, format!("dim[{i}] = {d} (must be at least 1)")));
+            return Err(err(
+                40 + 2 * i,
+                format!("dim[{i}] = {d} (must be at least 1)"),
+            ));
         }
         if i <= 3 {
             dims[i - 1] = d as usize;
@@ -264,13 +327,17 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
 
     let vox = h.f32(108);
     if !vox.is_finite() || vox < HEADER_SIZE as f32 || vox > u32::MAX as f32 {
-        return Err(err(108, format!("vox_offset {vox} is not a byte offset past the 348-byte header")));
+        return Err(err(
+            108,
+            format!("vox_offset {vox} is not a byte offset past the 348-byte header"),
+        ));
     }
     let vox_offset = vox as usize;
 
     let slope = h.f32(112) as f64;
     let inter = h.f32(116) as f64;
-    let scaled = slope != 0.0 && slope.is_finite() && inter.is_finite() && !(slope == 1.0 && inter == 0.0);
+    let scaled =
+        slope != 0.0 && slope.is_finite() && inter.is_finite() && !(slope == 1.0 && inter == 0.0);
 
     let qform = h.i16(252);
     let sform = h.i16(254);
@@ -284,7 +351,9 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
 
     let n = dims[0] * dims[1] * dims[2]; // each ≤ 32767, cannot overflow
     let size = data_size(dims, scalar.size()).ok_or_else(|| err(40, "image size overflows"))?;
-    let end = vox_offset.checked_add(size).ok_or_else(|| err(108, "vox_offset + image size overflows"))?;
+    let end = vox_offset
+        .checked_add(size)
+        .ok_or_else(|| err(108, "vox_offset + image size overflows"))?;
     let all = src.prefix(end, FORMAT)?;
     if all.len() < end {
         return Err(err(
@@ -320,11 +389,17 @@ fn header_bytes(v: &Volume) -> std::io::Result<Vec<u8>> {
     let mut dims = [0i16; 3];
     for (d, &n) in dims.iter_mut().zip(&g.dims) {
         *d = i16::try_from(n).ok().filter(|&d| d > 0).ok_or_else(|| {
-            std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("NIfTI-1 dimensions are 1..=32767, got {:?}", g.dims))
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!("NIfTI-1 dimensions are 1..=32767, got {:?}", g.dims),
+            )
         })?;
     }
     if g.data.len() != g.dims.iter().product::<usize>() {
-        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "volume data length does not match its dims"));
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "volume data length does not match its dims",
+        ));
     }
     let mut h = vec![0u8; WRITE_VOX_OFFSET];
     let put = |h: &mut Vec<u8>, off: usize, b: &[u8]| h[off..off + b.len()].copy_from_slice(b);
@@ -337,7 +412,16 @@ fn header_bytes(v: &Volume) -> std::io::Result<Vec<u8>> {
     put(&mut h, 70, &datatype_code(v.scalar).to_le_bytes());
     put(&mut h, 72, &((v.scalar.size() * 8) as i16).to_le_bytes());
     // pixdim[0] is qfac = 1 (right-handed voxel axes).
-    let pixdim = [1.0f32, g.spacing[0] as f32, g.spacing[1] as f32, g.spacing[2] as f32, 1.0, 0.0, 0.0, 0.0];
+    let pixdim = [
+        1.0f32,
+        g.spacing[0] as f32,
+        g.spacing[1] as f32,
+        g.spacing[2] as f32,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
     for (i, p) in pixdim.iter().enumerate() {
         put(&mut h, 76 + 4 * i, &p.to_le_bytes());
     }
@@ -434,12 +518,21 @@ mod tests {
         write(&mut b, &v, false).expect("write");
         let mut bad = b.clone();
         bad[344] = b'x';
-        assert!(matches!(read(&bad), Err(GeometryError::Parse { location: Location::Byte(344), .. })));
+        assert!(matches!(
+            read(&bad),
+            Err(GeometryError::Parse {
+                location: Location::Byte(344),
+                ..
+            })
+        ));
         bad[344..348].copy_from_slice(b"ni1\0");
         assert!(matches!(read(&bad), Err(GeometryError::Unsupported(_))));
         let short = &b[..b.len() - 7];
         match read(short) {
-            Err(GeometryError::Parse { location: Location::Byte(off), .. }) => assert_eq!(off as usize, short.len()),
+            Err(GeometryError::Parse {
+                location: Location::Byte(off),
+                ..
+            }) => assert_eq!(off as usize, short.len()),
             other => panic!("expected a parse error, got {other:?}"),
         }
         // Huge dims must not allocate: 32767³ × 8 bytes against a tiny file.

@@ -82,7 +82,11 @@ struct Cursor<'a> {
 
 impl<'a> Cursor<'a> {
     fn err(&self, msg: impl Into<String>) -> GeometryError {
-        let loc = if self.binary { Location::Byte(self.pos as u64) } else { Location::Line(self.line) };
+        let loc = if self.binary {
+            Location::Byte(self.pos as u64)
+        } else {
+            Location::Line(self.line)
+        };
         GeometryError::parse(FORMAT, loc, msg)
     }
 
@@ -103,11 +107,13 @@ impl<'a> Cursor<'a> {
         while self.pos < self.b.len() && !self.b[self.pos].is_ascii_whitespace() {
             self.pos += 1;
         }
-        (start < self.pos).then(|| std::str::from_utf8(&self.b[start..self.pos]).unwrap_or("\u{fffd}"))
+        (start < self.pos)
+            .then(|| std::str::from_utf8(&self.b[start..self.pos]).unwrap_or("\u{fffd}"))
     }
 
     fn expect(&mut self, what: &str) -> Result<&'a str> {
-        self.token().ok_or_else(|| self.err(format!("unexpected end of file, expected {what}")))
+        self.token()
+            .ok_or_else(|| self.err(format!("unexpected end of file, expected {what}")))
     }
 
     fn peek(&mut self) -> Option<&'a str> {
@@ -119,7 +125,8 @@ impl<'a> Cursor<'a> {
 
     fn count(&mut self, what: &str) -> Result<usize> {
         let t = self.expect(what)?;
-        t.parse::<usize>().map_err(|_| self.err(format!("expected {what}, found '{}'", truncate(t))))
+        t.parse::<usize>()
+            .map_err(|_| self.err(format!("expected {what}, found '{}'", truncate(t))))
     }
 
     fn data_type(&mut self) -> Result<DataType> {
@@ -158,9 +165,16 @@ impl<'a> Cursor<'a> {
     fn values(&mut self, count: usize, t: DataType, what: &str) -> Result<Vec<f64>> {
         self.start_block();
         if self.binary {
-            let need = count.checked_mul(t.size()).filter(|&n| n <= self.b.len() - self.pos).ok_or_else(|| {
-                self.err(format!("binary {what} need {count} × {} bytes but only {} remain", t.size(), self.b.len() - self.pos))
-            })?;
+            let need = count
+                .checked_mul(t.size())
+                .filter(|&n| n <= self.b.len() - self.pos)
+                .ok_or_else(|| {
+                    self.err(format!(
+                        "binary {what} need {count} × {} bytes but only {} remain",
+                        t.size(),
+                        self.b.len() - self.pos
+                    ))
+                })?;
             let bytes = &self.b[self.pos..self.pos + need];
             self.pos += need;
             macro_rules! dec {
@@ -193,7 +207,12 @@ impl<'a> Cursor<'a> {
             let mut out = Vec::with_capacity(count.min((self.b.len() - self.pos).div_ceil(2)));
             for _ in 0..count {
                 let tok = self.expect(what)?;
-                let v = tok.parse::<f64>().map_err(|_| self.err(format!("expected a number in {what}, found '{}'", truncate(tok))))?;
+                let v = tok.parse::<f64>().map_err(|_| {
+                    self.err(format!(
+                        "expected a number in {what}, found '{}'",
+                        truncate(tok)
+                    ))
+                })?;
                 out.push(v);
             }
             Ok(out)
@@ -209,8 +228,16 @@ impl<'a> Cursor<'a> {
                 if x.fract() == 0.0 && x.abs() < 9.0e15 {
                     Ok(x as i64)
                 } else {
-                    let loc = if self.binary { Location::Byte(self.pos as u64) } else { Location::Line(line) };
-                    Err(GeometryError::parse(FORMAT, loc, format!("{what} must be integers, found {x}")))
+                    let loc = if self.binary {
+                        Location::Byte(self.pos as u64)
+                    } else {
+                        Location::Line(line)
+                    };
+                    Err(GeometryError::parse(
+                        FORMAT,
+                        loc,
+                        format!("{what} must be integers, found {x}"),
+                    ))
                 }
             })
             .collect()
@@ -252,9 +279,13 @@ fn read_cells(c: &mut Cursor, keyword: &str) -> Result<Cells> {
         let mut offsets = Vec::with_capacity(offs.len());
         let mut prev = 0usize;
         for (i, &o) in offs.iter().enumerate() {
-            let o = usize::try_from(o).ok().filter(|&o| o >= prev && o <= conn.len() && (i > 0 || o == 0));
+            let o = usize::try_from(o)
+                .ok()
+                .filter(|&o| o >= prev && o <= conn.len() && (i > 0 || o == 0));
             let Some(o) = o else {
-                return Err(c.err(format!("OFFSETS[{i}] is not a non-decreasing index into CONNECTIVITY starting at 0")));
+                return Err(c.err(format!(
+                    "OFFSETS[{i}] is not a non-decreasing index into CONNECTIVITY starting at 0"
+                )));
             };
             offsets.push(o);
             prev = o;
@@ -271,18 +302,37 @@ fn read_cells(c: &mut Cursor, keyword: &str) -> Result<Cells> {
         let mut i = 0;
         offsets.push(0);
         for cell in 0..a {
-            let k = flat.get(i).and_then(|&k| usize::try_from(k).ok()).filter(|&k| k <= flat.len() - i - 1);
+            let k = flat
+                .get(i)
+                .and_then(|&k| usize::try_from(k).ok())
+                .filter(|&k| k < flat.len() - i);
             let Some(k) = k else {
-                let loc = if c.binary { Location::Byte(c.pos as u64) } else { Location::Line(line) };
-                return Err(GeometryError::parse(FORMAT, loc, format!("{keyword}: cell {cell} runs past the {b} declared values")));
+                let loc = if c.binary {
+                    Location::Byte(c.pos as u64)
+                } else {
+                    Location::Line(line)
+                };
+                return Err(GeometryError::parse(
+                    FORMAT,
+                    loc,
+                    format!("{keyword}: cell {cell} runs past the {b} declared values"),
+                ));
             };
             conn.extend_from_slice(&flat[i + 1..i + 1 + k]);
             offsets.push(conn.len());
             i += 1 + k;
         }
         if i != flat.len() {
-            let loc = if c.binary { Location::Byte(c.pos as u64) } else { Location::Line(line) };
-            return Err(GeometryError::parse(FORMAT, loc, format!("{keyword}: {a} cells use {i} of the {b} declared values")));
+            let loc = if c.binary {
+                Location::Byte(c.pos as u64)
+            } else {
+                Location::Line(line)
+            };
+            return Err(GeometryError::parse(
+                FORMAT,
+                loc,
+                format!("{keyword}: {a} cells use {i} of the {b} declared values"),
+            ));
         }
         Ok(Cells { conn, offsets })
     }
@@ -301,33 +351,59 @@ fn read_attribute(c: &mut Cursor, keyword: &str, n: usize, want: bool) -> Result
                 Some(tok) if tok.parse::<usize>().is_ok() => c.count("a component count")?,
                 _ => 1,
             };
-            if c.peek().is_some_and(|t| t.eq_ignore_ascii_case("LOOKUP_TABLE")) {
+            if c.peek()
+                .is_some_and(|t| t.eq_ignore_ascii_case("LOOKUP_TABLE"))
+            {
                 c.token();
                 c.expect("a lookup table name")?;
             }
-            let total = n.checked_mul(ncomp).ok_or_else(|| c.err("SCALARS size overflows"))?;
+            let total = n
+                .checked_mul(ncomp)
+                .ok_or_else(|| c.err("SCALARS size overflows"))?;
             let v = c.values(total, t, "SCALARS")?;
             Ok((want && ncomp == 1 && t.is_integer()).then_some(v))
         }
         "COLOR_SCALARS" => {
             c.expect("a COLOR_SCALARS name")?;
             let k = c.count("a component count")?;
-            let total = n.checked_mul(k).ok_or_else(|| c.err("COLOR_SCALARS size overflows"))?;
-            c.values(total, if c.binary { DataType::U8 } else { DataType::F32 }, "COLOR_SCALARS")?;
+            let total = n
+                .checked_mul(k)
+                .ok_or_else(|| c.err("COLOR_SCALARS size overflows"))?;
+            c.values(
+                total,
+                if c.binary {
+                    DataType::U8
+                } else {
+                    DataType::F32
+                },
+                "COLOR_SCALARS",
+            )?;
             Ok(None)
         }
         "LOOKUP_TABLE" => {
             c.expect("a lookup table name")?;
             let k = c.count("a lookup table size")?;
-            let total = k.checked_mul(4).ok_or_else(|| c.err("LOOKUP_TABLE size overflows"))?;
-            c.values(total, if c.binary { DataType::U8 } else { DataType::F32 }, "LOOKUP_TABLE")?;
+            let total = k
+                .checked_mul(4)
+                .ok_or_else(|| c.err("LOOKUP_TABLE size overflows"))?;
+            c.values(
+                total,
+                if c.binary {
+                    DataType::U8
+                } else {
+                    DataType::F32
+                },
+                "LOOKUP_TABLE",
+            )?;
             Ok(None)
         }
         "VECTORS" | "NORMALS" | "TENSORS" => {
             c.expect("a name")?;
             let t = c.data_type()?;
             let k = if upper == "TENSORS" { 9 } else { 3 };
-            let total = n.checked_mul(k).ok_or_else(|| c.err("attribute size overflows"))?;
+            let total = n
+                .checked_mul(k)
+                .ok_or_else(|| c.err("attribute size overflows"))?;
             c.values(total, t, keyword)?;
             Ok(None)
         }
@@ -335,7 +411,9 @@ fn read_attribute(c: &mut Cursor, keyword: &str, n: usize, want: bool) -> Result
             c.expect("a name")?;
             let k = c.count("a dimension")?;
             let t = c.data_type()?;
-            let total = n.checked_mul(k).ok_or_else(|| c.err("attribute size overflows"))?;
+            let total = n
+                .checked_mul(k)
+                .ok_or_else(|| c.err("attribute size overflows"))?;
             c.values(total, t, keyword)?;
             Ok(None)
         }
@@ -349,7 +427,9 @@ fn read_attribute(c: &mut Cursor, keyword: &str, n: usize, want: bool) -> Result
                 let ncomp = c.count("a component count")?;
                 let ntuples = c.count("a tuple count")?;
                 let t = c.data_type()?;
-                let total = ncomp.checked_mul(ntuples).ok_or_else(|| c.err("FIELD array size overflows"))?;
+                let total = ncomp
+                    .checked_mul(ntuples)
+                    .ok_or_else(|| c.err("FIELD array size overflows"))?;
                 let v = c.values(total, t, "FIELD array")?;
                 if want && found.is_none() && ncomp == 1 && ntuples == n && t.is_integer() {
                     found = Some(v);
@@ -389,7 +469,11 @@ fn cell_type_name(t: i64) -> String {
         42 => "polyhedron",
         _ => "",
     };
-    if name.is_empty() { format!("VTK cell type {t}") } else { format!("VTK cell type {t} ({name})") }
+    if name.is_empty() {
+        format!("VTK cell type {t}")
+    } else {
+        format!("VTK cell type {t} ({name})")
+    }
 }
 
 /// Parses the bytes of a file.
@@ -397,15 +481,34 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
     if bytes.is_empty() {
         return Err(GeometryError::parse(FORMAT, Location::File, "empty file"));
     }
-    let mut c = Cursor { b: bytes, pos: 0, line: 1, binary: false };
+    let mut c = Cursor {
+        b: bytes,
+        pos: 0,
+        line: 1,
+        binary: false,
+    };
     let first = c.line_text();
     let lower = first.to_ascii_lowercase();
     let Some(version) = lower.strip_prefix("# vtk datafile version") else {
-        return Err(GeometryError::parse(FORMAT, Location::Line(1), "missing '# vtk DataFile Version' line"));
+        return Err(GeometryError::parse(
+            FORMAT,
+            Location::Line(1),
+            "missing '# vtk DataFile Version' line",
+        ));
     };
-    match version.trim().split('.').next().and_then(|m| m.parse::<u32>().ok()) {
+    match version
+        .trim()
+        .split('.')
+        .next()
+        .and_then(|m| m.parse::<u32>().ok())
+    {
         Some(1..=5) => {}
-        _ => return Err(GeometryError::Unsupported(format!("VTK legacy version '{}'", truncate(version.trim())))),
+        _ => {
+            return Err(GeometryError::Unsupported(format!(
+                "VTK legacy version '{}'",
+                truncate(version.trim())
+            )));
+        }
     }
     c.line_text(); // title
     let mode = c.line_text();
@@ -414,7 +517,11 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
     } else if mode.eq_ignore_ascii_case("ascii") {
         false
     } else {
-        return Err(GeometryError::parse(FORMAT, Location::Line(3), format!("expected ASCII or BINARY, found '{}'", truncate(mode))));
+        return Err(GeometryError::parse(
+            FORMAT,
+            Location::Line(3),
+            format!("expected ASCII or BINARY, found '{}'", truncate(mode)),
+        ));
     };
     let kw = c.expect("DATASET")?;
     if !kw.eq_ignore_ascii_case("DATASET") {
@@ -424,7 +531,11 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
     let unstructured = match kind.as_str() {
         "UNSTRUCTURED_GRID" => true,
         "POLYDATA" => false,
-        other => return Err(GeometryError::Unsupported(format!("VTK DATASET {other} (only UNSTRUCTURED_GRID and POLYDATA)"))),
+        other => {
+            return Err(GeometryError::Unsupported(format!(
+                "VTK DATASET {other} (only UNSTRUCTURED_GRID and POLYDATA)"
+            )));
+        }
     };
 
     let mut points: Option<Vec<f64>> = None;
@@ -443,7 +554,9 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
             "POINTS" => {
                 let n = c.count("the point count")?;
                 let t = c.data_type()?;
-                let total = n.checked_mul(3).ok_or_else(|| c.err("point count overflows"))?;
+                let total = n
+                    .checked_mul(3)
+                    .ok_or_else(|| c.err("point count overflows"))?;
                 points = Some(c.values(total, t, "POINTS")?);
             }
             "CELLS" if unstructured => cells = Some(read_cells(&mut c, "CELLS")?),
@@ -491,7 +604,8 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
         }
     }
 
-    let points = points.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "no POINTS section"))?;
+    let points =
+        points.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "no POINTS section"))?;
     let np = points.len() / 3;
     let mut mesh = CellMesh {
         positions: points.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
@@ -506,7 +620,11 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
             match u32::try_from(id).ok().filter(|&i| (i as usize) < np) {
                 Some(i) => v.push(i),
                 None => {
-                    return Err(GeometryError::parse(FORMAT, Location::File, format!("cell {global} references point {id}, but there are {np} points")));
+                    return Err(GeometryError::parse(
+                        FORMAT,
+                        Location::File,
+                        format!("cell {global} references point {id}, but there are {np} points"),
+                    ));
                 }
             }
         }
@@ -514,7 +632,15 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
             if v.len() == k {
                 Ok(())
             } else {
-                Err(GeometryError::parse(FORMAT, Location::File, format!("cell {global} ({}) has {} points, expected {k}", cell_type_name(t), v.len())))
+                Err(GeometryError::parse(
+                    FORMAT,
+                    Location::File,
+                    format!(
+                        "cell {global} ({}) has {} points, expected {k}",
+                        cell_type_name(t),
+                        v.len()
+                    ),
+                ))
             }
         };
         match t {
@@ -526,11 +652,19 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
             }
             6 => {
                 if v.len() < 3 {
-                    return Err(GeometryError::parse(FORMAT, Location::File, format!("triangle strip {global} has {} points", v.len())));
+                    return Err(GeometryError::parse(
+                        FORMAT,
+                        Location::File,
+                        format!("triangle strip {global} has {} points", v.len()),
+                    ));
                 }
                 for k in 0..v.len() - 2 {
                     // Every other triangle of a strip is reversed to keep one orientation.
-                    let tri = if k % 2 == 0 { [v[k], v[k + 1], v[k + 2]] } else { [v[k + 1], v[k], v[k + 2]] };
+                    let tri = if k % 2 == 0 {
+                        [v[k], v[k + 1], v[k + 2]]
+                    } else {
+                        [v[k + 1], v[k], v[k + 2]]
+                    };
                     mesh.triangles.push(tri);
                     mesh.triangle_labels.push(global as i32);
                 }
@@ -544,7 +678,11 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
                     mesh.quads.push([v[0], v[1], v[2], v[3]]);
                     mesh.quad_labels.push(global as i32);
                 }
-                k => return Err(GeometryError::Unsupported(format!("VTK polygon with {k} corners (cell {global}); only triangles and quads"))),
+                k => {
+                    return Err(GeometryError::Unsupported(format!(
+                        "VTK polygon with {k} corners (cell {global}); only triangles and quads"
+                    )));
+                }
             },
             8 => {
                 expect(4)?;
@@ -563,15 +701,22 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
             }
             11 => {
                 expect(8)?;
-                mesh.hexes.push([v[0], v[1], v[3], v[2], v[4], v[5], v[7], v[6]]);
+                mesh.hexes
+                    .push([v[0], v[1], v[3], v[2], v[4], v[5], v[7], v[6]]);
                 mesh.hex_labels.push(global as i32);
             }
             12 => {
                 expect(8)?;
-                mesh.hexes.push([v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]]);
+                mesh.hexes
+                    .push([v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]]);
                 mesh.hex_labels.push(global as i32);
             }
-            other => return Err(GeometryError::Unsupported(format!("{} (cell {global})", cell_type_name(other)))),
+            other => {
+                return Err(GeometryError::Unsupported(format!(
+                    "{} (cell {global})",
+                    cell_type_name(other)
+                )));
+            }
         }
         Ok(())
     };
@@ -580,7 +725,11 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
         let cells = cells.unwrap_or_default();
         let (types, tline) = types.unwrap_or_default();
         if types.len() != cells.len() {
-            return Err(GeometryError::parse(FORMAT, Location::Line(tline), format!("{} CELL_TYPES for {} CELLS", types.len(), cells.len())));
+            return Err(GeometryError::parse(
+                FORMAT,
+                Location::Line(tline),
+                format!("{} CELL_TYPES for {} CELLS", types.len(), cells.len()),
+            ));
         }
         for (i, &t) in types.iter().enumerate() {
             add(&mut mesh, t, cells.cell(i), i)?;
@@ -613,29 +762,63 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
         *g = if v >= i32::MIN as f64 && v <= i32::MAX as f64 {
             v as i32
         } else {
-            return Err(GeometryError::parse(FORMAT, Location::File, format!("cell label {v} does not fit a 32-bit integer")));
+            return Err(GeometryError::parse(
+                FORMAT,
+                Location::File,
+                format!("cell label {v} does not fit a 32-bit integer"),
+            ));
         };
         Ok(())
     };
     if total_cells > i32::MAX as usize {
-        return Err(GeometryError::parse(FORMAT, Location::File, "too many cells"));
+        return Err(GeometryError::parse(
+            FORMAT,
+            Location::File,
+            "too many cells",
+        ));
     }
-    if let Some(n) = cell_data {
-        if n != total_cells {
-            return Err(GeometryError::parse(FORMAT, Location::File, format!("CELL_DATA {n} for {total_cells} cells")));
-        }
+    if let Some(n) = cell_data
+        && n != total_cells
+    {
+        return Err(GeometryError::parse(
+            FORMAT,
+            Location::File,
+            format!("CELL_DATA {n} for {total_cells} cells"),
+        ));
     }
-    for l in mesh.triangle_labels.iter_mut().chain(&mut mesh.quad_labels).chain(&mut mesh.tet_labels).chain(&mut mesh.hex_labels) {
+    for l in mesh
+        .triangle_labels
+        .iter_mut()
+        .chain(&mut mesh.quad_labels)
+        .chain(&mut mesh.tet_labels)
+        .chain(&mut mesh.hex_labels)
+    {
         lookup(l)?;
     }
     Ok(mesh)
 }
 
 fn cells_in_order(mesh: &CellMesh) -> impl Iterator<Item = (u8, &[u32], i32)> {
-    let t = mesh.triangles.iter().zip(&mesh.triangle_labels).map(|(c, &l)| (5u8, &c[..], l));
-    let q = mesh.quads.iter().zip(&mesh.quad_labels).map(|(c, &l)| (9u8, &c[..], l));
-    let e = mesh.tets.iter().zip(&mesh.tet_labels).map(|(c, &l)| (10u8, &c[..], l));
-    let h = mesh.hexes.iter().zip(&mesh.hex_labels).map(|(c, &l)| (12u8, &c[..], l));
+    let t = mesh
+        .triangles
+        .iter()
+        .zip(&mesh.triangle_labels)
+        .map(|(c, &l)| (5u8, &c[..], l));
+    let q = mesh
+        .quads
+        .iter()
+        .zip(&mesh.quad_labels)
+        .map(|(c, &l)| (9u8, &c[..], l));
+    let e = mesh
+        .tets
+        .iter()
+        .zip(&mesh.tet_labels)
+        .map(|(c, &l)| (10u8, &c[..], l));
+    let h = mesh
+        .hexes
+        .iter()
+        .zip(&mesh.hex_labels)
+        .map(|(c, &l)| (12u8, &c[..], l));
     t.chain(q).chain(e).chain(h)
 }
 
@@ -649,7 +832,9 @@ fn check_mesh(mesh: &CellMesh) -> std::io::Result<()> {
         return Err(invalid("label count does not match element count".into()));
     }
     if mesh.positions.len() > i32::MAX as usize {
-        return Err(invalid("more vertices than VTK's 32-bit cell indices can address".into()));
+        return Err(invalid(
+            "more vertices than VTK's 32-bit cell indices can address".into(),
+        ));
     }
     Ok(())
 }
@@ -750,7 +935,9 @@ CELL_DATA 2\nFIELD FieldData 2\nnames 1 2 float\n0.5 1.5\nMaterialIds 1 2 int\n4
     fn unknown_cell_type_is_unsupported() {
         let s = b"# vtk DataFile Version 2.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 6 double\n0 0 0 1 0 0 0 1 0 0 0 1 1 0 1 0 1 1\nCELLS 1 7\n6 0 1 2 3 4 5\nCELL_TYPES 1\n13\n";
         match read(s) {
-            Err(GeometryError::Unsupported(m)) => assert!(m.contains("13") && m.contains("wedge"), "{m}"),
+            Err(GeometryError::Unsupported(m)) => {
+                assert!(m.contains("13") && m.contains("wedge"), "{m}")
+            }
             other => panic!("{other:?}"),
         }
     }
@@ -758,6 +945,12 @@ CELL_DATA 2\nFIELD FieldData 2\nnames 1 2 float\n0.5 1.5\nMaterialIds 1 2 int\n4
     #[test]
     fn bad_number_names_line() {
         let s = b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 1 double\n0 0\nx\n";
-        assert!(matches!(read(s), Err(GeometryError::Parse { location: Location::Line(7), .. })));
+        assert!(matches!(
+            read(s),
+            Err(GeometryError::Parse {
+                location: Location::Line(7),
+                ..
+            })
+        ));
     }
 }
