@@ -403,3 +403,24 @@ fn written_nifti_header_fields() {
     assert_eq!(i16::from_le_bytes([b[254], b[255]]), 1);
     assert_eq!(b.len(), 352 + 60 * 2);
 }
+
+#[test]
+fn reads_meshio_vtk51_ascii() {
+    // Written by meshio 5.3.5 (`meshio.write(..., binary=False)`): the 5.1 OFFSETS /
+    // CONNECTIVITY layout and labels in a FIELD array of CELL_DATA. (Its binary 5.1 and 4.2
+    // outputs were checked to read identically while developing.)
+    let s = "# vtk DataFile Version 5.1\nwritten by meshio v5.3.5\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 9 double\n\
+0.0 0.0 0.0 1.0 0.0 0.0 0.0 1.0 0.0 1.0 1.0 0.0 0.0 0.0 1.0 1.0 0.0 1.0 0.0 1.0 1.0 1.0 1.0 1.0 0.5 0.5 -1.0\n\
+CELLS 4 15\nOFFSETS vtktypeint64\n0\n3\n7\n15\nCONNECTIVITY vtktypeint64\n0\n1\n3\n0\n2\n1\n8\n0\n1\n3\n2\n4\n5\n7\n6\n\
+CELL_TYPES 3\n5\n10\n12\nPOINT_DATA 9\nFIELD FieldData 1\nmedit:ref 1 9 vtktypeint64\n0 0 0 0 0 0 0 0 0\n\
+CELL_DATA 3\nFIELD FieldData 1\nmedit:ref 1 3 vtktypeint64\n1 7 42\n";
+    let m = io::vtk::read(s.as_bytes()).expect("read");
+    assert_eq!(m.triangles, vec![[0, 1, 3]]);
+    assert_eq!(m.tets, vec![[0, 2, 1, 8]]);
+    assert_eq!(m.hexes, vec![[0, 1, 3, 2, 4, 5, 7, 6]]);
+    assert_eq!(
+        (m.triangle_labels[0], m.tet_labels[0], m.hex_labels[0]),
+        (1, 7, 42)
+    );
+    assert!(m.hex_mesh().validate().is_ok());
+}

@@ -282,7 +282,7 @@ fn header(v: &Volume) -> Vec<u8> {
 
 /// Writes the volume, gzip-compressed when `gz`.
 pub fn write(w: &mut dyn Write, v: &Volume, gz: bool) -> std::io::Result<()> {
-    if v.grid.data.len() != v.grid.dims.iter().product::<usize>() || v.grid.data.is_empty() {
+    if data_size(v.grid.dims, 1) != Some(v.grid.data.len()) || v.grid.data.is_empty() {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
             "volume data length does not match its dims",

@@ -463,7 +463,7 @@ fn write_header(w: &mut dyn Write, v: &Volume, data_file: &str) -> std::io::Resu
 }
 
 fn check(v: &Volume) -> std::io::Result<()> {
-    if v.grid.data.len() != v.grid.dims.iter().product::<usize>() || v.grid.data.is_empty() {
+    if data_size(v.grid.dims, 1) != Some(v.grid.data.len()) || v.grid.data.is_empty() {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
             "volume data length does not match its dims",

@@ -395,7 +395,7 @@ fn header_bytes(v: &Volume) -> std::io::Result<Vec<u8>> {
             )
         })?;
     }
-    if g.data.len() != g.dims.iter().product::<usize>() {
+    if data_size(g.dims, 1) != Some(g.data.len()) {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
             "volume data length does not match its dims",
