@@ -27,6 +27,14 @@ impl std::fmt::Display for Location {
     }
 }
 
+/// " at line n" / " at byte n", or nothing when the problem is the file as a whole.
+fn at(location: &Location) -> String {
+    match location {
+        Location::File => String::new(),
+        other => format!(" at {other}"),
+    }
+}
+
 /// Errors of the geometry crate.
 #[derive(Debug, thiserror::Error)]
 pub enum GeometryError {
@@ -40,7 +48,7 @@ pub enum GeometryError {
         source: std::io::Error,
     },
     /// A malformed file: the format, where, and what is wrong.
-    #[error("{format} parse error at {location}: {message}")]
+    #[error("{format} parse error{}: {message}", at(location))]
     Parse {
         /// Format name, e.g. "OFF".
         format: &'static str,

@@ -20,7 +20,7 @@ use std::io::Write;
 
 use crate::error::{GeometryError, Location, Result};
 use crate::grid::Grid3;
-use crate::io::nifti::{Source, data_size, decode_samples, encode_samples};
+use crate::io::raw::{Source, data_size, decode_samples, encode_samples};
 use crate::io::{ScalarType, Volume};
 
 const FORMAT: &str = "INRIMAGE-4";

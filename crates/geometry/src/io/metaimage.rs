@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{GeometryError, Location, Result};
 use crate::grid::Grid3;
-use crate::io::nifti::{data_size, decode_samples, encode_samples};
+use crate::io::raw::{data_size, decode_samples, encode_samples};
 use crate::io::{ScalarType, Volume, atomic, read_bytes};
 
 const FORMAT: &str = "MetaImage";
@@ -352,7 +352,7 @@ fn decode(header: &MetaHeader, data: &[u8], raw_file: bool, base: usize) -> Resu
         };
         let mut out = Vec::new();
         let limit = need as u64 + 1;
-        let result = if crate::io::nifti::is_gzip(input) {
+        let result = if crate::io::raw::is_gzip(input) {
             flate2::read::MultiGzDecoder::new(input)
                 .take(limit)
                 .read_to_end(&mut out)

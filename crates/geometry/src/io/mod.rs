@@ -20,6 +20,7 @@ pub mod nifti;
 pub mod obj;
 pub mod off;
 pub mod ply;
+pub mod raw;
 pub mod stl;
 pub mod text;
 pub mod vtk;

@@ -21,13 +21,10 @@
 //! The writer produces a little-endian single file with `vox_offset = 352`, no extensions,
 //! `qform_code = sform_code = 1`, an identity quaternion with `qoffset` = origin and the
 //! matching sform (diag(spacing) + origin), `scl_slope = 1`, units mm.
-//!
-//! The sample decoding/encoding and bounded gzip helpers here are shared with the MetaImage
-//! and INRIMAGE readers.
 
-use std::io::{Read, Write};
+use std::io::Write;
 
-use flate2::read::MultiGzDecoder;
+use crate::io::raw::{data_size, decode_samples, encode_samples, Source};
 
 use crate::error::{GeometryError, Location, Result};
 use crate::grid::Grid3;
@@ -37,147 +34,6 @@ const FORMAT: &str = "NIfTI-1";
 const HEADER_SIZE: usize = 348;
 /// Header plus the 4-byte extension flag: where the writer puts the voxels.
 const WRITE_VOX_OFFSET: usize = 352;
-
-/// True when `bytes` start with the gzip magic `1f 8b`.
-pub fn is_gzip(bytes: &[u8]) -> bool {
-    bytes.len() >= 2 && bytes[0] == 0x1f && bytes[1] == 0x8b
-}
-
-/// Bytes of a file that may be gzip-compressed, inflated lazily: a reader asks for the prefix
-/// it needs ([`Source::prefix`]) so that a small compressed file cannot expand into more
-/// memory than its own header justifies.
-pub(crate) enum Source<'a> {
-    Plain(&'a [u8]),
-    Gzip {
-        decoder: Box<MultiGzDecoder<&'a [u8]>>,
-        buf: Vec<u8>,
-        finished: bool,
-    },
-}
-
-impl<'a> Source<'a> {
-    pub(crate) fn new(bytes: &'a [u8]) -> Self {
-        if is_gzip(bytes) {
-            Source::Gzip {
-                decoder: Box::new(MultiGzDecoder::new(bytes)),
-                buf: Vec::new(),
-                finished: false,
-            }
-        } else {
-            Source::Plain(bytes)
-        }
-    }
-
-    /// At least the first `n` bytes, or all there are when the data is shorter; a corrupt
-    /// gzip stream is an error located at the decompressed offset where it broke.
-    pub(crate) fn prefix(&mut self, n: usize, format: &'static str) -> Result<&[u8]> {
-        match self {
-            Source::Plain(b) => Ok(&b[..n.min(b.len())]),
-            Source::Gzip {
-                decoder,
-                buf,
-                finished,
-            } => {
-                if buf.len() < n && !*finished {
-                    let want = (n - buf.len()) as u64;
-                    let got = Read::by_ref(decoder.as_mut()).take(want).read_to_end(buf).map_err(|e| {
-                        GeometryError::parse(
-                            format,
-                            Location::Byte(buf.len() as u64),
-                            format!("gzip stream is corrupt or truncated ({e}) after {} decompressed bytes", buf.len()),
-                        )
-                    })?;
-                    if (got as u64) < want {
-                        *finished = true;
-                    }
-                }
-                Ok(&buf[..n.min(buf.len())])
-            }
-        }
-    }
-}
-
-/// Decodes `n` samples of type `t` from `bytes` (which must hold at least `n · size`).
-pub(crate) fn decode_samples(bytes: &[u8], t: ScalarType, big_endian: bool, n: usize) -> Vec<f64> {
-    macro_rules! dec {
-        ($ty:ty) => {{
-            const S: usize = std::mem::size_of::<$ty>();
-            bytes
-                .chunks_exact(S)
-                .take(n)
-                .map(|c| {
-                    let mut a = [0u8; S];
-                    a.copy_from_slice(c);
-                    (if big_endian {
-                        <$ty>::from_be_bytes(a)
-                    } else {
-                        <$ty>::from_le_bytes(a)
-                    }) as f64
-                })
-                .collect()
-        }};
-    }
-    match t {
-        ScalarType::U8 => dec!(u8),
-        ScalarType::I8 => dec!(i8),
-        ScalarType::U16 => dec!(u16),
-        ScalarType::I16 => dec!(i16),
-        ScalarType::U32 => dec!(u32),
-        ScalarType::I32 => dec!(i32),
-        ScalarType::F32 => dec!(f32),
-        ScalarType::F64 => dec!(f64),
-    }
-}
-
-/// Encodes values as type `t`. Integer types round to nearest and saturate at the type's range
-/// (NaN becomes 0), so a volume whose values do not fit its declared type is written as close
-/// as the type allows rather than wrapping.
-pub(crate) fn encode_samples(
-    w: &mut dyn Write,
-    data: &[f64],
-    t: ScalarType,
-    big_endian: bool,
-) -> std::io::Result<()> {
-    macro_rules! enc {
-        ($ty:ty, $conv:expr) => {{
-            const S: usize = std::mem::size_of::<$ty>();
-            // Chunked so that a large volume is not duplicated in memory.
-            let mut buf = Vec::with_capacity(S * 8192);
-            for chunk in data.chunks(8192) {
-                buf.clear();
-                for &v in chunk {
-                    let x: $ty = $conv(v);
-                    buf.extend_from_slice(&if big_endian {
-                        x.to_be_bytes()
-                    } else {
-                        x.to_le_bytes()
-                    });
-                }
-                w.write_all(&buf)?;
-            }
-            Ok(())
-        }};
-    }
-    // `as` from f64 to an integer saturates and maps NaN to 0, which is the documented policy.
-    match t {
-        ScalarType::U8 => enc!(u8, |v: f64| v.round() as u8),
-        ScalarType::I8 => enc!(i8, |v: f64| v.round() as i8),
-        ScalarType::U16 => enc!(u16, |v: f64| v.round() as u16),
-        ScalarType::I16 => enc!(i16, |v: f64| v.round() as i16),
-        ScalarType::U32 => enc!(u32, |v: f64| v.round() as u32),
-        ScalarType::I32 => enc!(i32, |v: f64| v.round() as i32),
-        ScalarType::F32 => enc!(f32, |v: f64| v as f32),
-        ScalarType::F64 => enc!(f64, |v: f64| v),
-    }
-}
-
-/// `nx · ny · nz · size`, or `None` on overflow.
-pub(crate) fn data_size(dims: [usize; 3], size: usize) -> Option<usize> {
-    dims[0]
-        .checked_mul(dims[1])?
-        .checked_mul(dims[2])?
-        .checked_mul(size)
-}
 
 /// Little/big-endian field access on the header bytes.
 struct Header<'a> {
