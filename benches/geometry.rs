@@ -4,7 +4,7 @@
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use geometry::generate::icosphere;
 use geometry::quality::hex_mesh_quality;
 use geometry::rings::face_rings;
@@ -27,8 +27,12 @@ fn topology(c: &mut Criterion) {
     let mut g = c.benchmark_group("topology");
     g.sample_size(20);
     for (name, m) in meshes() {
-        g.bench_with_input(BenchmarkId::new("baseline_face_areas", name), &m, |b, m| b.iter(|| black_box(m.face_areas())));
-        g.bench_with_input(BenchmarkId::new("derive", name), &m, |b, m| b.iter(|| black_box(Topology::new(m).map(|t| t.num_edges()))));
+        g.bench_with_input(BenchmarkId::new("baseline_face_areas", name), &m, |b, m| {
+            b.iter(|| black_box(m.face_areas()))
+        });
+        g.bench_with_input(BenchmarkId::new("derive", name), &m, |b, m| {
+            b.iter(|| black_box(Topology::new(m).map(|t| t.num_edges())))
+        });
         let t = Topology::new(&m).expect("valid mesh");
         for k in [1, 2] {
             g.bench_with_input(BenchmarkId::new(format!("face_rings_{k}"), name), &m, |b, m| {
@@ -56,7 +60,16 @@ fn quality(c: &mut Criterion) {
     for z in 0..n {
         for y in 0..n {
             for x in 0..n {
-                cells.push([id(x, y, z), id(x + 1, y, z), id(x + 1, y + 1, z), id(x, y + 1, z), id(x, y, z + 1), id(x + 1, y, z + 1), id(x + 1, y + 1, z + 1), id(x, y + 1, z + 1)]);
+                cells.push([
+                    id(x, y, z),
+                    id(x + 1, y, z),
+                    id(x + 1, y + 1, z),
+                    id(x, y + 1, z),
+                    id(x, y, z + 1),
+                    id(x + 1, y, z + 1),
+                    id(x + 1, y + 1, z + 1),
+                    id(x, y + 1, z + 1),
+                ]);
             }
         }
     }
@@ -86,7 +99,9 @@ fn io(c: &mut Criterion) {
             black_box(n)
         })
     });
-    g.bench_function("read_icosphere6", |b| b.iter(|| black_box(geometry::io::off::read(&bytes).map(|m| m.num_faces()))));
+    g.bench_function("read_icosphere6", |b| {
+        b.iter(|| black_box(geometry::io::off::read(&bytes).map(|m| m.num_faces())))
+    });
     g.finish();
     // The bench asserts its result after timing: a parse that lost faces is not a speed-up.
     assert_eq!(geometry::io::off::read(&bytes).map(|r| r.num_faces()).unwrap_or(0), m.num_faces());

@@ -141,7 +141,11 @@ fn bad_fixtures_exit_2_with_one_line() {
     for e in std::fs::read_dir(fx.join("bad")).expect("bad/") {
         let p = e.expect("entry").path();
         let name = p.to_string_lossy().to_string();
-        let cmd = if geometry::io::is_image_path(&p) || geometry::io::is_volume_path(&p) { "image-info" } else { "mesh-info" };
+        let cmd = if geometry::io::is_image_path(&p) || geometry::io::is_volume_path(&p) {
+            "image-info"
+        } else {
+            "mesh-info"
+        };
         assert_one_line_error(&run(&[cmd, &name]), 2, &name);
         n += 1;
     }
@@ -154,16 +158,25 @@ fn hard_fixtures_are_read_and_reported_truthfully() {
     let dir = tempfile::tempdir().expect("temp dir");
     let info = |f: &str| report(&["mesh-info", fx.join("hard").join(f).to_str().expect("utf-8")], dir.path());
     let r = info("bowtie_vertex.off");
-    assert_eq!((r["manifold"].as_bool(), r["nonmanifold_vertices"].as_u64(), r["closed"].as_bool()), (Some(false), Some(1), Some(true)));
+    assert_eq!(
+        (r["manifold"].as_bool(), r["nonmanifold_vertices"].as_u64(), r["closed"].as_bool()),
+        (Some(false), Some(1), Some(true))
+    );
     assert!(r["genus"].is_null());
     let r = info("nonmanifold_edge.obj");
     assert_eq!((r["manifold"].as_bool(), r["nonmanifold_edges"].as_u64()), (Some(false), Some(1)));
     let r = info("degenerate_triangles.obj");
     assert_eq!(r["degenerate_faces"], 1);
     let r = info("inconsistent_orientation.obj");
-    assert_eq!((r["oriented"].as_bool(), r["orientable"].as_bool(), r["closed"].as_bool()), (Some(false), Some(true), Some(true)));
+    assert_eq!(
+        (r["oriented"].as_bool(), r["orientable"].as_bool(), r["closed"].as_bool()),
+        (Some(false), Some(true), Some(true))
+    );
     let r = info("open_single_triangle.obj");
-    assert_eq!((r["closed"].as_bool(), r["boundary_loops"].as_u64(), r["genus"].as_i64()), (Some(false), Some(1), Some(0)));
+    assert_eq!(
+        (r["closed"].as_bool(), r["boundary_loops"].as_u64(), r["genus"].as_i64()),
+        (Some(false), Some(1), Some(0))
+    );
     let r = info("cheese_genus133.off");
     assert_eq!((r["genus"].as_i64(), r["closed"].as_bool()), (Some(133), Some(true)));
     for f in ["dragon_nonmanifold.ply", "bunny_open_nonmanifold.ply"] {

@@ -43,6 +43,9 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         io::write_mesh(&a.output, &m).with_context(|| format!("writing {dst}"))?;
         Report { input: src, output: dst, kind: "surface", vertices: m.num_vertices(), elements: m.num_faces() }
     };
-    ctx.say(format!("{} → {}: {} {} vertices, {} elements", report.input, report.output, report.kind, report.vertices, report.elements));
+    ctx.say(format!(
+        "{} → {}: {} {} vertices, {} elements",
+        report.input, report.output, report.kind, report.vertices, report.elements
+    ));
     super::to_report(&report)
 }

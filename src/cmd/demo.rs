@@ -44,7 +44,13 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             Some(dir) => {
                 // Colour faces by the sign of z so the viewer shows orientation and shading.
                 let colours = (0..mesh.num_faces())
-                    .map(|f| if mesh.corners(f).iter().map(|p| p[2]).sum::<f64>() >= 0.0 { [230, 120, 40] } else { [40, 120, 230] })
+                    .map(|f| {
+                        if mesh.corners(f).iter().map(|p| p[2]).sum::<f64>() >= 0.0 {
+                            [230, 120, 40]
+                        } else {
+                            [40, 120, 230]
+                        }
+                    })
                     .collect();
                 let path = dir.join(format!("{name}.ply"));
                 io::write_mesh_coloured(&path, &mesh, &Colours::PerFace(colours))?;

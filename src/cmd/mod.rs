@@ -90,9 +90,5 @@ fn write_report(path: &Path, report: &serde_json::Value) -> Result<()> {
 
 /// Fails with an input error unless the path exists, so every subcommand says the same.
 pub fn require_file(path: &Path) -> Result<()> {
-    if path.is_file() {
-        Ok(())
-    } else {
-        Err(crate::outcome::input(format!("{}: no such file", path.display())))
-    }
+    if path.is_file() { Ok(()) } else { Err(crate::outcome::input(format!("{}: no such file", path.display()))) }
 }

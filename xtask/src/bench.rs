@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result, bail};
 use serde_json::Value;
 
 pub fn run(root: &Path, args: &[String]) -> Result<()> {
@@ -21,7 +21,9 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
     let mut rows: Vec<(String, String, f64, f64)> = Vec::new(); // group, id, mean ns, stddev ns
     collect(&criterion_dir, &mut rows)?;
     rows.sort_by(|a, b| (&a.0, &a.1).cmp(&(&b.0, &b.1)));
-    let mut md = String::from("# Benchmark report\n\nMeans from criterion; `ratio` is the mean divided by the mean of the group's baseline (the benchmark whose id starts with `baseline`, else the group's first), measured in the same run.\n\n| group | benchmark | mean | ± sd | ratio |\n|---|---|---|---|---|\n");
+    let mut md = String::from(
+        "# Benchmark report\n\nMeans from criterion; `ratio` is the mean divided by the mean of the group's baseline (the benchmark whose id starts with `baseline`, else the group's first), measured in the same run.\n\n| group | benchmark | mean | ± sd | ratio |\n|---|---|---|---|---|\n",
+    );
     let mut groups: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
     groups.dedup();
     for g in groups {
@@ -43,11 +45,17 @@ fn collect(dir: &Path, rows: &mut Vec<(String, String, f64, f64)>) -> Result<()>
         let p = e.path();
         if p.is_dir() {
             if p.file_name().is_some_and(|n| n == "new") {
-                let bench: Option<Value> = std::fs::read_to_string(p.join("benchmark.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
-                let est: Option<Value> = std::fs::read_to_string(p.join("estimates.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+                let bench: Option<Value> =
+                    std::fs::read_to_string(p.join("benchmark.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+                let est: Option<Value> =
+                    std::fs::read_to_string(p.join("estimates.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
                 if let (Some(b), Some(e)) = (bench, est) {
                     let group = b["group_id"].as_str().unwrap_or("?").to_string();
-                    let id = [b["function_id"].as_str(), b["value_str"].as_str()].into_iter().flatten().collect::<Vec<_>>().join("/");
+                    let id = [b["function_id"].as_str(), b["value_str"].as_str()]
+                        .into_iter()
+                        .flatten()
+                        .collect::<Vec<_>>()
+                        .join("/");
                     let mean = e["mean"]["point_estimate"].as_f64().unwrap_or(f64::NAN);
                     let sd = e["std_dev"]["point_estimate"].as_f64().unwrap_or(f64::NAN);
                     rows.push((group, id, mean, sd));

@@ -112,7 +112,8 @@ fn nested_phantom() -> (Volume, Volume) {
         for y in 0..n {
             for x in 0..n {
                 let (dx, dy, dz) = (x as f64 - c, y as f64 - c, z as f64 - c);
-                let r = |a: f64, b: f64, cc: f64, ox: f64| ((dx - ox) / a).powi(2) + (dy / b).powi(2) + (dz / cc).powi(2);
+                let r =
+                    |a: f64, b: f64, cc: f64, ox: f64| ((dx - ox) / a).powi(2) + (dy / b).powi(2) + (dz / cc).powi(2);
                 let l = if r(14.0, 11.0, 10.0, 4.0) <= 1.0 {
                     3
                 } else if r(22.0, 18.0, 17.0, 1.0) <= 1.0 {

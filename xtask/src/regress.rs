@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result, bail};
 use serde_json::Value;
 
 struct Row {
@@ -177,7 +177,9 @@ fn lookup(v: &Value, path: &str) -> Option<Value> {
 
 fn short(v: &Value) -> String {
     let s = match v {
-        Value::Number(n) => n.as_f64().map_or(n.to_string(), |f| if f.fract() == 0.0 && f.abs() < 1e15 { n.to_string() } else { format!("{f:.6e}") }),
+        Value::Number(n) => n.as_f64().map_or(n.to_string(), |f| {
+            if f.fract() == 0.0 && f.abs() < 1e15 { n.to_string() } else { format!("{f:.6e}") }
+        }),
         other => other.to_string(),
     };
     if s.len() > 40 { format!("{}…", &s[..40]) } else { s }
@@ -227,8 +229,10 @@ fn check(want: &toml::Value, got: Option<&Value>) -> (bool, String) {
 }
 
 fn print_table(rows: &[Row]) {
-    let w = |f: fn(&Row) -> &str, h: &str| rows.iter().map(|r| f(r).chars().count()).chain([h.len()]).max().unwrap_or(4);
-    let (wc, wm, we, wg) = (w(|r| &r.case, "case"), w(|r| &r.metric, "metric"), w(|r| &r.expected, "expected"), w(|r| &r.got, "got"));
+    let w =
+        |f: fn(&Row) -> &str, h: &str| rows.iter().map(|r| f(r).chars().count()).chain([h.len()]).max().unwrap_or(4);
+    let (wc, wm, we, wg) =
+        (w(|r| &r.case, "case"), w(|r| &r.metric, "metric"), w(|r| &r.expected, "expected"), w(|r| &r.got, "got"));
     println!("{:<wc$}  {:<wm$}  {:<we$}  {:<wg$}  pass", "case", "metric", "expected", "got");
     for r in rows {
         println!(

@@ -5,7 +5,7 @@
 
 use geometry::info::surface_info;
 use geometry::rings::face_rings;
-use geometry::{generate, io, Topology};
+use geometry::{Topology, generate, io};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mesh = match std::env::args().nth(1) {

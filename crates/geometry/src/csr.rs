@@ -62,7 +62,8 @@ impl Csr {
 
     /// Sorts each row and removes duplicates.
     pub fn sort_dedup_rows(&mut self) {
-        let mut out = Csr { offsets: Vec::with_capacity(self.offsets.len()), indices: Vec::with_capacity(self.indices.len()) };
+        let mut out =
+            Csr { offsets: Vec::with_capacity(self.offsets.len()), indices: Vec::with_capacity(self.indices.len()) };
         out.offsets.push(0);
         let mut buf = Vec::new();
         for i in 0..self.rows() {

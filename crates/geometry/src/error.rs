@@ -183,6 +183,14 @@ impl GeometryError {
         }
     }
 
+    /// Where a parse error sits; `None` for every other error.
+    pub fn location(&self) -> Option<Location> {
+        match self {
+            GeometryError::Parse { location, .. } => Some(*location),
+            _ => None,
+        }
+    }
+
     /// A parse error at a location.
     pub fn parse(format: &'static str, location: Location, message: impl Into<String>) -> Self {
         GeometryError::Parse { format, location, message: message.into() }

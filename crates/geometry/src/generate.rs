@@ -1,8 +1,8 @@
 //! Deterministic generated shapes: icospheres, tori, boxes. Used by tests, the demo and
 //! `cargo xtask fixtures`.
 
-use crate::vec3::{normalize, scale};
 use crate::TriMesh;
+use crate::vec3::{normalize, scale};
 use std::collections::HashMap;
 
 /// Unit icosphere after `level` rounds of 1→4 subdivision with projection to the sphere:
@@ -10,18 +10,43 @@ use std::collections::HashMap;
 pub fn icosphere(level: u32) -> TriMesh {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut positions: Vec<[f64; 3]> = [
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
     ]
     .iter()
     .map(|&p| normalize(p))
     .collect();
     let mut triangles: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..level {
         let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
@@ -128,7 +153,13 @@ pub fn transform(mesh: &mut TriMesh, s: f64, t: [f64; 3]) {
 pub fn voxel_surface(solid: &crate::Grid3<bool>) -> TriMesh {
     let [nx, ny, nz] = solid.dims;
     let inside = |x: i64, y: i64, z: i64| {
-        x >= 0 && y >= 0 && z >= 0 && (x as usize) < nx && (y as usize) < ny && (z as usize) < nz && *solid.get(x as usize, y as usize, z as usize)
+        x >= 0
+            && y >= 0
+            && z >= 0
+            && (x as usize) < nx
+            && (y as usize) < ny
+            && (z as usize) < nz
+            && *solid.get(x as usize, y as usize, z as usize)
     };
     let mut index: HashMap<[i64; 3], u32> = HashMap::new();
     let mut positions = Vec::new();

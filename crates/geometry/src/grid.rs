@@ -29,10 +29,9 @@ impl<T> Grid2<T> {
         if dims[0] == 0 || dims[1] == 0 {
             return Err(GeometryError::Empty("image"));
         }
-        let expected = dims[0].checked_mul(dims[1]).ok_or(GeometryError::InvalidParameter {
-            name: "dims",
-            message: "image too large".into(),
-        })?;
+        let expected = dims[0]
+            .checked_mul(dims[1])
+            .ok_or(GeometryError::InvalidParameter { name: "dims", message: "image too large".into() })?;
         if data.len() != expected {
             return Err(GeometryError::SizeMismatch { what: "image data", expected, got: data.len() });
         }

@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::io::{Raster, Volume};
-use crate::quality::{hex_mesh_quality, tet_mesh_quality, HexQuality, Summary, TetQuality};
+use crate::quality::{HexQuality, Summary, TetQuality, hex_mesh_quality, tet_mesh_quality};
 use crate::validate::{degenerate_faces, duplicate_faces};
 use crate::{Aabb, CellMesh, Topology, TriMesh};
 
@@ -65,7 +65,8 @@ pub fn surface_info(mesh: &TriMesh) -> Result<SurfaceInfo> {
     let topo = Topology::new(mesh)?;
     let closed = topo.is_closed();
     let oriented = topo.is_oriented();
-    let aspect: Vec<f64> = (0..mesh.num_faces()).map(|f| crate::quality::triangle_aspect_ratio(&mesh.corners(f))).collect();
+    let aspect: Vec<f64> =
+        (0..mesh.num_faces()).map(|f| crate::quality::triangle_aspect_ratio(&mesh.corners(f))).collect();
     Ok(SurfaceInfo {
         vertices: mesh.num_vertices(),
         faces: mesh.num_faces(),
@@ -118,8 +119,11 @@ pub struct CellMeshInfo {
 
 /// Summarises a volume mesh.
 pub fn cell_mesh_info(mesh: &CellMesh) -> CellMeshInfo {
-    let mut labels: Vec<i32> =
-        [&mesh.triangle_labels, &mesh.quad_labels, &mesh.tet_labels, &mesh.hex_labels].into_iter().flatten().copied().collect();
+    let mut labels: Vec<i32> = [&mesh.triangle_labels, &mesh.quad_labels, &mesh.tet_labels, &mesh.hex_labels]
+        .into_iter()
+        .flatten()
+        .copied()
+        .collect();
     labels.sort_unstable();
     labels.dedup();
     CellMeshInfo {

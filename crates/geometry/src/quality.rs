@@ -219,7 +219,11 @@ pub fn hex_mesh_quality(mesh: &crate::HexMesh) -> HexQuality {
     let sj: Vec<f64> = (0..mesh.len()).map(|e| hex_scaled_jacobian(&mesh.corners(e))).collect();
     let kappa: Vec<f64> = (0..mesh.len()).map(|e| hex_condition(&mesh.corners(e))).collect();
     let inverted = (0..mesh.len()).filter(|&e| !(hex_min_jacobian(&mesh.corners(e)) > 0.0)).count();
-    HexQuality { scaled_jacobian: Summary::of(&sj, -1.0, 1.0, 20), condition: Summary::of(&kappa, 1.0, 10.0, 18), inverted }
+    HexQuality {
+        scaled_jacobian: Summary::of(&sj, -1.0, 1.0, 20),
+        condition: Summary::of(&kappa, 1.0, 10.0, 18),
+        inverted,
+    }
 }
 
 /// Quality of a tet mesh.

@@ -5,9 +5,9 @@
 //! every triangle that shares at least one vertex with it, and the k-ring grows that set k
 //! times. Rings exclude the element itself and are sorted, so results are deterministic.
 
+use crate::TriMesh;
 use crate::csr::Csr;
 use crate::topology::Topology;
-use crate::TriMesh;
 
 /// Vertices within `k` edges of `v` (excluding `v`), sorted.
 pub fn vertex_ring(topo: &Topology, v: u32, k: usize) -> Vec<u32> {

@@ -5,9 +5,9 @@
 //! and open boundaries are counted and reported, not refused — pipelines that need a closed
 //! 2-manifold call [`Topology::require_closed_manifold`], which names the first problem.
 
+use crate::TriMesh;
 use crate::csr::Csr;
 use crate::error::{GeometryError, Result};
-use crate::TriMesh;
 
 /// Derived connectivity of a triangle mesh. All relations are deterministic (sorted or in
 /// face order) so algorithms built on them give the same result on every run.
@@ -84,18 +84,20 @@ impl Topology {
             let pairs = (0..nf).flat_map(|f| {
                 let fe = face_edges[f];
                 let ef = &edge_faces;
-                fe.into_iter().flat_map(move |e| ef.row(e as usize).iter().filter(move |&&g| g as usize != f).map(move |&g| (f as u32, g)))
+                fe.into_iter().flat_map(move |e| {
+                    ef.row(e as usize).iter().filter(move |&&g| g as usize != f).map(move |&g| (f as u32, g))
+                })
             });
             let mut c = Csr::from_pairs(nf, pairs);
             c.sort_dedup_rows();
             c
         };
-        let vertex_faces =
-            Csr::from_pairs(nv, mesh.triangles.iter().enumerate().flat_map(|(f, t)| t.iter().map(move |&v| (v, f as u32))));
-        let mut vertex_vertices = Csr::from_pairs(
+        let vertex_faces = Csr::from_pairs(
             nv,
-            edges.iter().filter(|[a, b]| a != b).flat_map(|&[a, b]| [(a, b), (b, a)]),
+            mesh.triangles.iter().enumerate().flat_map(|(f, t)| t.iter().map(move |&v| (v, f as u32))),
         );
+        let mut vertex_vertices =
+            Csr::from_pairs(nv, edges.iter().filter(|[a, b]| a != b).flat_map(|&[a, b]| [(a, b), (b, a)]));
         vertex_vertices.sort_dedup_rows();
         let referenced_vertices = (0..nv).filter(|&v| vertex_faces.row_len(v) > 0).count();
 

@@ -1,7 +1,7 @@
 //! Triangle surface meshes: positions and triangles, plus per-face geometry.
 
 use crate::error::{GeometryError, Result};
-use crate::vec3::{add, cross, norm, scale, sub, Aabb};
+use crate::vec3::{Aabb, add, cross, norm, scale, sub};
 
 /// A triangle mesh: `#V` positions (f64) and `#F` triangles (u32 vertex indices,
 /// counter-clockwise seen from outside for an outward-oriented closed surface).

@@ -66,10 +66,13 @@ fn round_trip_every_format() {
 #[test]
 fn ply_colours_round_trip() {
     for (_, mesh) in meshes() {
-        let per_vertex = Colours::PerVertex((0..mesh.num_vertices()).map(|i| [(i % 256) as u8, (i / 256) as u8, 7]).collect());
+        let per_vertex =
+            Colours::PerVertex((0..mesh.num_vertices()).map(|i| [(i % 256) as u8, (i / 256) as u8, 7]).collect());
         let per_face = Colours::PerFace((0..mesh.num_faces()).map(|f| [3, (f % 256) as u8, (f / 256) as u8]).collect());
         for colours in [per_vertex, per_face] {
-            for bytes in [bytes_of(|w| ply::write(w, &mesh, &colours)), bytes_of(|w| ply::write_ascii(w, &mesh, &colours))] {
+            for bytes in
+                [bytes_of(|w| ply::write(w, &mesh, &colours)), bytes_of(|w| ply::write_ascii(w, &mesh, &colours))]
+            {
                 let (back, c) = ply::read_coloured(&bytes).expect("valid PLY");
                 assert_eq!(back, mesh);
                 assert_eq!(c, colours);
@@ -114,7 +117,8 @@ fn chain_obj_ply_off_stl_obj_through_files() {
 fn obj_per_face_colours_write_a_material_library() {
     let dir = TempDir::new("mtl");
     let mesh = generate::icosphere(1);
-    let colours: Vec<[u8; 3]> = (0..mesh.num_faces()).map(|f| if f % 2 == 0 { [255, 0, 0] } else { [0, 0, 255] }).collect();
+    let colours: Vec<[u8; 3]> =
+        (0..mesh.num_faces()).map(|f| if f % 2 == 0 { [255, 0, 0] } else { [0, 0, 255] }).collect();
     let path = dir.0.join("seg.obj");
     io::write_mesh_coloured(&path, &mesh, &Colours::PerFace(colours)).expect("write");
     let obj_text = std::fs::read_to_string(&path).expect("obj");
@@ -123,7 +127,11 @@ fn obj_per_face_colours_write_a_material_library() {
     assert_eq!(mtl_text.matches("newmtl ").count(), 2);
     assert!(mtl_text.contains("Kd 1 0 0"));
     assert_eq!(io::read_mesh(&path).expect("read back").triangles, mesh.triangles);
-    let leftovers: Vec<_> = std::fs::read_dir(&dir.0).expect("dir").filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".tmp")).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(&dir.0)
+        .expect("dir")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
 
@@ -176,9 +184,18 @@ fn bad_fixtures_are_errors() {
     assert!(matches!(e, GeometryError::Parse { location: geometry::Location::Byte(_), .. }), "{e}");
     let e = io::read_mesh(&dir.join("bad/stl_binary_truncated.stl")).unwrap_err();
     assert!(matches!(e, GeometryError::Parse { location: geometry::Location::Byte(584), .. }), "{e}");
-    for (name, line) in [("bad_number.obj", 2), ("index_out_of_range.obj", 4), ("stl_ascii_garbage.stl", 5), ("wrong_counts.off", 9), ("truncated.off", 6)] {
+    for (name, line) in [
+        ("bad_number.obj", 2),
+        ("index_out_of_range.obj", 4),
+        ("stl_ascii_garbage.stl", 5),
+        ("wrong_counts.off", 9),
+        ("truncated.off", 6),
+    ] {
         let e = io::read_mesh(&dir.join("bad").join(name)).unwrap_err();
-        assert!(matches!(e, GeometryError::Parse { location: geometry::Location::Line(l), .. } if l == line), "{name}: {e}");
+        assert!(
+            matches!(e, GeometryError::Parse { location: geometry::Location::Line(l), .. } if l == line),
+            "{name}: {e}"
+        );
     }
 }
 

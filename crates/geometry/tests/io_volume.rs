@@ -22,12 +22,7 @@ const ALL_TYPES: [ScalarType; 8] = [
 fn fixtures() -> Option<PathBuf> {
     let dir = std::env::var_os("CVTMESH_FIXTURES")
         .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/fixtures"
-            ))
-        });
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/fixtures")));
     if dir.is_dir() {
         Some(dir)
     } else if std::env::var("CI").as_deref() == Ok("true") {
@@ -43,13 +38,8 @@ struct TempDir(PathBuf);
 
 impl TempDir {
     fn new(name: &str) -> Self {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos());
-        let dir = std::env::temp_dir().join(format!(
-            "cvtmesh-io-volume-{name}-{}-{nanos}",
-            std::process::id()
-        ));
+        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+        let dir = std::env::temp_dir().join(format!("cvtmesh-io-volume-{name}-{}-{nanos}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("create temp dir");
         TempDir(dir)
     }
@@ -110,11 +100,7 @@ fn volume_round_trips_every_type_and_format() {
     let gz = std::fs::read(tmp.path("v_U8.nii.gz")).expect("read back");
     assert_eq!(&gz[..2], &[0x1f, 0x8b]);
     assert!(tmp.path("v_U8.raw").is_file());
-    assert!(
-        std::fs::read_to_string(tmp.path("v_U8.mhd"))
-            .expect("mhd")
-            .contains("ElementDataFile = v_U8.raw")
-    );
+    assert!(std::fs::read_to_string(tmp.path("v_U8.mhd")).expect("mhd").contains("ElementDataFile = v_U8.raw"));
 }
 
 #[test]
@@ -175,7 +161,8 @@ fn cell_mesh_round_trips() {
 
 #[test]
 fn vtk_without_labels_reads_zero_and_skips_point_data() {
-    let s = b"# vtk DataFile Version 4.2\nx\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n\
+    let s =
+        b"# vtk DataFile Version 4.2\nx\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n\
 CELLS 2 7\n4 0 1 2 3\n1 0\nCELL_TYPES 2\n10\n1\nPOINT_DATA 4\nSCALARS t float\nLOOKUP_TABLE default\n0.5 1 2 3\n\
 VECTORS v double\n0 0 0 0 0 0 0 0 0 0 0 0\nCELL_DATA 2\nSCALARS q double 1\nLOOKUP_TABLE default\n1.5 2\n\
 SCALARS material unsigned_char 1\nLOOKUP_TABLE default\n3 4\n";
@@ -190,14 +177,11 @@ SCALARS material unsigned_char 1\nLOOKUP_TABLE default\n3 4\n";
 #[test]
 fn sphere_tet_mesh_fixture() {
     let Some(fx) = fixtures() else { return };
-    let mesh =
-        io::read_cell_mesh(&fx.join("meshes/tet/sphere_tet.mesh")).expect("read sphere_tet.mesh");
+    let mesh = io::read_cell_mesh(&fx.join("meshes/tet/sphere_tet.mesh")).expect("read sphere_tet.mesh");
     assert_eq!(mesh.positions.len(), 757);
     assert_eq!(mesh.tets.len(), 3586);
     assert!(!mesh.triangles.is_empty());
-    mesh.tet_mesh()
-        .validate()
-        .expect("every tetrahedron has positive volume");
+    mesh.tet_mesh().validate().expect("every tetrahedron has positive volume");
     // And it survives a VTK round trip.
     let mut b = Vec::new();
     io::vtk::write(&mut b, &mesh).expect("vtk");
@@ -226,34 +210,17 @@ fn volume_fixtures() {
         let path = entry.expect("entry").path();
         let v = io::read_volume(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(!v.grid.is_empty());
-        read.insert(
-            path.file_name()
-                .expect("name")
-                .to_string_lossy()
-                .into_owned(),
-            v,
-        );
+        read.insert(path.file_name().expect("name").to_string_lossy().into_owned(), v);
     }
     let liver = &read["liver.nii.gz"];
     assert_eq!(liver.grid.dims, [438, 353, 165]);
     for (s, e) in liver.grid.spacing.iter().zip([0.617, 0.617, 1.333]) {
-        assert!(
-            (s - e).abs() < 1e-3,
-            "liver spacing {:?}",
-            liver.grid.spacing
-        );
+        assert!((s - e).abs() < 1e-3, "liver spacing {:?}", liver.grid.spacing);
     }
     assert_same_voxels(&read["liver.inr.gz"], liver, "liver inr vs nii");
-    assert_same_voxels(
-        &read["sphere_3labels.inr"],
-        &read["sphere_3labels.nii.gz"],
-        "sphere inr vs nii",
-    );
+    assert_same_voxels(&read["sphere_3labels.inr"], &read["sphere_3labels.nii.gz"], "sphere inr vs nii");
     assert_eq!(read["sphere_3labels.inr"].grid.dims, [10, 10, 10]);
-    assert_eq!(
-        read["mni_phantom_truth_half.nii.gz"].grid.dims,
-        [99, 117, 95]
-    );
+    assert_eq!(read["mni_phantom_truth_half.nii.gz"].grid.dims, [99, 117, 95]);
 }
 
 #[test]
@@ -269,10 +236,7 @@ fn mri_fixtures() {
         assert_eq!(v.grid.dims, [197, 233, 189], "{}", path.display());
         if path.ends_with("mni_phantom_truth.nii.gz") {
             assert!(
-                v.grid
-                    .data
-                    .iter()
-                    .all(|&x| x == 0.0 || x == 1.0 || x == 2.0 || x == 3.0),
+                v.grid.data.iter().all(|&x| x == 0.0 || x == 1.0 || x == 2.0 || x == 3.0),
                 "truth labels ⊂ {{0,1,2,3}}"
             );
             // sform_code 2 with an identity rotation: the origin is the srow translation.
@@ -288,21 +252,14 @@ fn mri_fixtures() {
 fn bad_fixtures_are_errors() {
     let Some(fx) = fixtures() else { return };
     let bad = fx.join("bad");
-    for name in [
-        "nifti_bad_magic.nii",
-        "nifti_truncated.nii.gz",
-        "mha_bad_header.mha",
-    ] {
+    for name in ["nifti_bad_magic.nii", "nifti_truncated.nii.gz", "mha_bad_header.mha"] {
         match io::read_volume(&bad.join(name)) {
             Err(GeometryError::Parse { .. }) => {}
             other => panic!("{name}: expected a parse error, got {other:?}"),
         }
     }
     match io::read_volume(&bad.join("mha_bad_header.mha")) {
-        Err(GeometryError::Parse {
-            location: geometry::Location::Line(3),
-            ..
-        }) => {}
+        Err(GeometryError::Parse { location: geometry::Location::Line(3), .. }) => {}
         other => panic!("mha_bad_header.mha: expected an error at line 3, got {other:?}"),
     }
     for name in ["empty.png", "png_truncated.png"] {
@@ -314,9 +271,7 @@ fn bad_fixtures_are_errors() {
 }
 
 fn is_integral(r: &Raster) -> bool {
-    r.channels
-        .iter()
-        .all(|c| c.data.iter().all(|v| v.fract() == 0.0))
+    r.channels.iter().all(|c| c.data.iter().all(|v| v.fract() == 0.0))
 }
 
 #[test]
@@ -326,10 +281,7 @@ fn image_fixtures() {
     assert_eq!(gt.channels.len(), 1);
     assert_eq!(gt.bit_depth, 16);
     assert!(is_integral(&gt));
-    assert!(
-        gt.channels[0].data.iter().any(|&v| v > 1.0),
-        "several labels"
-    );
+    assert!(gt.channels[0].data.iter().any(|&v| v > 1.0), "several labels");
     let jpg = io::read_image(&fx.join("images/bsds/14037.jpg")).expect("jpeg");
     assert_eq!(jpg.channels.len(), 3);
     assert_eq!(jpg.bit_depth, 8);
@@ -337,12 +289,7 @@ fn image_fixtures() {
     assert_eq!((w.max(h), w.min(h)), (481, 321));
     let cam = io::read_image(&fx.join("images/plain/camera.png")).expect("camera");
     assert_eq!((cam.channels.len(), cam.bit_depth), (1, 8));
-    assert!(
-        cam.channels[0]
-            .data
-            .iter()
-            .all(|&v| (0.0..=255.0).contains(&v))
-    );
+    assert!(cam.channels[0].data.iter().all(|&v| (0.0..=255.0).contains(&v)));
 }
 
 #[test]
@@ -354,41 +301,25 @@ fn png_writers_round_trip() {
     let r = io::read_image(&p).expect("read16");
     assert_eq!((r.channels.len(), r.bit_depth), (1, 16));
     assert_eq!(r.channels[0].dims, [7, 3]);
-    assert_eq!(
-        r.channels[0].data,
-        g16.data.iter().map(|&v| v as f64).collect::<Vec<_>>()
-    );
+    assert_eq!(r.channels[0].data, g16.data.iter().map(|&v| v as f64).collect::<Vec<_>>());
 
     let g8 = Grid2::from_vec([4, 2], vec![0u8, 1, 2, 3, 250, 251, 254, 255]).expect("grid");
     let p = tmp.path("g8.png");
     io::image::write_png_gray8(&p, &g8).expect("write8");
     let r = io::read_image(&p).expect("read8");
     assert_eq!((r.channels.len(), r.bit_depth), (1, 8));
-    assert_eq!(
-        r.channels[0].data,
-        g8.data.iter().map(|&v| v as f64).collect::<Vec<_>>()
-    );
+    assert_eq!(r.channels[0].data, g8.data.iter().map(|&v| v as f64).collect::<Vec<_>>());
 
-    let rgb = Grid2::from_vec(
-        [2, 2],
-        vec![[255u8, 0, 0], [0, 255, 0], [0, 0, 255], [1, 2, 3]],
-    )
-    .expect("grid");
+    let rgb = Grid2::from_vec([2, 2], vec![[255u8, 0, 0], [0, 255, 0], [0, 0, 255], [1, 2, 3]]).expect("grid");
     let p = tmp.path("rgb.png");
     io::image::write_png_rgb8(&p, &rgb).expect("write rgb");
     let r = io::read_image(&p).expect("read rgb");
     assert_eq!((r.channels.len(), r.bit_depth), (3, 8));
     for c in 0..3 {
-        assert_eq!(
-            r.channels[c].data,
-            rgb.data.iter().map(|p| p[c] as f64).collect::<Vec<_>>()
-        );
+        assert_eq!(r.channels[c].data, rgb.data.iter().map(|p| p[c] as f64).collect::<Vec<_>>());
     }
     assert!(io::image::read(&[]).is_err());
-    assert!(matches!(
-        io::image::read(b"not an image at all"),
-        Err(GeometryError::Parse { .. })
-    ));
+    assert!(matches!(io::image::read(b"not an image at all"), Err(GeometryError::Parse { .. })));
 }
 
 #[test]
@@ -418,9 +349,6 @@ CELL_DATA 3\nFIELD FieldData 1\nmedit:ref 1 3 vtktypeint64\n1 7 42\n";
     assert_eq!(m.triangles, vec![[0, 1, 3]]);
     assert_eq!(m.tets, vec![[0, 2, 1, 8]]);
     assert_eq!(m.hexes, vec![[0, 1, 3, 2, 4, 5, 7, 6]]);
-    assert_eq!(
-        (m.triangle_labels[0], m.tet_labels[0], m.hex_labels[0]),
-        (1, 7, 42)
-    );
+    assert_eq!((m.triangle_labels[0], m.tet_labels[0], m.hex_labels[0]), (1, 7, 42));
     assert!(m.hex_mesh().validate().is_ok());
 }

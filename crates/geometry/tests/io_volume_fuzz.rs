@@ -14,9 +14,7 @@ fn volume(scalar: ScalarType) -> Volume {
 }
 
 fn mesh() -> CellMesh {
-    let positions = (0..9)
-        .map(|i| [(i % 2) as f64, ((i / 2) % 2) as f64, (i / 4) as f64 * 0.5])
-        .collect();
+    let positions = (0..9).map(|i| [(i % 2) as f64, ((i / 2) % 2) as f64, (i / 4) as f64 * 0.5]).collect();
     CellMesh {
         positions,
         triangles: vec![[0, 1, 2]],
@@ -46,8 +44,7 @@ fn make_seeds() -> Vec<(&'static str, Vec<u8>)> {
     let v = volume(ScalarType::I16);
     let m = mesh();
     let png = {
-        let dir =
-            std::env::temp_dir().join(format!("cvtmesh-io-volume-fuzz-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("cvtmesh-io-volume-fuzz-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("dir");
         let p = dir.join("seed.png");
         let g = Grid2::from_vec([5, 4], (0..20u16).map(|i| i * 999).collect()).expect("grid");

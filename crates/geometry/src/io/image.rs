@@ -31,9 +31,7 @@ fn parse_err(msg: impl Into<String>) -> GeometryError {
 fn map_err(e: ImageError) -> GeometryError {
     match e {
         ImageError::Unsupported(u) => GeometryError::Unsupported(format!("image: {u}")),
-        ImageError::Limits(l) => {
-            GeometryError::Unsupported(format!("image exceeds decoder limits: {l}"))
-        }
+        ImageError::Limits(l) => GeometryError::Unsupported(format!("image exceeds decoder limits: {l}")),
         other => parse_err(other.to_string()),
     }
 }
@@ -46,14 +44,7 @@ fn channels<T: Copy>(
     take: usize,
     f: impl Fn(T) -> f64,
 ) -> Result<Vec<Grid2<f64>>> {
-    (0..take)
-        .map(|c| {
-            Grid2::from_vec(
-                dims,
-                raw.iter().skip(c).step_by(stride).map(|&v| f(v)).collect(),
-            )
-        })
-        .collect()
+    (0..take).map(|c| Grid2::from_vec(dims, raw.iter().skip(c).step_by(stride).map(|&v| f(v)).collect())).collect()
 }
 
 /// Decodes PNG/JPEG/TIFF bytes.
@@ -65,9 +56,7 @@ pub fn read(bytes: &[u8]) -> Result<Raster> {
         .with_guessed_format()
         .map_err(|e| parse_err(format!("cannot read image: {e}")))?;
     if reader.format().is_none() {
-        return Err(parse_err(
-            "not a PNG, JPEG or TIFF image (unrecognised signature)",
-        ));
+        return Err(parse_err("not a PNG, JPEG or TIFF image (unrecognised signature)"));
     }
     let img = reader.decode().map_err(map_err)?;
     let dims = [img.width() as usize, img.height() as usize];
@@ -91,19 +80,10 @@ pub fn read(bytes: &[u8]) -> Result<Raster> {
         // `DynamicImage` is non-exhaustive; a future variant is read through float RGB.
         other => (channels(other.to_rgb32f().as_raw(), dims, 3, 3, f32f)?, 32),
     };
-    Ok(Raster {
-        channels,
-        bit_depth,
-    })
+    Ok(Raster { channels, bit_depth })
 }
 
-fn encode(
-    path: &Path,
-    dims: [usize; 2],
-    len: usize,
-    buf: &[u8],
-    color: ExtendedColorType,
-) -> Result<()> {
+fn encode(path: &Path, dims: [usize; 2], len: usize, buf: &[u8], color: ExtendedColorType) -> Result<()> {
     let (Ok(w), Ok(h)) = (u32::try_from(dims[0]), u32::try_from(dims[1])) else {
         return Err(GeometryError::InvalidParameter {
             name: "image",
@@ -114,16 +94,10 @@ fn encode(
         return Err(GeometryError::Empty("image"));
     }
     if len != dims[0] * dims[1] {
-        return Err(GeometryError::SizeMismatch {
-            what: "image data",
-            expected: dims[0] * dims[1],
-            got: len,
-        });
+        return Err(GeometryError::SizeMismatch { what: "image data", expected: dims[0] * dims[1], got: len });
     }
     write_atomic(path, |out: &mut dyn Write| {
-        image::codecs::png::PngEncoder::new(&mut *out)
-            .write_image(buf, w, h, color)
-            .map_err(std::io::Error::other)?;
+        image::codecs::png::PngEncoder::new(&mut *out).write_image(buf, w, h, color).map_err(std::io::Error::other)?;
         out.flush()
     })
 }
@@ -131,13 +105,7 @@ fn encode(
 /// Writes an 8-bit RGB PNG atomically.
 pub fn write_png_rgb8(path: &Path, img: &Grid2<[u8; 3]>) -> Result<()> {
     let buf: Vec<u8> = img.data.iter().flatten().copied().collect();
-    encode(
-        path,
-        img.dims,
-        img.data.len(),
-        &buf,
-        ExtendedColorType::Rgb8,
-    )
+    encode(path, img.dims, img.data.len(), &buf, ExtendedColorType::Rgb8)
 }
 
 /// Writes a 16-bit grey PNG (label images) atomically.
@@ -149,11 +117,5 @@ pub fn write_png_gray16(path: &Path, img: &Grid2<u16>) -> Result<()> {
 
 /// Writes an 8-bit grey PNG atomically.
 pub fn write_png_gray8(path: &Path, img: &Grid2<u8>) -> Result<()> {
-    encode(
-        path,
-        img.dims,
-        img.data.len(),
-        &img.data,
-        ExtendedColorType::L8,
-    )
+    encode(path, img.dims, img.data.len(), &img.data, ExtendedColorType::L8)
 }

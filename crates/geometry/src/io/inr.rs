@@ -36,10 +36,7 @@ fn line_err(line: usize, msg: impl Into<String>) -> GeometryError {
 fn header_len(head: &[u8]) -> Option<usize> {
     let mut start = 0;
     while start < head.len() {
-        let end = head[start..]
-            .iter()
-            .position(|&c| c == b'\n')
-            .map_or(head.len(), |i| start + i);
+        let end = head[start..].iter().position(|&c| c == b'\n').map_or(head.len(), |i| start + i);
         if head[start..end].trim_ascii() == b"##}" {
             return Some((end + 1).div_ceil(BLOCK) * BLOCK);
         }
@@ -56,11 +53,7 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
     let mut src = Source::new(bytes);
     let first = src.prefix(BLOCK, FORMAT)?;
     if !first.starts_with(MAGIC) {
-        return Err(GeometryError::parse(
-            FORMAT,
-            Location::Byte(0),
-            "missing '#INRIMAGE-4#{' magic",
-        ));
+        return Err(GeometryError::parse(FORMAT, Location::Byte(0), "missing '#INRIMAGE-4#{' magic"));
     }
     let mut hlen = None;
     for blocks in 1..=MAX_BLOCKS {
@@ -74,11 +67,7 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
         }
     }
     let Some(hlen) = hlen else {
-        return Err(GeometryError::parse(
-            FORMAT,
-            Location::File,
-            "no '##}' line ends the header within 16 KiB",
-        ));
+        return Err(GeometryError::parse(FORMAT, Location::File, "no '##}' line ends the header within 16 KiB"));
     };
 
     let head = src.prefix(hlen, FORMAT)?;
@@ -93,51 +82,26 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
         if raw.trim_ascii() == b"##}" {
             break;
         }
-        let text = std::str::from_utf8(raw)
-            .map_err(|_| line_err(line, "header line is not text"))?
-            .trim();
+        let text = std::str::from_utf8(raw).map_err(|_| line_err(line, "header line is not text"))?.trim();
         if text.is_empty() || text.starts_with('#') {
             continue;
         }
         let Some((key, value)) = text.split_once('=') else {
-            return Err(line_err(
-                line,
-                format!(
-                    "expected KEY=VALUE, found '{}'",
-                    crate::io::text::truncate(text)
-                ),
-            ));
+            return Err(line_err(line, format!("expected KEY=VALUE, found '{}'", crate::io::text::truncate(text))));
         };
         let (key, value) = (key.trim(), value.trim());
         let int = || {
-            value
-                .parse::<usize>()
-                .ok()
-                .filter(|&n| n > 0)
-                .ok_or_else(|| {
-                    line_err(
-                        line,
-                        format!(
-                            "{key} must be a positive integer, found '{}'",
-                            crate::io::text::truncate(value)
-                        ),
-                    )
-                })
+            value.parse::<usize>().ok().filter(|&n| n > 0).ok_or_else(|| {
+                line_err(
+                    line,
+                    format!("{key} must be a positive integer, found '{}'", crate::io::text::truncate(value)),
+                )
+            })
         };
         let float = || {
-            value
-                .parse::<f64>()
-                .ok()
-                .filter(|f| f.is_finite())
-                .ok_or_else(|| {
-                    line_err(
-                        line,
-                        format!(
-                            "{key} must be a number, found '{}'",
-                            crate::io::text::truncate(value)
-                        ),
-                    )
-                })
+            value.parse::<f64>().ok().filter(|f| f.is_finite()).ok_or_else(|| {
+                line_err(line, format!("{key} must be a number, found '{}'", crate::io::text::truncate(value)))
+            })
         };
         match key.to_ascii_uppercase().as_str() {
             "XDIM" => dims[0] = Some(int()?),
@@ -150,18 +114,12 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
             }
             "TYPE" => kind = Some((value.to_ascii_lowercase(), line)),
             "PIXSIZE" => {
-                let n = value
-                    .split_whitespace()
-                    .next()
-                    .and_then(|t| t.parse::<usize>().ok());
+                let n = value.split_whitespace().next().and_then(|t| t.parse::<usize>().ok());
                 bits = Some((
                     n.ok_or_else(|| {
                         line_err(
                             line,
-                            format!(
-                                "PIXSIZE must be like '8 bits', found '{}'",
-                                crate::io::text::truncate(value)
-                            ),
+                            format!("PIXSIZE must be like '8 bits', found '{}'", crate::io::text::truncate(value)),
                         )
                     })?,
                     line,
@@ -174,10 +132,7 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
                     _ => {
                         return Err(line_err(
                             line,
-                            format!(
-                                "unknown CPU '{}' (decm, pc, alpha, sun, sgi)",
-                                crate::io::text::truncate(value)
-                            ),
+                            format!("unknown CPU '{}' (decm, pc, alpha, sun, sgi)", crate::io::text::truncate(value)),
                         ));
                     }
                 }
@@ -192,17 +147,11 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
         }
     }
     let [Some(nx), Some(ny), Some(nz)] = dims else {
-        return Err(GeometryError::parse(
-            FORMAT,
-            Location::File,
-            "header lacks XDIM or YDIM",
-        ));
+        return Err(GeometryError::parse(FORMAT, Location::File, "header lacks XDIM or YDIM"));
     };
     let dims = [nx, ny, nz];
-    let (kind, kind_line) =
-        kind.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "header lacks TYPE"))?;
-    let (bits, _) =
-        bits.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "header lacks PIXSIZE"))?;
+    let (kind, kind_line) = kind.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "header lacks TYPE"))?;
+    let (bits, _) = bits.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "header lacks PIXSIZE"))?;
     let scalar = match (kind.as_str(), bits) {
         ("unsigned fixed", 8) => ScalarType::U8,
         ("unsigned fixed", 16) => ScalarType::U16,
@@ -213,17 +162,12 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
         ("float", 32) => ScalarType::F32,
         ("float", 64) => ScalarType::F64,
         ("unsigned fixed" | "signed fixed" | "float", _) => {
-            return Err(GeometryError::Unsupported(format!(
-                "INRIMAGE TYPE={kind} with PIXSIZE={bits} bits"
-            )));
+            return Err(GeometryError::Unsupported(format!("INRIMAGE TYPE={kind} with PIXSIZE={bits} bits")));
         }
         _ => {
             return Err(line_err(
                 kind_line,
-                format!(
-                    "unknown TYPE '{}' (unsigned fixed, signed fixed, float)",
-                    crate::io::text::truncate(&kind)
-                ),
+                format!("unknown TYPE '{}' (unsigned fixed, signed fixed, float)", crate::io::text::truncate(&kind)),
             ));
         }
     };
@@ -232,13 +176,12 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
             *s = 1.0;
         }
     }
-    let n = data_size(dims, 1)
-        .ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "XDIM·YDIM·ZDIM overflows"))?;
+    let n =
+        data_size(dims, 1).ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "XDIM·YDIM·ZDIM overflows"))?;
     let size = data_size(dims, scalar.size())
         .ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "image size overflows"))?;
-    let end = hlen
-        .checked_add(size)
-        .ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "image size overflows"))?;
+    let end =
+        hlen.checked_add(size).ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "image size overflows"))?;
     let all = src.prefix(end, FORMAT)?;
     if all.len() < end {
         return Err(GeometryError::parse(
@@ -309,10 +252,7 @@ mod tests {
     fn header_is_a_block_and_big_endian_reads() {
         let mut grid = Grid3::from_vec([2, 1, 1], vec![1.0, 258.0]).expect("grid");
         grid.spacing = [0.25, 1.0, 3.0];
-        let v = Volume {
-            grid,
-            scalar: ScalarType::U16,
-        };
+        let v = Volume { grid, scalar: ScalarType::U16 };
         let mut b = Vec::new();
         write(&mut b, &v, false).expect("write");
         assert_eq!(b.len(), 256 + 4);

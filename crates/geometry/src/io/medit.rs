@@ -28,11 +28,7 @@ use crate::io::text::{Tokens, truncate};
 const FORMAT: &str = "MEDIT";
 
 /// Reads `count` elements of `N` 1-based vertex indices plus a reference.
-fn elements<const N: usize>(
-    t: &mut Tokens,
-    nverts: Option<usize>,
-    what: &str,
-) -> Result<(Vec<[u32; N]>, Vec<i32>)> {
+fn elements<const N: usize>(t: &mut Tokens, nverts: Option<usize>, what: &str) -> Result<(Vec<[u32; N]>, Vec<i32>)> {
     let count: usize = t.parse(&format!("the number of {what}"))?;
     // At least 2 bytes per number: the declared count cannot reserve more than the file holds.
     let cap = count.min(t.rest().len() / (2 * (N + 1)) + 1);
@@ -69,25 +65,15 @@ fn reference(t: &mut Tokens, what: &str) -> Result<i32> {
     tok.parse::<i32>()
         .ok()
         .or_else(|| {
-            tok.parse::<f64>()
-                .ok()
-                .filter(|f| f.fract() == 0.0 && f.abs() <= i32::MAX as f64)
-                .map(|f| f as i32)
+            tok.parse::<f64>().ok().filter(|f| f.fract() == 0.0 && f.abs() <= i32::MAX as f64).map(|f| f as i32)
         })
-        .ok_or_else(|| {
-            t.error(format!(
-                "expected an integer reference for {what}, found '{}'",
-                truncate(tok)
-            ))
-        })
+        .ok_or_else(|| t.error(format!("expected an integer reference for {what}, found '{}'", truncate(tok))))
 }
 
 /// Skips `count × width` tokens of a section we do not keep.
 fn skip(t: &mut Tokens, width: usize, what: &str) -> Result<()> {
     let count: usize = t.parse(&format!("the number of {what}"))?;
-    let total = count
-        .checked_mul(width)
-        .ok_or_else(|| t.error(format!("{what} count overflows")))?;
+    let total = count.checked_mul(width).ok_or_else(|| t.error(format!("{what} count overflows")))?;
     for _ in 0..total {
         t.expect_token(&format!("{what} data"))?;
     }
@@ -101,9 +87,7 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
     }
     // A .meshb file starts with the 32-bit integer 1 (the byte-order code), never with text.
     if bytes.len() >= 4 && (bytes[..4] == [1, 0, 0, 0] || bytes[..4] == [0, 0, 0, 1]) {
-        return Err(GeometryError::Unsupported(
-            "binary MEDIT (.meshb); convert to ASCII .mesh".into(),
-        ));
+        return Err(GeometryError::Unsupported("binary MEDIT (.meshb); convert to ASCII .mesh".into()));
     }
     let mut t = Tokens::new(bytes, FORMAT, true);
     let mut mesh = CellMesh::default();
@@ -116,9 +100,7 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
             "meshversionformatted" => {
                 let v: u32 = t.parse("the mesh version")?;
                 if !(1..=4).contains(&v) {
-                    return Err(GeometryError::Unsupported(format!(
-                        "MEDIT MeshVersionFormatted {v}"
-                    )));
+                    return Err(GeometryError::Unsupported(format!("MEDIT MeshVersionFormatted {v}")));
                 }
                 seen_version = true;
             }
@@ -190,9 +172,7 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
             | "requiredhexahedra" => skip(&mut t, 1, kw)?,
             "normals" | "tangents" => skip(&mut t, dim, kw)?,
             "normalatvertices" | "tangentatvertices" => skip(&mut t, 2, kw)?,
-            "normalattrianglevertices" | "normalatquadrilateralvertices" | "tangentatedges" => {
-                skip(&mut t, 3, kw)?
-            }
+            "normalattrianglevertices" | "normalatquadrilateralvertices" | "tangentatedges" => skip(&mut t, 3, kw)?,
             "identifier" | "geometry" => {
                 // Followed by a (quoted) string on the rest of the line.
                 t.rest_of_line();
@@ -208,21 +188,12 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
         }
     }
     if !seen_version {
-        return Err(GeometryError::parse(
-            FORMAT,
-            Location::Line(1),
-            "missing MeshVersionFormatted",
-        ));
+        return Err(GeometryError::parse(FORMAT, Location::Line(1), "missing MeshVersionFormatted"));
     }
     Ok(mesh)
 }
 
-fn block<const N: usize>(
-    w: &mut dyn Write,
-    name: &str,
-    cells: &[[u32; N]],
-    labels: &[i32],
-) -> std::io::Result<()> {
+fn block<const N: usize>(w: &mut dyn Write, name: &str, cells: &[[u32; N]], labels: &[i32]) -> std::io::Result<()> {
     if cells.is_empty() {
         return Ok(());
     }
@@ -243,16 +214,9 @@ pub fn write(w: &mut dyn Write, mesh: &CellMesh) -> std::io::Result<()> {
         || mesh.tet_labels.len() != mesh.tets.len()
         || mesh.hex_labels.len() != mesh.hexes.len()
     {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "label count does not match element count",
-        ));
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "label count does not match element count"));
     }
-    writeln!(
-        w,
-        "MeshVersionFormatted 2\n\nDimension 3\n\nVertices\n{}",
-        mesh.positions.len()
-    )?;
+    writeln!(w, "MeshVersionFormatted 2\n\nDimension 3\n\nVertices\n{}", mesh.positions.len())?;
     for p in &mesh.positions {
         writeln!(w, "{} {} {} 0", p[0], p[1], p[2])?;
     }
@@ -283,25 +247,10 @@ mod tests {
     #[test]
     fn errors_name_lines() {
         let s = b"MeshVersionFormatted 1\nDimension 3\nVertices\n1\n0 0 0 0\nTetrahedra\n1\n1 2 1 1 0\nEnd\n";
-        assert!(matches!(
-            read(s),
-            Err(GeometryError::Parse {
-                location: Location::Line(8),
-                ..
-            })
-        ));
+        assert!(matches!(read(s), Err(GeometryError::Parse { location: Location::Line(8), .. })));
         let s = b"MeshVersionFormatted 1\nDimension 3\nFoo\n";
-        assert!(matches!(
-            read(s),
-            Err(GeometryError::Parse {
-                location: Location::Line(3),
-                ..
-            })
-        ));
-        assert!(matches!(
-            read(&[1, 0, 0, 0, 2, 0, 0, 0]),
-            Err(GeometryError::Unsupported(_))
-        ));
+        assert!(matches!(read(s), Err(GeometryError::Parse { location: Location::Line(3), .. })));
+        assert!(matches!(read(&[1, 0, 0, 0, 2, 0, 0, 0]), Err(GeometryError::Unsupported(_))));
     }
 
     #[test]

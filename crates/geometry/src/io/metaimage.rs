@@ -72,15 +72,8 @@ fn numbers<T: std::str::FromStr>(value: &str, key: &str, line: usize) -> Result<
     value
         .split_whitespace()
         .map(|t| {
-            t.parse::<T>().map_err(|_| {
-                line_err(
-                    line,
-                    format!(
-                        "{key}: '{}' is not a valid number",
-                        crate::io::text::truncate(t)
-                    ),
-                )
-            })
+            t.parse::<T>()
+                .map_err(|_| line_err(line, format!("{key}: '{}' is not a valid number", crate::io::text::truncate(t))))
         })
         .collect()
 }
@@ -89,13 +82,7 @@ fn boolean(value: &str, key: &str, line: usize) -> Result<bool> {
     match value.to_ascii_lowercase().as_str() {
         "true" | "1" => Ok(true),
         "false" | "0" => Ok(false),
-        _ => Err(line_err(
-            line,
-            format!(
-                "{key} must be True or False, found '{}'",
-                crate::io::text::truncate(value)
-            ),
-        )),
+        _ => Err(line_err(line, format!("{key} must be True or False, found '{}'", crate::io::text::truncate(value)))),
     }
 }
 
@@ -115,10 +102,7 @@ fn element_type(value: &str, line: usize) -> Result<ScalarType> {
             )));
         }
         _ => {
-            return Err(line_err(
-                line,
-                format!("unknown ElementType '{}'", crate::io::text::truncate(value)),
-            ));
+            return Err(line_err(line, format!("unknown ElementType '{}'", crate::io::text::truncate(value))));
         }
     })
 }
@@ -154,26 +138,16 @@ pub fn parse_header(bytes: &[u8]) -> Result<MetaHeader> {
     let mut line = 0;
     while pos < bytes.len() {
         line += 1;
-        let end = bytes[pos..]
-            .iter()
-            .position(|&c| c == b'\n')
-            .map_or(bytes.len(), |i| pos + i);
+        let end = bytes[pos..].iter().position(|&c| c == b'\n').map_or(bytes.len(), |i| pos + i);
         let raw = &bytes[pos..end];
         pos = (end + 1).min(bytes.len());
-        let text =
-            std::str::from_utf8(raw).map_err(|_| line_err(line, "header line is not text"))?;
+        let text = std::str::from_utf8(raw).map_err(|_| line_err(line, "header line is not text"))?;
         let text = text.trim();
         if text.is_empty() {
             continue;
         }
         let Some((key, value)) = text.split_once('=') else {
-            return Err(line_err(
-                line,
-                format!(
-                    "expected 'Key = Value', found '{}'",
-                    crate::io::text::truncate(text)
-                ),
-            ));
+            return Err(line_err(line, format!("expected 'Key = Value', found '{}'", crate::io::text::truncate(text))));
         };
         let (key, value) = (key.trim(), value.trim());
         match key.to_ascii_lowercase().as_str() {
@@ -185,13 +159,7 @@ pub fn parse_header(bytes: &[u8]) -> Result<MetaHeader> {
             }
             "ndims" => {
                 let n: usize = value.parse().map_err(|_| {
-                    line_err(
-                        line,
-                        format!(
-                            "NDims '{}' is not an integer",
-                            crate::io::text::truncate(value)
-                        ),
-                    )
+                    line_err(line, format!("NDims '{}' is not an integer", crate::io::text::truncate(value)))
                 })?;
                 if !(2..=3).contains(&n) {
                     return Err(GeometryError::Unsupported(format!(
@@ -205,21 +173,14 @@ pub fn parse_header(bytes: &[u8]) -> Result<MetaHeader> {
             "elementsize" => size = Some((numbers(value, "ElementSize", line)?, line)),
             "offset" | "origin" | "position" => origin = Some((numbers(value, key, line)?, line)),
             "elementtype" => scalar = Some(element_type(value, line)?),
-            "elementbyteordermsb" | "binarydatabyteordermsb" => {
-                big_endian = boolean(value, key, line)?
-            }
+            "elementbyteordermsb" | "binarydatabyteordermsb" => big_endian = boolean(value, key, line)?,
             "binarydata" if !boolean(value, key, line)? => {
-                return Err(GeometryError::Unsupported(
-                    "MetaImage with ASCII data (BinaryData = False)".into(),
-                ));
+                return Err(GeometryError::Unsupported("MetaImage with ASCII data (BinaryData = False)".into()));
             }
             "compresseddata" => compressed = boolean(value, key, line)?,
             "compresseddatasize" => {
-                compressed_size = Some(
-                    value
-                        .parse::<usize>()
-                        .map_err(|_| line_err(line, "CompressedDataSize is not a byte count"))?,
-                );
+                compressed_size =
+                    Some(value.parse::<usize>().map_err(|_| line_err(line, "CompressedDataSize is not a byte count"))?);
             }
             "headersize" => {
                 header_size = value
@@ -258,18 +219,12 @@ pub fn parse_header(bytes: &[u8]) -> Result<MetaHeader> {
     }
 
     let Some((data_file, data_offset, data_line)) = data else {
-        return Err(line_err(
-            line.max(1),
-            "no ElementDataFile line (it must end the header)",
-        ));
+        return Err(line_err(line.max(1), "no ElementDataFile line (it must end the header)"));
     };
     let (nd, _) = ndims.ok_or_else(|| line_err(data_line, "missing NDims"))?;
     let (ds, ds_line) = dimsize.ok_or_else(|| line_err(data_line, "missing DimSize"))?;
     if ds.len() < nd {
-        return Err(line_err(
-            ds_line,
-            format!("DimSize has {} values but NDims = {nd}", ds.len()),
-        ));
+        return Err(line_err(ds_line, format!("DimSize has {} values but NDims = {nd}", ds.len())));
     }
     let mut dims = [1usize; 3];
     for i in 0..nd {
@@ -282,10 +237,7 @@ pub fn parse_header(bytes: &[u8]) -> Result<MetaHeader> {
         let mut out = [default; 3];
         if let Some((v, l)) = v {
             if v.len() < nd {
-                return Err(line_err(
-                    l,
-                    format!("{what} has {} values but NDims = {nd}", v.len()),
-                ));
+                return Err(line_err(l, format!("{what} has {} values but NDims = {nd}", v.len())));
             }
             out[..nd].copy_from_slice(&v[..nd]);
         }
@@ -337,9 +289,7 @@ fn decode(header: &MetaHeader, data: &[u8], raw_file: bool, base: usize) -> Resu
             base += data.len() - need;
             data = &data[data.len() - need..];
         } else {
-            let skip = usize::try_from(header.header_size)
-                .unwrap_or(usize::MAX)
-                .min(data.len());
+            let skip = usize::try_from(header.header_size).unwrap_or(usize::MAX).min(data.len());
             data = &data[skip..];
             base += skip;
         }
@@ -353,22 +303,15 @@ fn decode(header: &MetaHeader, data: &[u8], raw_file: bool, base: usize) -> Resu
         let mut out = Vec::new();
         let limit = need as u64 + 1;
         let result = if crate::io::raw::is_gzip(input) {
-            flate2::read::MultiGzDecoder::new(input)
-                .take(limit)
-                .read_to_end(&mut out)
+            flate2::read::MultiGzDecoder::new(input).take(limit).read_to_end(&mut out)
         } else {
-            flate2::read::ZlibDecoder::new(input)
-                .take(limit)
-                .read_to_end(&mut out)
+            flate2::read::ZlibDecoder::new(input).take(limit).read_to_end(&mut out)
         };
         result.map_err(|e| {
             GeometryError::parse(
                 FORMAT,
                 Location::Byte(base as u64),
-                format!(
-                    "compressed data are corrupt or truncated ({e}) after {} bytes",
-                    out.len()
-                ),
+                format!("compressed data are corrupt or truncated ({e}) after {} bytes", out.len()),
             )
         })?;
         if out.len() < need {
@@ -395,10 +338,7 @@ fn decode(header: &MetaHeader, data: &[u8], raw_file: bool, base: usize) -> Resu
     let mut grid = Grid3::from_vec(header.dims, values)?;
     grid.spacing = header.spacing;
     grid.origin = header.origin;
-    Ok(Volume {
-        grid,
-        scalar: header.scalar,
-    })
+    Ok(Volume { grid, scalar: header.scalar })
 }
 
 /// Parses a MetaImage from bytes. `LOCAL` data are taken from `bytes`; a named data file is
@@ -409,12 +349,7 @@ pub fn read(bytes: &[u8], dir: Option<&Path>) -> Result<Volume> {
     }
     let header = parse_header(bytes)?;
     match &header.data_file {
-        DataFile::Local => decode(
-            &header,
-            &bytes[header.data_offset..],
-            false,
-            header.data_offset,
-        ),
+        DataFile::Local => decode(&header, &bytes[header.data_offset..], false, header.data_offset),
         DataFile::File(name) => {
             let Some(dir) = dir else {
                 return Err(GeometryError::Unsupported(format!(
@@ -431,10 +366,7 @@ pub fn read(bytes: &[u8], dir: Option<&Path>) -> Result<Volume> {
 /// Reads .mha (header + data) or .mhd (header naming a data file beside it).
 pub fn read_file(path: &Path) -> Result<Volume> {
     let bytes = read_bytes(path)?;
-    let dir = path
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."));
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
     read(&bytes, Some(&dir))
 }
 
@@ -446,17 +378,9 @@ fn write_header(w: &mut dyn Write, v: &Volume, data_file: &str) -> std::io::Resu
     writeln!(w, "BinaryDataByteOrderMSB = False")?;
     writeln!(w, "CompressedData = False")?;
     writeln!(w, "TransformMatrix = 1 0 0 0 1 0 0 0 1")?;
-    writeln!(
-        w,
-        "Offset = {} {} {}",
-        g.origin[0], g.origin[1], g.origin[2]
-    )?;
+    writeln!(w, "Offset = {} {} {}", g.origin[0], g.origin[1], g.origin[2])?;
     writeln!(w, "CenterOfRotation = 0 0 0")?;
-    writeln!(
-        w,
-        "ElementSpacing = {} {} {}",
-        g.spacing[0], g.spacing[1], g.spacing[2]
-    )?;
+    writeln!(w, "ElementSpacing = {} {} {}", g.spacing[0], g.spacing[1], g.spacing[2])?;
     writeln!(w, "DimSize = {} {} {}", g.dims[0], g.dims[1], g.dims[2])?;
     writeln!(w, "ElementType = {}", type_name(v.scalar))?;
     writeln!(w, "ElementDataFile = {data_file}")
@@ -482,15 +406,9 @@ pub fn write_mha(w: &mut dyn Write, v: &Volume) -> std::io::Result<()> {
 
 /// Writes .mhd plus its .raw data file (same stem), both atomically.
 pub fn write_mhd(path: &Path, v: &Volume) -> Result<()> {
-    check(v).map_err(|source| GeometryError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    check(v).map_err(|source| GeometryError::Io { path: path.to_path_buf(), source })?;
     let raw = path.with_extension("raw");
-    let raw_name = raw
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "data.raw".into());
+    let raw_name = raw.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "data.raw".into());
     atomic::write_atomic(&raw, |w| encode_samples(w, &v.grid.data, v.scalar, false))?;
     atomic::write_atomic(path, |w| write_header(w, v, &raw_name))
 }
@@ -501,12 +419,10 @@ mod tests {
 
     #[test]
     fn short_dimsize_names_its_line() {
-        let b = b"ObjectType = Image\nNDims = 3\nDimSize = 10 10\nElementType = MET_UCHAR\nElementDataFile = LOCAL\nxxxx";
+        let b =
+            b"ObjectType = Image\nNDims = 3\nDimSize = 10 10\nElementType = MET_UCHAR\nElementDataFile = LOCAL\nxxxx";
         match read(b, None) {
-            Err(GeometryError::Parse {
-                location: Location::Line(3),
-                ..
-            }) => {}
+            Err(GeometryError::Parse { location: Location::Line(3), .. }) => {}
             other => panic!("expected parse error at line 3, got {other:?}"),
         }
     }
@@ -527,10 +443,7 @@ mod tests {
         let v = read(&file, None).expect("read");
         assert_eq!(v.grid.dims, [3, 2, 1]);
         assert_eq!(v.grid.spacing, [0.5, 2.0, 1.0]);
-        assert_eq!(
-            v.grid.data,
-            values.iter().map(|&v| v as f64).collect::<Vec<_>>()
-        );
+        assert_eq!(v.grid.data, values.iter().map(|&v| v as f64).collect::<Vec<_>>());
         // Truncated compressed stream → error.
         let cut = file.len() - 4;
         assert!(read(&file[..cut], None).is_err());

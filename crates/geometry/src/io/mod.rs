@@ -123,7 +123,11 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
         "off" => off::read(&bytes)?,
         "ply" => ply::read(&bytes)?,
         "stl" => stl::read(&bytes)?,
-        other => return Err(GeometryError::Unsupported(format!("surface mesh extension '.{other}' (use .obj, .off, .ply, .stl)"))),
+        other => {
+            return Err(GeometryError::Unsupported(format!(
+                "surface mesh extension '.{other}' (use .obj, .off, .ply, .stl)"
+            )));
+        }
     };
     mesh.check_indices()?;
     Ok(mesh)
@@ -148,7 +152,9 @@ pub fn write_mesh_coloured(path: &Path, mesh: &TriMesh, colours: &Colours) -> Re
             }
             atomic::write_atomic(path, |w| stl::write(w, mesh))
         }
-        other => Err(GeometryError::Unsupported(format!("surface mesh extension '.{other}' (use .obj, .off, .ply, .stl)"))),
+        other => {
+            Err(GeometryError::Unsupported(format!("surface mesh extension '.{other}' (use .obj, .off, .ply, .stl)")))
+        }
     }
 }
 
@@ -210,7 +216,9 @@ pub fn read_volume(path: &Path) -> Result<Volume> {
         "nii" | "nii.gz" => nifti::read(&read_bytes(path)?),
         "mha" | "mhd" => metaimage::read_file(path),
         "inr" | "inr.gz" => inr::read(&read_bytes(path)?),
-        other => Err(GeometryError::Unsupported(format!("volume extension '.{other}' (use .nii, .nii.gz, .mha, .mhd, .inr, .inr.gz)"))),
+        other => Err(GeometryError::Unsupported(format!(
+            "volume extension '.{other}' (use .nii, .nii.gz, .mha, .mhd, .inr, .inr.gz)"
+        ))),
     }
 }
 
@@ -223,7 +231,9 @@ pub fn write_volume(path: &Path, volume: &Volume) -> Result<()> {
         "mhd" => metaimage::write_mhd(path, volume),
         "inr" => atomic::write_atomic(path, |w| inr::write(w, volume, false)),
         "inr.gz" => atomic::write_atomic(path, |w| inr::write(w, volume, true)),
-        other => Err(GeometryError::Unsupported(format!("volume extension '.{other}' (use .nii, .nii.gz, .mha, .mhd, .inr, .inr.gz)"))),
+        other => Err(GeometryError::Unsupported(format!(
+            "volume extension '.{other}' (use .nii, .nii.gz, .mha, .mhd, .inr, .inr.gz)"
+        ))),
     }
 }
 
@@ -235,7 +245,10 @@ pub fn is_image_path(path: &Path) -> bool {
 /// Reads a 2D raster image (`.png`, `.jpg`, `.jpeg`, `.tif`, `.tiff`).
 pub fn read_image(path: &Path) -> Result<Raster> {
     if !is_image_path(path) {
-        return Err(GeometryError::Unsupported(format!("image extension '.{}' (use .png, .jpg, .tif)", extension(path))));
+        return Err(GeometryError::Unsupported(format!(
+            "image extension '.{}' (use .png, .jpg, .tif)",
+            extension(path)
+        )));
     }
     image::read(&read_bytes(path)?)
 }

@@ -24,7 +24,7 @@
 
 use std::io::Write;
 
-use crate::io::raw::{data_size, decode_samples, encode_samples, Source};
+use crate::io::raw::{Source, data_size, decode_samples, encode_samples};
 
 use crate::error::{GeometryError, Location, Result};
 use crate::grid::Grid3;
@@ -44,24 +44,11 @@ struct Header<'a> {
 impl Header<'_> {
     fn i16(&self, off: usize) -> i16 {
         let a = [self.h[off], self.h[off + 1]];
-        if self.be {
-            i16::from_be_bytes(a)
-        } else {
-            i16::from_le_bytes(a)
-        }
+        if self.be { i16::from_be_bytes(a) } else { i16::from_le_bytes(a) }
     }
     fn f32(&self, off: usize) -> f32 {
-        let a = [
-            self.h[off],
-            self.h[off + 1],
-            self.h[off + 2],
-            self.h[off + 3],
-        ];
-        if self.be {
-            f32::from_be_bytes(a)
-        } else {
-            f32::from_le_bytes(a)
-        }
+        let a = [self.h[off], self.h[off + 1], self.h[off + 2], self.h[off + 3]];
+        if self.be { f32::from_be_bytes(a) } else { f32::from_le_bytes(a) }
     }
 }
 
@@ -104,10 +91,7 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
     let mut src = Source::new(bytes);
     let head = src.prefix(HEADER_SIZE, FORMAT)?;
     if head.len() < HEADER_SIZE {
-        return Err(err(
-            head.len(),
-            format!("header ends after {} of {HEADER_SIZE} bytes", head.len()),
-        ));
+        return Err(err(head.len(), format!("header ends after {} of {HEADER_SIZE} bytes", head.len())));
     }
     let sizeof = [head[0], head[1], head[2], head[3]];
     let be = if i32::from_le_bytes(sizeof) == 348 {
@@ -115,16 +99,11 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
     } else if i32::from_be_bytes(sizeof) == 348 {
         true
     } else if i32::from_le_bytes(sizeof) == 540 || i32::from_be_bytes(sizeof) == 540 {
-        return Err(GeometryError::Unsupported(
-            "NIfTI-2 files (sizeof_hdr 540); convert to NIfTI-1".into(),
-        ));
+        return Err(GeometryError::Unsupported("NIfTI-2 files (sizeof_hdr 540); convert to NIfTI-1".into()));
     } else {
         return Err(err(
             0,
-            format!(
-                "sizeof_hdr is {} (expected 348 in either byte order)",
-                i32::from_le_bytes(sizeof)
-            ),
+            format!("sizeof_hdr is {} (expected 348 in either byte order)", i32::from_le_bytes(sizeof)),
         ));
     };
     let h = Header { h: head, be };
@@ -136,13 +115,7 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
             ));
         }
         m => {
-            return Err(err(
-                344,
-                format!(
-                    "bad magic {:?} (expected \"n+1\\0\")",
-                    String::from_utf8_lossy(m)
-                ),
-            ));
+            return Err(err(344, format!("bad magic {:?} (expected \"n+1\\0\")", String::from_utf8_lossy(m))));
         }
     }
 
@@ -154,10 +127,7 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
     for i in 1..=ndim as usize {
         let d = h.i16(40 + 2 * i);
         if d < 1 {
-            return Err(err(
-                40 + 2 * i,
-                format!("dim[{i}] = {d} (must be at least 1)"),
-            ));
+            return Err(err(40 + 2 * i, format!("dim[{i}] = {d} (must be at least 1)")));
         }
         if i <= 3 {
             dims[i - 1] = d as usize;
@@ -169,8 +139,11 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
     }
 
     let code = h.i16(70);
-    let scalar = datatype(code)
-        .ok_or_else(|| GeometryError::Unsupported(format!("NIfTI datatype {code} (supported: uint8, int8, uint16, int16, uint32, int32, float32, float64)")))?;
+    let scalar = datatype(code).ok_or_else(|| {
+        GeometryError::Unsupported(format!(
+            "NIfTI datatype {code} (supported: uint8, int8, uint16, int16, uint32, int32, float32, float64)"
+        ))
+    })?;
 
     let mut spacing = [1.0; 3];
     for (i, s) in spacing.iter_mut().enumerate() {
@@ -183,17 +156,13 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
 
     let vox = h.f32(108);
     if !vox.is_finite() || vox < HEADER_SIZE as f32 || vox > u32::MAX as f32 {
-        return Err(err(
-            108,
-            format!("vox_offset {vox} is not a byte offset past the 348-byte header"),
-        ));
+        return Err(err(108, format!("vox_offset {vox} is not a byte offset past the 348-byte header")));
     }
     let vox_offset = vox as usize;
 
     let slope = h.f32(112) as f64;
     let inter = h.f32(116) as f64;
-    let scaled =
-        slope != 0.0 && slope.is_finite() && inter.is_finite() && !(slope == 1.0 && inter == 0.0);
+    let scaled = slope != 0.0 && slope.is_finite() && inter.is_finite() && !(slope == 1.0 && inter == 0.0);
 
     let qform = h.i16(252);
     let sform = h.i16(254);
@@ -207,9 +176,7 @@ pub fn read(bytes: &[u8]) -> Result<Volume> {
 
     let n = dims[0] * dims[1] * dims[2]; // each ≤ 32767, cannot overflow
     let size = data_size(dims, scalar.size()).ok_or_else(|| err(40, "image size overflows"))?;
-    let end = vox_offset
-        .checked_add(size)
-        .ok_or_else(|| err(108, "vox_offset + image size overflows"))?;
+    let end = vox_offset.checked_add(size).ok_or_else(|| err(108, "vox_offset + image size overflows"))?;
     let all = src.prefix(end, FORMAT)?;
     if all.len() < end {
         return Err(err(
@@ -268,16 +235,7 @@ fn header_bytes(v: &Volume) -> std::io::Result<Vec<u8>> {
     put(&mut h, 70, &datatype_code(v.scalar).to_le_bytes());
     put(&mut h, 72, &((v.scalar.size() * 8) as i16).to_le_bytes());
     // pixdim[0] is qfac = 1 (right-handed voxel axes).
-    let pixdim = [
-        1.0f32,
-        g.spacing[0] as f32,
-        g.spacing[1] as f32,
-        g.spacing[2] as f32,
-        1.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
+    let pixdim = [1.0f32, g.spacing[0] as f32, g.spacing[1] as f32, g.spacing[2] as f32, 1.0, 0.0, 0.0, 0.0];
     for (i, p) in pixdim.iter().enumerate() {
         put(&mut h, 76 + 4 * i, &p.to_le_bytes());
     }
@@ -374,21 +332,12 @@ mod tests {
         write(&mut b, &v, false).expect("write");
         let mut bad = b.clone();
         bad[344] = b'x';
-        assert!(matches!(
-            read(&bad),
-            Err(GeometryError::Parse {
-                location: Location::Byte(344),
-                ..
-            })
-        ));
+        assert!(matches!(read(&bad), Err(GeometryError::Parse { location: Location::Byte(344), .. })));
         bad[344..348].copy_from_slice(b"ni1\0");
         assert!(matches!(read(&bad), Err(GeometryError::Unsupported(_))));
         let short = &b[..b.len() - 7];
         match read(short) {
-            Err(GeometryError::Parse {
-                location: Location::Byte(off),
-                ..
-            }) => assert_eq!(off as usize, short.len()),
+            Err(GeometryError::Parse { location: Location::Byte(off), .. }) => assert_eq!(off as usize, short.len()),
             other => panic!("expected a parse error, got {other:?}"),
         }
         // Huge dims must not allocate: 32767³ × 8 bytes against a tiny file.

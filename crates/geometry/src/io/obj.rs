@@ -33,9 +33,11 @@ use crate::trimesh::TriMesh;
 const FORMAT: &str = "OBJ";
 
 /// Statements on which obj-rs 0.7.4 panics: free-form geometry, refused with an error.
-const FREE_FORM: &[&str] = &["cstype", "deg", "bmat", "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con"];
+const FREE_FORM: &[&str] =
+    &["cstype", "deg", "bmat", "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con"];
 /// Statements on which obj-rs 0.7.4 panics that only affect rendering: dropped.
-const RENDER_ATTRIBUTES: &[&str] = &["bevel", "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech"];
+const RENDER_ATTRIBUTES: &[&str] =
+    &["bevel", "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech"];
 
 /// Parses OBJ bytes (polygons fan-triangulated, f32 precision).
 pub fn read(bytes: &[u8]) -> Result<TriMesh> {
@@ -57,7 +59,8 @@ pub fn read_coloured(bytes: &[u8]) -> Result<(TriMesh, Colours)> {
         let line = 1 + consumed.iter().take(consumed.len().saturating_sub(1)).filter(|&&b| b == b'\n').count();
         GeometryError::parse(FORMAT, Location::Line(line), obj_message(&e))
     })?;
-    let positions: Vec<[f64; 3]> = raw.positions.iter().map(|&(x, y, z, _w)| [f64::from(x), f64::from(y), f64::from(z)]).collect();
+    let positions: Vec<[f64; 3]> =
+        raw.positions.iter().map(|&(x, y, z, _w)| [f64::from(x), f64::from(y), f64::from(z)]).collect();
     let mut triangles = Vec::with_capacity(raw.polygons.len());
     for polygon in &raw.polygons {
         let corners: Vec<usize> = match polygon {
@@ -67,7 +70,11 @@ pub fn read_coloured(bytes: &[u8]) -> Result<(TriMesh, Colours)> {
         };
         let corners: Vec<u32> = corners
             .into_iter()
-            .map(|i| u32::try_from(i).map_err(|_| GeometryError::parse(FORMAT, Location::File, format!("vertex index {i} exceeds the u32 range"))))
+            .map(|i| {
+                u32::try_from(i).map_err(|_| {
+                    GeometryError::parse(FORMAT, Location::File, format!("vertex index {i} exceeds the u32 range"))
+                })
+            })
             .collect::<Result<_>>()?;
         // obj-rs insists on at least three corners per face.
         for k in 1..corners.len().saturating_sub(1) {
@@ -140,18 +147,26 @@ fn prepass(bytes: &[u8]) -> Result<(String, Option<Vec<[u8; 3]>>)> {
                 return Err(err("line continuation '\\' at the end of the file".into()));
             };
             extra_lines += 1;
-            statement.push_str(strip(next).map_err(|()| GeometryError::parse(FORMAT, Location::Line(line_no + extra_lines), "invalid UTF-8"))?);
+            statement.push_str(
+                strip(next).map_err(|()| {
+                    GeometryError::parse(FORMAT, Location::Line(line_no + extra_lines), "invalid UTF-8")
+                })?,
+            );
         }
         let words: Vec<&str> = statement.split_whitespace().collect();
         match words.as_slice() {
             [keyword, ..] if FREE_FORM.contains(keyword) => {
-                return Err(err(format!("free-form curve/surface statement '{keyword}' is not supported (only polygons)")));
+                return Err(err(format!(
+                    "free-form curve/surface statement '{keyword}' is not supported (only polygons)"
+                )));
             }
             [keyword, ..] if RENDER_ATTRIBUTES.contains(keyword) => {}
             ["v", x, y, z, r, g, b] => {
                 let mut rgb = [0u8; 3];
                 for (c, value) in rgb.iter_mut().zip([r, g, b]) {
-                    let v: f64 = value.parse().map_err(|_| err(format!("bad vertex colour value '{}'", crate::io::text::truncate(value))))?;
+                    let v: f64 = value
+                        .parse()
+                        .map_err(|_| err(format!("bad vertex colour value '{}'", crate::io::text::truncate(value))))?;
                     // `as` saturates; NaN becomes 0.
                     *c = (v * 255.0).round().clamp(0.0, 255.0) as u8;
                 }
@@ -233,7 +248,9 @@ pub fn write_file(path: &Path, mesh: &TriMesh, colours: &Colours) -> Result<()> 
         let mtl_path = path.with_extension("mtl");
         let mtl_name = mtl_path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         if mtl_name.contains(char::is_whitespace) {
-            return Err(GeometryError::Unsupported(format!("an OBJ material library name cannot contain spaces: '{mtl_name}'")));
+            return Err(GeometryError::Unsupported(format!(
+                "an OBJ material library name cannot contain spaces: '{mtl_name}'"
+            )));
         }
         atomic::write_atomic(&mtl_path, |w| write_mtl(w, c))?;
         atomic::write_atomic(path, |w| write(w, mesh, colours, Some(&mtl_name)))
@@ -248,9 +265,9 @@ mod tests {
     use super::*;
 
     fn line_of(e: GeometryError) -> usize {
-        match e {
-            GeometryError::Parse { location: Location::Line(l), .. } => l,
-            other => panic!("expected a parse error with a line, got {other:?}"),
+        match e.location() {
+            Some(Location::Line(l)) => l,
+            _ => panic!("expected a parse error with a line, got {e:?}"),
         }
     }
 

@@ -105,7 +105,9 @@ fn coordinate(t: &mut Tokens<'_>, v: u64, nv: u64, axis: &str) -> Result<f64> {
         return Err(t.error(format!("file ends after {v} of {nv} declared vertices")));
     }
     let token = t.expect_token("a coordinate")?;
-    token.parse::<f64>().map_err(|_| t.error(format!("vertex {v}: expected the {axis} coordinate, found '{}'", truncate(token))))
+    token
+        .parse::<f64>()
+        .map_err(|_| t.error(format!("vertex {v}: expected the {axis} coordinate, found '{}'", truncate(token))))
 }
 
 fn index(t: &mut Tokens<'_>, f: u64) -> Result<u32> {
@@ -174,9 +176,9 @@ mod tests {
     use crate::{GeometryError, Location};
 
     fn line_of(e: GeometryError) -> usize {
-        match e {
-            GeometryError::Parse { location: Location::Line(l), .. } => l,
-            other => panic!("expected a parse error with a line, got {other:?}"),
+        match e.location() {
+            Some(Location::Line(l)) => l,
+            _ => panic!("expected a parse error with a line, got {e:?}"),
         }
     }
 

@@ -174,7 +174,11 @@ pub fn read_coloured(bytes: &[u8]) -> Result<(TriMesh, Colours)> {
 fn parse_header(t: &mut Tokens<'_>, len: usize) -> Result<Header> {
     let magic = t.rest_of_line().trim();
     if magic != "ply" {
-        return Err(GeometryError::parse(FORMAT, Location::Line(1), format!("expected 'ply' on the first line, found '{}'", truncate(magic))));
+        return Err(GeometryError::parse(
+            FORMAT,
+            Location::Line(1),
+            format!("expected 'ply' on the first line, found '{}'", truncate(magic)),
+        ));
     }
     let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();
@@ -198,16 +202,22 @@ fn parse_header(t: &mut Tokens<'_>, len: usize) -> Result<Header> {
                 });
             }
             ["element", name, count] => {
-                let count = count.parse::<u64>().map_err(|_| err(format!("element '{}': bad count '{}'", truncate(name), truncate(count))))?;
+                let count = count
+                    .parse::<u64>()
+                    .map_err(|_| err(format!("element '{}': bad count '{}'", truncate(name), truncate(count))))?;
                 elements.push(Element { name: name.to_string(), count, props: Vec::new(), line });
             }
             ["property", rest @ ..] => {
                 let Some(element) = elements.last_mut() else {
                     return Err(err("'property' before any 'element'".into()));
                 };
-                let ty = |name: &str| Scalar::from_name(name).ok_or_else(|| err(format!("unknown property type '{}'", truncate(name))));
+                let ty = |name: &str| {
+                    Scalar::from_name(name).ok_or_else(|| err(format!("unknown property type '{}'", truncate(name))))
+                };
                 let property = match rest {
-                    ["list", count, item, name] => Property { name: name.to_string(), kind: Kind::List { count: ty(count)?, item: ty(item)? } },
+                    ["list", count, item, name] => {
+                        Property { name: name.to_string(), kind: Kind::List { count: ty(count)?, item: ty(item)? } }
+                    }
                     [scalar, name] => Property { name: name.to_string(), kind: Kind::Scalar(ty(scalar)?) },
                     _ => return Err(err(format!("malformed property line '{}'", truncate(text)))),
                 };
@@ -233,7 +243,9 @@ fn parse_header(t: &mut Tokens<'_>, len: usize) -> Result<Header> {
                 }
             }
         }
-        if e.name == "face" && !matches!(e.find(&["vertex_indices", "vertex_index"]).map(|i| e.props[i].kind), Some(Kind::List { .. })) {
+        if e.name == "face"
+            && !matches!(e.find(&["vertex_indices", "vertex_index"]).map(|i| e.props[i].kind), Some(Kind::List { .. }))
+        {
             return Err(GeometryError::parse(
                 FORMAT,
                 Location::Line(e.line),
@@ -465,7 +477,14 @@ fn read_faces(src: &mut dyn Source, e: &Element, cap: usize, out: &mut Collected
 
 /// Reads one item of `e`: scalars into `values`, the entries of list property `list` (if any)
 /// into `polygon` as vertex indices; other lists are skipped unread.
-fn read_item(src: &mut dyn Source, e: &Element, item: u64, values: &mut [f64], list: Option<usize>, polygon: &mut Vec<u32>) -> Result<()> {
+fn read_item(
+    src: &mut dyn Source,
+    e: &Element,
+    item: u64,
+    values: &mut [f64],
+    list: Option<usize>,
+    polygon: &mut Vec<u32>,
+) -> Result<()> {
     for (p, prop) in e.props.iter().enumerate() {
         let what = || format!("{} {item} property '{}'", e.name, prop.name);
         match prop.kind {
@@ -479,7 +498,8 @@ fn read_item(src: &mut dyn Source, e: &Element, item: u64, values: &mut [f64], l
                 // n may be absurd; each entry consumes input, so the loop ends with it.
                 for _ in 0..n {
                     let v = src.value(ty, &what)?;
-                    let idx = index(v).ok_or_else(|| src.error_here(format!("{}: {v} is not a valid vertex index", what())))?;
+                    let idx = index(v)
+                        .ok_or_else(|| src.error_here(format!("{}: {v} is not a valid vertex index", what())))?;
                     polygon.push(idx);
                 }
             }
@@ -603,10 +623,7 @@ mod tests {
     use super::*;
 
     fn location(e: GeometryError) -> Location {
-        match e {
-            GeometryError::Parse { location, .. } => location,
-            other => panic!("expected a parse error, got {other:?}"),
-        }
+        e.location().unwrap_or_else(|| panic!("expected a parse error, got {e:?}"))
     }
 
     const ASCII: &str = "ply\r\nformat ascii 1.0\r\ncomment hi\r\nelement material 2\r\nproperty list uchar float k\r\nproperty uchar id\r\n\
@@ -626,7 +643,9 @@ element vertex 4\r\nproperty float z\r\nproperty short y\r\nproperty double x\r\
 
     fn to_binary(big: bool) -> Vec<u8> {
         // The same mesh as ASCII, hand-encoded.
-        let mut b = ASCII.replace("\r\n", "\n").replace("format ascii", if big { "format binary_big_endian" } else { "format binary_little_endian" });
+        let mut b = ASCII
+            .replace("\r\n", "\n")
+            .replace("format ascii", if big { "format binary_big_endian" } else { "format binary_little_endian" });
         b.truncate(b.find("end_header").unwrap() + "end_header\n".len());
         let mut out = b.into_bytes();
         let put = |out: &mut Vec<u8>, le: &[u8]| {
@@ -682,10 +701,14 @@ element vertex 4\r\nproperty float z\r\nproperty short y\r\nproperty double x\r\
 
     #[test]
     fn header_errors_name_the_line() {
-        let e = read(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n0 0\n").unwrap_err();
+        let e = read(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n0 0\n")
+            .unwrap_err();
         assert!(e.to_string().contains("'z'"), "{e}");
         assert_eq!(location(e), Location::Line(3));
-        assert_eq!(location(read(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty flt x\n").unwrap_err()), Location::Line(4));
+        assert_eq!(
+            location(read(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty flt x\n").unwrap_err()),
+            Location::Line(4)
+        );
         assert_eq!(location(read(b"ply\nformat ascii 1.0\nelement vertex 1\n").unwrap_err()), Location::Line(4));
         assert_eq!(location(read(b"plx\n").unwrap_err()), Location::Line(1));
         assert_eq!(location(read(b"").unwrap_err()), Location::File);

@@ -18,21 +18,13 @@ pub fn is_gzip(bytes: &[u8]) -> bool {
 /// memory than its own header justifies.
 pub(crate) enum Source<'a> {
     Plain(&'a [u8]),
-    Gzip {
-        decoder: Box<MultiGzDecoder<&'a [u8]>>,
-        buf: Vec<u8>,
-        finished: bool,
-    },
+    Gzip { decoder: Box<MultiGzDecoder<&'a [u8]>>, buf: Vec<u8>, finished: bool },
 }
 
 impl<'a> Source<'a> {
     pub(crate) fn new(bytes: &'a [u8]) -> Self {
         if is_gzip(bytes) {
-            Source::Gzip {
-                decoder: Box::new(MultiGzDecoder::new(bytes)),
-                buf: Vec::new(),
-                finished: false,
-            }
+            Source::Gzip { decoder: Box::new(MultiGzDecoder::new(bytes)), buf: Vec::new(), finished: false }
         } else {
             Source::Plain(bytes)
         }
@@ -43,11 +35,7 @@ impl<'a> Source<'a> {
     pub(crate) fn prefix(&mut self, n: usize, format: &'static str) -> Result<&[u8]> {
         match self {
             Source::Plain(b) => Ok(&b[..n.min(b.len())]),
-            Source::Gzip {
-                decoder,
-                buf,
-                finished,
-            } => {
+            Source::Gzip { decoder, buf, finished } => {
                 if buf.len() < n && !*finished {
                     let want = (n - buf.len()) as u64;
                     let got = Read::by_ref(decoder.as_mut()).take(want).read_to_end(buf).map_err(|e| {
@@ -78,11 +66,7 @@ pub(crate) fn decode_samples(bytes: &[u8], t: ScalarType, big_endian: bool, n: u
                 .map(|c| {
                     let mut a = [0u8; S];
                     a.copy_from_slice(c);
-                    (if big_endian {
-                        <$ty>::from_be_bytes(a)
-                    } else {
-                        <$ty>::from_le_bytes(a)
-                    }) as f64
+                    (if big_endian { <$ty>::from_be_bytes(a) } else { <$ty>::from_le_bytes(a) }) as f64
                 })
                 .collect()
         }};
@@ -102,12 +86,7 @@ pub(crate) fn decode_samples(bytes: &[u8], t: ScalarType, big_endian: bool, n: u
 /// Encodes values as type `t`. Integer types round to nearest and saturate at the type's range
 /// (NaN becomes 0), so a volume whose values do not fit its declared type is written as close
 /// as the type allows rather than wrapping.
-pub(crate) fn encode_samples(
-    w: &mut dyn Write,
-    data: &[f64],
-    t: ScalarType,
-    big_endian: bool,
-) -> std::io::Result<()> {
+pub(crate) fn encode_samples(w: &mut dyn Write, data: &[f64], t: ScalarType, big_endian: bool) -> std::io::Result<()> {
     macro_rules! enc {
         ($ty:ty, $conv:expr) => {{
             const S: usize = std::mem::size_of::<$ty>();
@@ -117,11 +96,7 @@ pub(crate) fn encode_samples(
                 buf.clear();
                 for &v in chunk {
                     let x: $ty = $conv(v);
-                    buf.extend_from_slice(&if big_endian {
-                        x.to_be_bytes()
-                    } else {
-                        x.to_le_bytes()
-                    });
+                    buf.extend_from_slice(&if big_endian { x.to_be_bytes() } else { x.to_le_bytes() });
                 }
                 w.write_all(&buf)?;
             }
@@ -143,9 +118,5 @@ pub(crate) fn encode_samples(
 
 /// `nx · ny · nz · size`, or `None` on overflow.
 pub(crate) fn data_size(dims: [usize; 3], size: usize) -> Option<usize> {
-    dims[0]
-        .checked_mul(dims[1])?
-        .checked_mul(dims[2])?
-        .checked_mul(size)
+    dims[0].checked_mul(dims[1])?.checked_mul(dims[2])?.checked_mul(size)
 }
-

@@ -84,7 +84,9 @@ pub fn read_binary(bytes: &[u8]) -> Result<TriMesh> {
         return Err(GeometryError::parse(
             FORMAT,
             Location::Byte(offset as u64),
-            format!("truncated: {n} triangles declared, data for only {available} (the last record ends at byte {offset})"),
+            format!(
+                "truncated: {n} triangles declared, data for only {available} (the last record ends at byte {offset})"
+            ),
         ));
     }
     let mut merger = Merger::default();
@@ -178,8 +180,9 @@ fn unit_normal(mesh: &TriMesh, f: usize) -> [f64; 3] {
 
 /// Writes binary STL (f32 coordinates, per-face normals, zero attribute bytes).
 pub fn write(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
-    let n = u32::try_from(mesh.num_faces())
-        .map_err(|_| std::io::Error::new(std::io::ErrorKind::InvalidInput, "binary STL holds at most u32::MAX triangles"))?;
+    let n = u32::try_from(mesh.num_faces()).map_err(|_| {
+        std::io::Error::new(std::io::ErrorKind::InvalidInput, "binary STL holds at most u32::MAX triangles")
+    })?;
     let mut header = [b' '; HEADER];
     // Not "solid": a binary header starting with it confuses readers that sniff ASCII.
     let text = b"binary STL written by cvtmesh";
@@ -221,10 +224,7 @@ mod tests {
     use super::*;
 
     fn location(e: GeometryError) -> Location {
-        match e {
-            GeometryError::Parse { location, .. } => location,
-            other => panic!("expected a parse error, got {other:?}"),
-        }
+        e.location().unwrap_or_else(|| panic!("expected a parse error, got {e:?}"))
     }
 
     #[test]
@@ -269,8 +269,17 @@ mod tests {
     #[test]
     fn errors() {
         assert_eq!(location(read(b"").unwrap_err()), Location::File);
-        assert_eq!(location(read(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0\nendloop\n").unwrap_err()), Location::Line(5));
-        assert_eq!(location(read(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nendloop\nendfacet\n").unwrap_err()), Location::Line(6));
+        assert_eq!(
+            location(read(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0\nendloop\n").unwrap_err()),
+            Location::Line(5)
+        );
+        assert_eq!(
+            location(
+                read(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nendloop\nendfacet\n")
+                    .unwrap_err()
+            ),
+            Location::Line(6)
+        );
         assert_eq!(location(read(b"not stl").unwrap_err()), Location::Byte(7));
         let mut b = vec![0u8; 84 + 70];
         b[80..84].copy_from_slice(&5u32.to_le_bytes());

@@ -82,11 +82,7 @@ struct Cursor<'a> {
 
 impl<'a> Cursor<'a> {
     fn err(&self, msg: impl Into<String>) -> GeometryError {
-        let loc = if self.binary {
-            Location::Byte(self.pos as u64)
-        } else {
-            Location::Line(self.line)
-        };
+        let loc = if self.binary { Location::Byte(self.pos as u64) } else { Location::Line(self.line) };
         GeometryError::parse(FORMAT, loc, msg)
     }
 
@@ -107,13 +103,11 @@ impl<'a> Cursor<'a> {
         while self.pos < self.b.len() && !self.b[self.pos].is_ascii_whitespace() {
             self.pos += 1;
         }
-        (start < self.pos)
-            .then(|| std::str::from_utf8(&self.b[start..self.pos]).unwrap_or("\u{fffd}"))
+        (start < self.pos).then(|| std::str::from_utf8(&self.b[start..self.pos]).unwrap_or("\u{fffd}"))
     }
 
     fn expect(&mut self, what: &str) -> Result<&'a str> {
-        self.token()
-            .ok_or_else(|| self.err(format!("unexpected end of file, expected {what}")))
+        self.token().ok_or_else(|| self.err(format!("unexpected end of file, expected {what}")))
     }
 
     fn peek(&mut self) -> Option<&'a str> {
@@ -125,8 +119,7 @@ impl<'a> Cursor<'a> {
 
     fn count(&mut self, what: &str) -> Result<usize> {
         let t = self.expect(what)?;
-        t.parse::<usize>()
-            .map_err(|_| self.err(format!("expected {what}, found '{}'", truncate(t))))
+        t.parse::<usize>().map_err(|_| self.err(format!("expected {what}, found '{}'", truncate(t))))
     }
 
     fn data_type(&mut self) -> Result<DataType> {
@@ -165,16 +158,13 @@ impl<'a> Cursor<'a> {
     fn values(&mut self, count: usize, t: DataType, what: &str) -> Result<Vec<f64>> {
         self.start_block();
         if self.binary {
-            let need = count
-                .checked_mul(t.size())
-                .filter(|&n| n <= self.b.len() - self.pos)
-                .ok_or_else(|| {
-                    self.err(format!(
-                        "binary {what} need {count} × {} bytes but only {} remain",
-                        t.size(),
-                        self.b.len() - self.pos
-                    ))
-                })?;
+            let need = count.checked_mul(t.size()).filter(|&n| n <= self.b.len() - self.pos).ok_or_else(|| {
+                self.err(format!(
+                    "binary {what} need {count} × {} bytes but only {} remain",
+                    t.size(),
+                    self.b.len() - self.pos
+                ))
+            })?;
             let bytes = &self.b[self.pos..self.pos + need];
             self.pos += need;
             macro_rules! dec {
@@ -207,12 +197,9 @@ impl<'a> Cursor<'a> {
             let mut out = Vec::with_capacity(count.min((self.b.len() - self.pos).div_ceil(2)));
             for _ in 0..count {
                 let tok = self.expect(what)?;
-                let v = tok.parse::<f64>().map_err(|_| {
-                    self.err(format!(
-                        "expected a number in {what}, found '{}'",
-                        truncate(tok)
-                    ))
-                })?;
+                let v = tok
+                    .parse::<f64>()
+                    .map_err(|_| self.err(format!("expected a number in {what}, found '{}'", truncate(tok))))?;
                 out.push(v);
             }
             Ok(out)
@@ -228,16 +215,8 @@ impl<'a> Cursor<'a> {
                 if x.fract() == 0.0 && x.abs() < 9.0e15 {
                     Ok(x as i64)
                 } else {
-                    let loc = if self.binary {
-                        Location::Byte(self.pos as u64)
-                    } else {
-                        Location::Line(line)
-                    };
-                    Err(GeometryError::parse(
-                        FORMAT,
-                        loc,
-                        format!("{what} must be integers, found {x}"),
-                    ))
+                    let loc = if self.binary { Location::Byte(self.pos as u64) } else { Location::Line(line) };
+                    Err(GeometryError::parse(FORMAT, loc, format!("{what} must be integers, found {x}")))
                 }
             })
             .collect()
@@ -279,13 +258,11 @@ fn read_cells(c: &mut Cursor, keyword: &str) -> Result<Cells> {
         let mut offsets = Vec::with_capacity(offs.len());
         let mut prev = 0usize;
         for (i, &o) in offs.iter().enumerate() {
-            let o = usize::try_from(o)
-                .ok()
-                .filter(|&o| o >= prev && o <= conn.len() && (i > 0 || o == 0));
+            let o = usize::try_from(o).ok().filter(|&o| o >= prev && o <= conn.len() && (i > 0 || o == 0));
             let Some(o) = o else {
-                return Err(c.err(format!(
-                    "OFFSETS[{i}] is not a non-decreasing index into CONNECTIVITY starting at 0"
-                )));
+                return Err(
+                    c.err(format!("OFFSETS[{i}] is not a non-decreasing index into CONNECTIVITY starting at 0"))
+                );
             };
             offsets.push(o);
             prev = o;
@@ -302,16 +279,9 @@ fn read_cells(c: &mut Cursor, keyword: &str) -> Result<Cells> {
         let mut i = 0;
         offsets.push(0);
         for cell in 0..a {
-            let k = flat
-                .get(i)
-                .and_then(|&k| usize::try_from(k).ok())
-                .filter(|&k| k < flat.len() - i);
+            let k = flat.get(i).and_then(|&k| usize::try_from(k).ok()).filter(|&k| k < flat.len() - i);
             let Some(k) = k else {
-                let loc = if c.binary {
-                    Location::Byte(c.pos as u64)
-                } else {
-                    Location::Line(line)
-                };
+                let loc = if c.binary { Location::Byte(c.pos as u64) } else { Location::Line(line) };
                 return Err(GeometryError::parse(
                     FORMAT,
                     loc,
@@ -323,11 +293,7 @@ fn read_cells(c: &mut Cursor, keyword: &str) -> Result<Cells> {
             i += 1 + k;
         }
         if i != flat.len() {
-            let loc = if c.binary {
-                Location::Byte(c.pos as u64)
-            } else {
-                Location::Line(line)
-            };
+            let loc = if c.binary { Location::Byte(c.pos as u64) } else { Location::Line(line) };
             return Err(GeometryError::parse(
                 FORMAT,
                 loc,
@@ -351,59 +317,33 @@ fn read_attribute(c: &mut Cursor, keyword: &str, n: usize, want: bool) -> Result
                 Some(tok) if tok.parse::<usize>().is_ok() => c.count("a component count")?,
                 _ => 1,
             };
-            if c.peek()
-                .is_some_and(|t| t.eq_ignore_ascii_case("LOOKUP_TABLE"))
-            {
+            if c.peek().is_some_and(|t| t.eq_ignore_ascii_case("LOOKUP_TABLE")) {
                 c.token();
                 c.expect("a lookup table name")?;
             }
-            let total = n
-                .checked_mul(ncomp)
-                .ok_or_else(|| c.err("SCALARS size overflows"))?;
+            let total = n.checked_mul(ncomp).ok_or_else(|| c.err("SCALARS size overflows"))?;
             let v = c.values(total, t, "SCALARS")?;
             Ok((want && ncomp == 1 && t.is_integer()).then_some(v))
         }
         "COLOR_SCALARS" => {
             c.expect("a COLOR_SCALARS name")?;
             let k = c.count("a component count")?;
-            let total = n
-                .checked_mul(k)
-                .ok_or_else(|| c.err("COLOR_SCALARS size overflows"))?;
-            c.values(
-                total,
-                if c.binary {
-                    DataType::U8
-                } else {
-                    DataType::F32
-                },
-                "COLOR_SCALARS",
-            )?;
+            let total = n.checked_mul(k).ok_or_else(|| c.err("COLOR_SCALARS size overflows"))?;
+            c.values(total, if c.binary { DataType::U8 } else { DataType::F32 }, "COLOR_SCALARS")?;
             Ok(None)
         }
         "LOOKUP_TABLE" => {
             c.expect("a lookup table name")?;
             let k = c.count("a lookup table size")?;
-            let total = k
-                .checked_mul(4)
-                .ok_or_else(|| c.err("LOOKUP_TABLE size overflows"))?;
-            c.values(
-                total,
-                if c.binary {
-                    DataType::U8
-                } else {
-                    DataType::F32
-                },
-                "LOOKUP_TABLE",
-            )?;
+            let total = k.checked_mul(4).ok_or_else(|| c.err("LOOKUP_TABLE size overflows"))?;
+            c.values(total, if c.binary { DataType::U8 } else { DataType::F32 }, "LOOKUP_TABLE")?;
             Ok(None)
         }
         "VECTORS" | "NORMALS" | "TENSORS" => {
             c.expect("a name")?;
             let t = c.data_type()?;
             let k = if upper == "TENSORS" { 9 } else { 3 };
-            let total = n
-                .checked_mul(k)
-                .ok_or_else(|| c.err("attribute size overflows"))?;
+            let total = n.checked_mul(k).ok_or_else(|| c.err("attribute size overflows"))?;
             c.values(total, t, keyword)?;
             Ok(None)
         }
@@ -411,9 +351,7 @@ fn read_attribute(c: &mut Cursor, keyword: &str, n: usize, want: bool) -> Result
             c.expect("a name")?;
             let k = c.count("a dimension")?;
             let t = c.data_type()?;
-            let total = n
-                .checked_mul(k)
-                .ok_or_else(|| c.err("attribute size overflows"))?;
+            let total = n.checked_mul(k).ok_or_else(|| c.err("attribute size overflows"))?;
             c.values(total, t, keyword)?;
             Ok(None)
         }
@@ -427,9 +365,7 @@ fn read_attribute(c: &mut Cursor, keyword: &str, n: usize, want: bool) -> Result
                 let ncomp = c.count("a component count")?;
                 let ntuples = c.count("a tuple count")?;
                 let t = c.data_type()?;
-                let total = ncomp
-                    .checked_mul(ntuples)
-                    .ok_or_else(|| c.err("FIELD array size overflows"))?;
+                let total = ncomp.checked_mul(ntuples).ok_or_else(|| c.err("FIELD array size overflows"))?;
                 let v = c.values(total, t, "FIELD array")?;
                 if want && found.is_none() && ncomp == 1 && ntuples == n && t.is_integer() {
                     found = Some(v);
@@ -469,11 +405,7 @@ fn cell_type_name(t: i64) -> String {
         42 => "polyhedron",
         _ => "",
     };
-    if name.is_empty() {
-        format!("VTK cell type {t}")
-    } else {
-        format!("VTK cell type {t} ({name})")
-    }
+    if name.is_empty() { format!("VTK cell type {t}") } else { format!("VTK cell type {t} ({name})") }
 }
 
 /// Parses the bytes of a file.
@@ -481,33 +413,16 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
     if bytes.is_empty() {
         return Err(GeometryError::parse(FORMAT, Location::File, "empty file"));
     }
-    let mut c = Cursor {
-        b: bytes,
-        pos: 0,
-        line: 1,
-        binary: false,
-    };
+    let mut c = Cursor { b: bytes, pos: 0, line: 1, binary: false };
     let first = c.line_text();
     let lower = first.to_ascii_lowercase();
     let Some(version) = lower.strip_prefix("# vtk datafile version") else {
-        return Err(GeometryError::parse(
-            FORMAT,
-            Location::Line(1),
-            "missing '# vtk DataFile Version' line",
-        ));
+        return Err(GeometryError::parse(FORMAT, Location::Line(1), "missing '# vtk DataFile Version' line"));
     };
-    match version
-        .trim()
-        .split('.')
-        .next()
-        .and_then(|m| m.parse::<u32>().ok())
-    {
+    match version.trim().split('.').next().and_then(|m| m.parse::<u32>().ok()) {
         Some(1..=5) => {}
         _ => {
-            return Err(GeometryError::Unsupported(format!(
-                "VTK legacy version '{}'",
-                truncate(version.trim())
-            )));
+            return Err(GeometryError::Unsupported(format!("VTK legacy version '{}'", truncate(version.trim()))));
         }
     }
     c.line_text(); // title
@@ -554,9 +469,7 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
             "POINTS" => {
                 let n = c.count("the point count")?;
                 let t = c.data_type()?;
-                let total = n
-                    .checked_mul(3)
-                    .ok_or_else(|| c.err("point count overflows"))?;
+                let total = n.checked_mul(3).ok_or_else(|| c.err("point count overflows"))?;
                 points = Some(c.values(total, t, "POINTS")?);
             }
             "CELLS" if unstructured => cells = Some(read_cells(&mut c, "CELLS")?),
@@ -604,13 +517,10 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
         }
     }
 
-    let points =
-        points.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "no POINTS section"))?;
+    let points = points.ok_or_else(|| GeometryError::parse(FORMAT, Location::File, "no POINTS section"))?;
     let np = points.len() / 3;
-    let mut mesh = CellMesh {
-        positions: points.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
-        ..Default::default()
-    };
+    let mut mesh =
+        CellMesh { positions: points.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(), ..Default::default() };
 
     // (cell type, ids, global cell index) for every cell.
     let mut total_cells = 0usize;
@@ -635,11 +545,7 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
                 Err(GeometryError::parse(
                     FORMAT,
                     Location::File,
-                    format!(
-                        "cell {global} ({}) has {} points, expected {k}",
-                        cell_type_name(t),
-                        v.len()
-                    ),
+                    format!("cell {global} ({}) has {} points, expected {k}", cell_type_name(t), v.len()),
                 ))
             }
         };
@@ -660,11 +566,7 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
                 }
                 for k in 0..v.len() - 2 {
                     // Every other triangle of a strip is reversed to keep one orientation.
-                    let tri = if k % 2 == 0 {
-                        [v[k], v[k + 1], v[k + 2]]
-                    } else {
-                        [v[k + 1], v[k], v[k + 2]]
-                    };
+                    let tri = if k % 2 == 0 { [v[k], v[k + 1], v[k + 2]] } else { [v[k + 1], v[k], v[k + 2]] };
                     mesh.triangles.push(tri);
                     mesh.triangle_labels.push(global as i32);
                 }
@@ -701,21 +603,16 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
             }
             11 => {
                 expect(8)?;
-                mesh.hexes
-                    .push([v[0], v[1], v[3], v[2], v[4], v[5], v[7], v[6]]);
+                mesh.hexes.push([v[0], v[1], v[3], v[2], v[4], v[5], v[7], v[6]]);
                 mesh.hex_labels.push(global as i32);
             }
             12 => {
                 expect(8)?;
-                mesh.hexes
-                    .push([v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]]);
+                mesh.hexes.push([v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]]);
                 mesh.hex_labels.push(global as i32);
             }
             other => {
-                return Err(GeometryError::Unsupported(format!(
-                    "{} (cell {global})",
-                    cell_type_name(other)
-                )));
+                return Err(GeometryError::Unsupported(format!("{} (cell {global})", cell_type_name(other))));
             }
         }
         Ok(())
@@ -771,20 +668,12 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
         Ok(())
     };
     if total_cells > i32::MAX as usize {
-        return Err(GeometryError::parse(
-            FORMAT,
-            Location::File,
-            "too many cells",
-        ));
+        return Err(GeometryError::parse(FORMAT, Location::File, "too many cells"));
     }
     if let Some(n) = cell_data
         && n != total_cells
     {
-        return Err(GeometryError::parse(
-            FORMAT,
-            Location::File,
-            format!("CELL_DATA {n} for {total_cells} cells"),
-        ));
+        return Err(GeometryError::parse(FORMAT, Location::File, format!("CELL_DATA {n} for {total_cells} cells")));
     }
     for l in mesh
         .triangle_labels
@@ -799,26 +688,10 @@ pub fn read(bytes: &[u8]) -> Result<CellMesh> {
 }
 
 fn cells_in_order(mesh: &CellMesh) -> impl Iterator<Item = (u8, &[u32], i32)> {
-    let t = mesh
-        .triangles
-        .iter()
-        .zip(&mesh.triangle_labels)
-        .map(|(c, &l)| (5u8, &c[..], l));
-    let q = mesh
-        .quads
-        .iter()
-        .zip(&mesh.quad_labels)
-        .map(|(c, &l)| (9u8, &c[..], l));
-    let e = mesh
-        .tets
-        .iter()
-        .zip(&mesh.tet_labels)
-        .map(|(c, &l)| (10u8, &c[..], l));
-    let h = mesh
-        .hexes
-        .iter()
-        .zip(&mesh.hex_labels)
-        .map(|(c, &l)| (12u8, &c[..], l));
+    let t = mesh.triangles.iter().zip(&mesh.triangle_labels).map(|(c, &l)| (5u8, &c[..], l));
+    let q = mesh.quads.iter().zip(&mesh.quad_labels).map(|(c, &l)| (9u8, &c[..], l));
+    let e = mesh.tets.iter().zip(&mesh.tet_labels).map(|(c, &l)| (10u8, &c[..], l));
+    let h = mesh.hexes.iter().zip(&mesh.hex_labels).map(|(c, &l)| (12u8, &c[..], l));
     t.chain(q).chain(e).chain(h)
 }
 
@@ -832,9 +705,7 @@ fn check_mesh(mesh: &CellMesh) -> std::io::Result<()> {
         return Err(invalid("label count does not match element count".into()));
     }
     if mesh.positions.len() > i32::MAX as usize {
-        return Err(invalid(
-            "more vertices than VTK's 32-bit cell indices can address".into(),
-        ));
+        return Err(invalid("more vertices than VTK's 32-bit cell indices can address".into()));
     }
     Ok(())
 }
@@ -945,12 +816,6 @@ CELL_DATA 2\nFIELD FieldData 2\nnames 1 2 float\n0.5 1.5\nMaterialIds 1 2 int\n4
     #[test]
     fn bad_number_names_line() {
         let s = b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 1 double\n0 0\nx\n";
-        assert!(matches!(
-            read(s),
-            Err(GeometryError::Parse {
-                location: Location::Line(7),
-                ..
-            })
-        ));
+        assert!(matches!(read(s), Err(GeometryError::Parse { location: Location::Line(7), .. })));
     }
 }
