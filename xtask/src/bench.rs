@@ -10,26 +10,39 @@ use serde_json::Value;
 
 pub fn run(root: &Path, args: &[String]) -> Result<()> {
     let criterion_dir = root.join("target/criterion");
-    let _ = std::fs::remove_dir_all(&criterion_dir);
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.current_dir(root).args(["bench", "--workspace", "--benches", "--"]);
-    cmd.args(args);
-    let status = cmd.status().context("running cargo bench")?;
-    if !status.success() {
-        bail!("cargo bench failed");
+    // --report-only re-reads the last run's results (e.g. after changing this report).
+    if !args.iter().any(|a| a == "--report-only") {
+        let _ = std::fs::remove_dir_all(&criterion_dir);
+        let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+        cmd.current_dir(root).args(["bench", "--workspace", "--benches", "--"]);
+        cmd.args(args);
+        let status = cmd.status().context("running cargo bench")?;
+        if !status.success() {
+            bail!("cargo bench failed");
+        }
     }
     let mut rows: Vec<(String, String, f64, f64)> = Vec::new(); // group, id, mean ns, stddev ns
     collect(&criterion_dir, &mut rows)?;
     rows.sort_by(|a, b| (&a.0, &a.1).cmp(&(&b.0, &b.1)));
     let mut md = String::from(
-        "# Benchmark report\n\nMeans from criterion; `ratio` is the mean divided by the mean of the group's baseline (the benchmark whose id starts with `baseline`, else the group's first), measured in the same run.\n\n| group | benchmark | mean | ± sd | ratio |\n|---|---|---|---|---|\n",
+        "# Benchmark report\n\nMeans from criterion; `ratio` is the mean divided by the mean of the group's baseline (the `baseline*` benchmark of the same group and input, else the group's first), measured in the same run.\n\n| group | benchmark | mean | ± sd | ratio |\n|---|---|---|---|---|\n",
     );
     let mut groups: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
     groups.dedup();
     for g in groups {
         let members: Vec<&(String, String, f64, f64)> = rows.iter().filter(|r| r.0 == g).collect();
-        let base = members.iter().find(|r| r.1.starts_with("baseline")).or(members.first()).map_or(1.0, |r| r.2);
-        for r in members {
+        for r in &members {
+            // The baseline measured on the same input (same parameter after the '/'), else the
+            // group's first baseline, else the group's first member.
+            let param = r.1.split_once('/').map(|(_, p)| p);
+            let is_base = |b: &&&(String, String, f64, f64)| b.1.starts_with("baseline");
+            let base = members
+                .iter()
+                .filter(is_base)
+                .find(|b| b.1.split_once('/').map(|(_, p)| p) == param)
+                .or(members.iter().find(is_base))
+                .or(members.first())
+                .map_or(1.0, |b| b.2);
             md.push_str(&format!("| {} | {} | {} | {} | {:.3} |\n", r.0, r.1, human(r.2), human(r.3), r.2 / base));
         }
     }

@@ -17,7 +17,7 @@ fn main() -> Result<()> {
         Some("regress") => regress::run(&root, &args[1..]),
         Some("bench") => bench::run(&root, &args[1..]),
         _ => bail!(
-            "usage: cargo xtask <command>\n  fixtures            write generated fixtures to fixtures/generated/\n  regress [--bless] [FILTER]  run fixtures/regress.toml on the release binary\n  bench [FILTER]      run the criterion suites, write target/bench-report.md"
+            "usage: cargo xtask <command>\n  fixtures            write generated fixtures to fixtures/generated/\n  regress [--bless] [FILTER]  run fixtures/regress.toml on the release binary\n  bench [FILTER] [--report-only]  run the criterion suites, write target/bench-report.md"
         ),
     }
 }
