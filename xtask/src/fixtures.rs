@@ -77,8 +77,9 @@ fn noisy_cube() -> TriMesh {
     m
 }
 
-/// 256×256: a bright ellipse and a bright square on a dark background (two classes, means
-/// 80 and 170 of 255), Gaussian noise σ = 30; and its 0/255 truth.
+/// 256×256, the two-class experiment of thesis Fig. 3.2: a star-shaped region (r ≤ 70 + 25·cos 5θ
+/// around the centre) of intensity 120 on a background of 60, additive Gaussian noise σ = 30,
+/// rounded and clamped to 8 bits; and its 0/255 truth.
 fn noisy_two_class_image() -> (Grid2<u8>, Grid2<u8>) {
     let n = 256;
     let mut rng = ChaCha8Rng::seed_from_u64(SEED + 1);
@@ -86,11 +87,9 @@ fn noisy_two_class_image() -> (Grid2<u8>, Grid2<u8>) {
     let mut truth = Grid2::filled([n, n], 0u8);
     for y in 0..n {
         for x in 0..n {
-            let (fx, fy) = (x as f64, y as f64);
-            let ellipse = ((fx - 90.0) / 60.0).powi(2) + ((fy - 100.0) / 40.0).powi(2) <= 1.0;
-            let square = (150.0..=220.0).contains(&fx) && (140.0..=210.0).contains(&fy);
-            let fg = ellipse || square;
-            let mean = if fg { 170.0 } else { 80.0 };
+            let (dx, dy) = (x as f64 - 127.5, y as f64 - 127.5);
+            let fg = dx.hypot(dy) <= 70.0 + 25.0 * (5.0 * dy.atan2(dx)).cos();
+            let mean = if fg { 120.0 } else { 60.0 };
             let v = (mean + 30.0 * gauss(&mut rng)).round().clamp(0.0, 255.0);
             let i = img.index(x, y);
             img.data[i] = v as u8;
