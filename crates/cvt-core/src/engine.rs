@@ -1,0 +1,385 @@
+//! The CVT loop: assign, update, measure, stop.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::counts::LabelCounts;
+use crate::error::{CvtError, invalid};
+use crate::init::initial_generators;
+use crate::neighbourhood::Neighbourhood;
+use crate::params::{CvtParams, Metric, Model};
+use crate::points::Points;
+use crate::powell::{PowellParams, powell};
+
+/// Points per chunk of every parallel reduction. Fixed, so sums are added in the same order
+/// whatever the number of threads: results are bit-identical for 1 and N threads.
+const CHUNK: usize = 4096;
+
+/// Called once per iteration (progress bars, logging). Must be cheap.
+pub trait Observer: Sync {
+    /// After iteration `t` (0-based) with its energy and the number of points that changed
+    /// cluster in its assignment step.
+    fn iteration(&self, _t: usize, _energy: f64, _changes: usize) {}
+}
+
+/// An observer that does nothing.
+pub struct Silent;
+impl Observer for Silent {}
+
+/// The result of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CvtOutput {
+    /// Cluster of every point, `n`.
+    pub labels: Vec<u32>,
+    /// Generators, `L × dim` flat: the centroids of `labels`' clusters under the model.
+    pub generators: Vec<f64>,
+    /// Feature dimension.
+    pub dim: usize,
+    /// Energy per iteration (see the crate docs for each model's energy).
+    pub energy: Vec<f64>,
+    /// Points that changed cluster in each iteration's assignment.
+    pub changes: Vec<usize>,
+    /// Iterations run.
+    pub iterations: usize,
+    /// True when the relative energy change fell below ε before the iteration cap.
+    pub converged: bool,
+}
+
+impl CvtOutput {
+    /// The final energy.
+    pub fn final_energy(&self) -> f64 {
+        self.energy.last().copied().unwrap_or(f64::NAN)
+    }
+    /// Generator k.
+    pub fn generator(&self, k: usize) -> &[f64] {
+        &self.generators[k * self.dim..(k + 1) * self.dim]
+    }
+}
+
+/// Weighted squared Euclidean distance between point i and c.
+#[inline]
+pub fn sq_dist(points: &Points, i: usize, c: &[f64]) -> f64 {
+    let x = points.point(i);
+    match points.dim_weights() {
+        None => x.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum(),
+        Some(w) => x.iter().zip(c).zip(w).map(|((a, b), w)| w * (a - b) * (a - b)).sum(),
+    }
+}
+
+/// Squared distance under the metric.
+#[inline]
+pub fn metric_sq_dist(points: &Points, metric: Metric, i: usize, c: &[f64]) -> f64 {
+    match metric {
+        Metric::L2 => sq_dist(points, i, c),
+        Metric::LInf => {
+            let x = points.point(i);
+            let m = match points.dim_weights() {
+                None => x.iter().zip(c).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max),
+                Some(w) => x.iter().zip(c).zip(w).map(|((a, b), w)| w.sqrt() * (a - b).abs()).fold(0.0, f64::max),
+            };
+            m * m
+        }
+    }
+}
+
+/// The harmonic quantities of one point: S = Σ_l 1/D_l and the memberships
+/// u_l = (D_l·S)^{-2} of (3.8), with D_l the squared edge-weighted distances. A zero distance
+/// (the point sits on a generator) is the limit: membership 1 shared among the zero ones and
+/// energy 0.
+#[inline]
+pub fn harmonic_terms(d: &[f64], u: &mut [f64]) -> f64 {
+    let zeros = d.iter().filter(|&&v| v <= 0.0).count();
+    if zeros > 0 {
+        for (uk, &dk) in u.iter_mut().zip(d) {
+            *uk = if dk <= 0.0 { 1.0 / zeros as f64 } else { 0.0 };
+        }
+        return f64::INFINITY;
+    }
+    let s: f64 = d.iter().map(|v| 1.0 / v).sum();
+    for (uk, &dk) in u.iter_mut().zip(d) {
+        let t = dk * s;
+        *uk = 1.0 / (t * t);
+    }
+    s
+}
+
+struct State<'a> {
+    points: &'a Points<'a>,
+    nbhd: &'a Neighbourhood,
+    p: &'a CvtParams,
+    l: usize,
+    dim: usize,
+    labels: Vec<u32>,
+    gens: Vec<f64>,
+    counts: Option<LabelCounts>,
+}
+
+impl State<'_> {
+    #[inline]
+    fn d2(&self, i: usize, k: usize) -> f64 {
+        metric_sq_dist(self.points, self.p.metric, i, &self.gens[k * self.dim..(k + 1) * self.dim])
+    }
+
+    /// ñ_k(i), or 0 without an edge term.
+    #[inline]
+    fn outside(&self, i: usize, k: usize) -> f64 {
+        self.counts.as_ref().map_or(0.0, |c| c.outside(i, k))
+    }
+
+    /// The cluster minimising d² + 2λñ; the current one wins ties (no flip-flopping).
+    #[inline]
+    fn best(&self, i: usize) -> u32 {
+        let cur = self.labels[i] as usize;
+        let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
+        let value = |k: usize| self.d2(i, k) + two_lambda * self.outside(i, k);
+        let mut best = cur;
+        let mut best_v = value(cur);
+        for k in 0..self.l {
+            if k != cur {
+                let v = value(k);
+                if v < best_v {
+                    best_v = v;
+                    best = k;
+                }
+            }
+        }
+        best as u32
+    }
+
+    /// One assignment sweep. Without an edge term every point is independent. With one, the
+    /// colour classes are swept in order: decisions within a class read only counts that no
+    /// other member changes, and the class's changes are applied afterwards.
+    fn assign(&mut self, classes: &[Vec<u32>]) -> usize {
+        if self.counts.is_none() {
+            let new: Vec<u32> = (0..self.labels.len()).into_par_iter().map(|i| self.best(i)).collect();
+            let changes = new.iter().zip(&self.labels).filter(|(a, b)| a != b).count();
+            self.labels = new;
+            return changes;
+        }
+        let mut total = 0;
+        for class in classes {
+            let this = &*self;
+            let changes: Vec<Vec<(u32, u32)>> = class
+                .par_chunks(CHUNK)
+                .map(|chunk| {
+                    chunk
+                        .iter()
+                        .filter_map(|&i| {
+                            let b = this.best(i as usize);
+                            (b != this.labels[i as usize]).then_some((i, b))
+                        })
+                        .collect()
+                })
+                .collect();
+            for &(i, b) in changes.iter().flatten() {
+                let old = self.labels[i as usize];
+                self.labels[i as usize] = b;
+                if let Some(c) = self.counts.as_mut() {
+                    c.relabel(self.nbhd, i as usize, old, b);
+                }
+                total += 1;
+            }
+        }
+        total
+    }
+
+    /// Energy at the current generators and labels, and the weighted sums for the centroid
+    /// update, in one deterministic chunked pass.
+    fn measure(&self) -> (f64, Vec<f64>, Vec<f64>) {
+        let (l, dim) = (self.l, self.dim);
+        let n = self.labels.len();
+        let harmonic = self.p.model == Model::Harmonic;
+        let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
+        let partials: Vec<(f64, Vec<f64>, Vec<f64>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut e = 0.0;
+                let mut sums = vec![0.0; l * dim];
+                let mut mass = vec![0.0; l];
+                let mut d = vec![0.0; l];
+                let mut u = vec![0.0; l];
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    let w = self.points.weight(i);
+                    let x = self.points.point(i);
+                    if harmonic {
+                        for k in 0..l {
+                            d[k] = self.d2(i, k) + two_lambda * self.outside(i, k);
+                        }
+                        let s = harmonic_terms(&d, &mut u);
+                        e += w * l as f64 / s;
+                        for k in 0..l {
+                            let wk = w * u[k];
+                            mass[k] += wk;
+                            for j in 0..dim {
+                                sums[k * dim + j] += wk * x[j];
+                            }
+                        }
+                    } else {
+                        let k = self.labels[i] as usize;
+                        // λ·ñ (not 2λ·ñ): the energy that the 2λñ assignment descends, see the
+                        // crate docs.
+                        e += w * (self.d2(i, k) + 0.5 * two_lambda * self.outside(i, k));
+                        mass[k] += w;
+                        for j in 0..dim {
+                            sums[k * dim + j] += w * x[j];
+                        }
+                    }
+                }
+                (e, sums, mass)
+            })
+            .collect();
+        let mut e = 0.0;
+        let mut sums = vec![0.0; l * dim];
+        let mut mass = vec![0.0; l];
+        for (pe, ps, pm) in partials {
+            e += pe;
+            sums.iter_mut().zip(ps).for_each(|(a, b)| *a += b);
+            mass.iter_mut().zip(pm).for_each(|(a, b)| *a += b);
+        }
+        (e, sums, mass)
+    }
+
+    /// New generators from the sums (L2) or by Powell's method on each cluster's share of the
+    /// energy (L∞). A cluster with no mass keeps its generator.
+    fn update(&mut self, sums: &[f64], mass: &[f64]) {
+        let dim = self.dim;
+        match self.p.metric {
+            Metric::L2 => {
+                for k in 0..self.l {
+                    if mass[k] > 0.0 {
+                        for j in 0..dim {
+                            self.gens[k * dim + j] = sums[k * dim + j] / mass[k];
+                        }
+                    }
+                }
+            }
+            Metric::LInf => {
+                let new: Vec<Vec<f64>> = (0..self.l).into_par_iter().map(|k| self.linf_centroid(k)).collect();
+                for (k, g) in new.into_iter().enumerate() {
+                    self.gens[k * dim..(k + 1) * dim].copy_from_slice(&g);
+                }
+            }
+        }
+    }
+
+    /// Minimises cluster k's share of the energy over c_k with the other generators fixed.
+    fn linf_centroid(&self, k: usize) -> Vec<f64> {
+        let dim = self.dim;
+        let start = self.gens[k * dim..(k + 1) * dim].to_vec();
+        let n = self.labels.len();
+        let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
+        let members: Vec<usize> = (0..n).filter(|&i| self.labels[i] as usize == k).collect();
+        if self.p.model != Model::Harmonic && members.is_empty() {
+            return start;
+        }
+        // Scale of the search: the spread of the cluster's points (or of all points).
+        let pool: &[usize] = &members;
+        let spread = (0..dim)
+            .map(|j| {
+                let it = || -> Box<dyn Iterator<Item = f64>> {
+                    if pool.is_empty() {
+                        Box::new((0..n).map(move |i| self.points.point(i)[j]))
+                    } else {
+                        Box::new(pool.iter().map(move |&i| self.points.point(i)[j]))
+                    }
+                };
+                let (lo, hi) = it().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+                (hi - lo).max(1e-12)
+            })
+            .fold(0.0, f64::max);
+        let f = |c: &[f64]| -> f64 {
+            if self.p.model == Model::Harmonic {
+                // E_H as a function of c_k: Σ_i w_i L / (Σ_{l≠k} 1/D_l + 1/D_k(c)).
+                let mut e = 0.0;
+                for i in 0..n {
+                    let mut s = 0.0;
+                    let mut zero = false;
+                    for l in 0..self.l {
+                        let dl = if l == k { metric_sq_dist(self.points, Metric::LInf, i, c) } else { self.d2(i, l) }
+                            + two_lambda * self.outside(i, l);
+                        if dl <= 0.0 {
+                            zero = true;
+                            break;
+                        }
+                        s += 1.0 / dl;
+                    }
+                    if !zero {
+                        e += self.points.weight(i) * self.l as f64 / s;
+                    }
+                }
+                e
+            } else {
+                members.iter().map(|&i| self.points.weight(i) * metric_sq_dist(self.points, Metric::LInf, i, c)).sum()
+            }
+        };
+        powell(
+            f,
+            &start,
+            &PowellParams { step: 0.25 * spread, tolerance: 1e-10 * spread.max(1.0), max_iterations: 200 },
+        )
+    }
+}
+
+/// Runs a CVT of `points` with spatial neighbourhood `nbhd` (use [`Neighbourhood::None`] for
+/// a pure feature-space CVT).
+pub fn run(
+    points: &Points,
+    nbhd: &Neighbourhood,
+    p: &CvtParams,
+    observer: &dyn Observer,
+) -> Result<CvtOutput, CvtError> {
+    let n = points.len();
+    let l = p.clusters;
+    if l == 0 {
+        return Err(invalid("clusters", "at least one cluster is needed"));
+    }
+    if l > n {
+        return Err(CvtError::TooManyClusters { clusters: l, distinct: n });
+    }
+    if l > u16::MAX as usize {
+        return Err(invalid("clusters", format!("{l} clusters is more than the engine supports (65535)")));
+    }
+    if !(p.lambda >= 0.0) || !p.lambda.is_finite() {
+        return Err(invalid("lambda", format!("λ must be a finite number ≥ 0, got {}", p.lambda)));
+    }
+    if !(p.epsilon > 0.0) {
+        return Err(invalid("epsilon", format!("ε must be > 0, got {}", p.epsilon)));
+    }
+    if p.max_iterations == 0 {
+        return Err(invalid("max_iterations", "at least one iteration is needed"));
+    }
+    if let Some(m) = nbhd.num_points().filter(|&m| m != n) {
+        return Err(CvtError::SizeMismatch { what: "neighbourhood points", expected: n, got: m });
+    }
+    let dim = points.dim();
+    let gens = initial_generators(points, l, &p.init)?;
+    let mut st = State { points, nbhd, p, l, dim, labels: vec![0; n], gens, counts: None };
+    // Initial labels: nearest generator in feature space alone; the edge term needs labels.
+    let changes0 = st.assign(&[]);
+    let edge = p.model != Model::Classic && p.lambda > 0.0 && !matches!(nbhd, Neighbourhood::None);
+    if edge {
+        st.counts = Some(LabelCounts::new(nbhd, &st.labels, l));
+    }
+    let classes = if edge { nbhd.colouring(n) } else { Vec::new() };
+    let mut energy = Vec::new();
+    let mut changes = Vec::new();
+    let mut converged = false;
+    for t in 0..p.max_iterations {
+        let c = if t == 0 && !edge { changes0 } else { st.assign(&classes) };
+        let (e, sums, mass) = st.measure();
+        st.update(&sums, &mass);
+        observer.iteration(t, e, c);
+        let prev = energy.last().copied();
+        energy.push(e);
+        changes.push(c);
+        if let Some(prev) = prev {
+            let rel = if prev != 0.0 { ((prev - e) / prev).abs() } else { (prev - e).abs() };
+            if rel < p.epsilon {
+                converged = true;
+                break;
+            }
+        }
+    }
+    let iterations = energy.len();
+    Ok(CvtOutput { labels: st.labels, generators: st.gens, dim, energy, changes, iterations, converged })
+}

@@ -1,0 +1,78 @@
+//! Parameters of a CVT run, with the thesis' defaults.
+
+use serde::{Deserialize, Serialize};
+
+/// Which energy and centroid update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Model {
+    /// Classic CVT / k-means (3.2)–(3.3): hard assignment, mean update; λ is ignored.
+    Classic,
+    /// Edge-weighted CVT (3.5): distance √(|x − c|² + 2λñ), hard assignment, mean update.
+    EdgeWeighted,
+    /// Harmonic edge-weighted CVT (3.6)–(3.8): edge-weighted assignment, soft harmonic
+    /// memberships u_ik in the centroid update, harmonic energy.
+    Harmonic,
+}
+
+/// Distance in feature space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Metric {
+    /// Weighted Euclidean: d² = Σ_j w_j (x_j − c_j)².
+    L2,
+    /// Weighted Chebyshev: d = max_j √w_j |x_j − c_j| (thesis (6.14)); centroids by Powell's
+    /// derivative-free minimiser.
+    LInf,
+}
+
+/// How the generators start.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Init {
+    /// L distinct random points (the thesis' choice), from the seed.
+    Random {
+        /// Seed of the ChaCha8 generator.
+        seed: u64,
+    },
+    /// k-means++ (D² sampling) from the seed.
+    KMeansPlusPlus {
+        /// Seed of the ChaCha8 generator.
+        seed: u64,
+    },
+    /// Given generators, `L × dim` flat.
+    Given(Vec<f64>),
+}
+
+/// A CVT run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CvtParams {
+    /// Number of clusters L.
+    pub clusters: usize,
+    /// Energy and update.
+    pub model: Model,
+    /// Edge weight λ ≥ 0 of the 2λñ term (EdgeWeighted and Harmonic).
+    pub lambda: f64,
+    /// Feature-space metric.
+    pub metric: Metric,
+    /// Initial generators.
+    pub init: Init,
+    /// Stop when |E_{t+1} − E_t| / E_t < ε (thesis: 1e-4).
+    pub epsilon: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+}
+
+impl Default for CvtParams {
+    fn default() -> Self {
+        CvtParams {
+            clusters: 2,
+            model: Model::Harmonic,
+            lambda: 0.1,
+            metric: Metric::L2,
+            init: Init::Random { seed: 0 },
+            epsilon: 1e-4,
+            max_iterations: 100,
+        }
+    }
+}
