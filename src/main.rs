@@ -25,10 +25,19 @@ fn main() -> ExitCode {
     let cli = match cmd::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            // --help and --version are successes printed to stdout; everything else is usage.
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
+            // --help and --version are successes printed to stdout; everything else is a usage
+            // error, reported on one line like every other error.
+            if !e.use_stderr() {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            let text = e.render().to_string();
+            // The message is the first paragraph (e.g. "required arguments were not provided:"
+            // and the list on the following lines).
+            let first: Vec<&str> = text.lines().take_while(|l| !l.trim().is_empty()).map(str::trim).collect();
+            let first = first.join(" ");
+            eprintln!("cvtmesh: {} (see cvtmesh --help)", first.trim_start_matches("error: "));
+            return ExitCode::from(2);
         }
     };
     match std::panic::catch_unwind(|| cmd::run(cli)) {

@@ -25,6 +25,10 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         if let Some(g) = cause.downcast_ref::<geometry::GeometryError>() {
             return if g.is_input_error() { 2 } else { 1 };
         }
+        // Segmentation and CVT errors are all about the input or the parameters.
+        if cause.is::<image_seg::SegError>() || cause.is::<cvt_core::CvtError>() {
+            return 2;
+        }
     }
     1
 }

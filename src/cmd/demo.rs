@@ -61,5 +61,76 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         };
         steps.push(Step { name, output, info });
     }
-    super::to_report(&serde_json::json!({ "steps": steps }))
+    let segmentations = segment_demo(a, ctx)?;
+    super::to_report(&serde_json::json!({ "steps": steps, "segmentations": segmentations }))
+}
+
+#[derive(Serialize)]
+struct SegStep {
+    name: &'static str,
+    method: image_seg::Method,
+    sa: f64,
+    dice: Vec<f64>,
+    iterations: usize,
+    output: Option<String>,
+}
+
+/// HEWCVT of the generated two-class image (thesis Fig. 3.2) and of the 64³ phantom, against
+/// their truths.
+fn segment_demo(a: &Args, ctx: &super::Ctx) -> Result<Vec<SegStep>> {
+    use geometry::generate::{nested_phantom, two_class_image};
+    use image_seg::{Method, SegParams, evaluate, features::scalar_features, segment};
+    let (img, truth) = two_class_image(20261213);
+    let (labels, t1) = nested_phantom(20261214);
+    let cases = [
+        (
+            "two-class image",
+            img.data.iter().map(|&v| v as f64).collect::<Vec<f64>>(),
+            truth.data.iter().map(|&v| v as u32).collect::<Vec<u32>>(),
+            [img.dims[0], img.dims[1], 1],
+            SegParams { clusters: 2, method: Method::Hewcvt, lambda: 0.005, omega: 4, ..Default::default() },
+        ),
+        (
+            "phantom volume",
+            t1.grid.data.clone(),
+            labels.grid.data.iter().map(|&v| v as u32).collect(),
+            t1.grid.dims,
+            SegParams { clusters: 4, method: Method::Hewcvt, lambda: 0.005, omega: 2, ..Default::default() },
+        ),
+    ];
+    let mut out = Vec::new();
+    for (name, data, truth, dims, p) in cases {
+        let f = scalar_features(&data)?;
+        let seg = segment(&f, 1, dims, &p, &cvt_core::Silent)?;
+        let m = evaluate(&seg.labels, &truth, dims, 2)?;
+        ctx.say(format!(
+            "{name}: HEWCVT L={} → SA {:.4}, Dice {:?}, {} iterations",
+            p.clusters,
+            m.sa,
+            round(&m.dice),
+            seg.iterations
+        ));
+        let output = match &a.out {
+            Some(dir) if dims[2] == 1 => {
+                let base = image_seg::render::features_to_rgb(&f, 1, [dims[0], dims[1]]);
+                let path = dir.join("two_class_hewcvt.png");
+                io::image::write_png_rgb8(&path, &image_seg::render::overlay(&base, &seg.labels))?;
+                ctx.say(format!("  wrote {}", path.display()));
+                Some(path.display().to_string())
+            }
+            Some(dir) => {
+                let path = dir.join("phantom_hewcvt.nii.gz");
+                super::labels_io::write_labels(&path, &seg.labels, dims, t1.grid.spacing, t1.grid.origin)?;
+                ctx.say(format!("  wrote {}", path.display()));
+                Some(path.display().to_string())
+            }
+            None => None,
+        };
+        out.push(SegStep { name, method: p.method, sa: m.sa, dice: m.dice, iterations: seg.iterations, output });
+    }
+    Ok(out)
+}
+
+fn round(v: &[f64]) -> Vec<f64> {
+    v.iter().map(|x| (x * 1e4).round() / 1e4).collect()
 }

@@ -2,8 +2,11 @@
 
 mod convert;
 mod demo;
+mod eval_seg;
 mod image_info;
+mod labels_io;
 mod mesh_info;
+mod segment;
 
 use std::path::{Path, PathBuf};
 
@@ -36,6 +39,10 @@ pub enum Command {
     ImageInfo(image_info::Args),
     /// Convert meshes, volume meshes or volumes between formats, chosen by extension.
     Convert(convert::Args),
+    /// Segment an image or volume by k-means, CVT, EWCVT or HEWCVT (thesis ch. 3.1–3.2, 7.1).
+    Segment(segment::Args),
+    /// Compare labels with a truth: SA, BR, BP, BF, Dice.
+    EvalSeg(eval_seg::Args),
     /// Run the main jobs on built-in generated inputs.
     Demo(demo::Args),
 }
@@ -66,6 +73,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::MeshInfo(a) => mesh_info::run(&a, &ctx)?,
         Command::ImageInfo(a) => image_info::run(&a, &ctx)?,
         Command::Convert(a) => convert::run(&a, &ctx)?,
+        Command::Segment(a) => segment::run(&a, &ctx)?,
+        Command::EvalSeg(a) => eval_seg::run(&a, &ctx)?,
         Command::Demo(a) => demo::run(&a, &ctx)?,
     };
     if let Some(path) = &cli.report {

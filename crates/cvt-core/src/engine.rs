@@ -43,6 +43,8 @@ pub struct CvtOutput {
     pub iterations: usize,
     /// True when the relative energy change fell below ε before the iteration cap.
     pub converged: bool,
+    /// Feature-space Lloyd iterations run before the edge term (with `warm_start`).
+    pub warmup_iterations: usize,
 }
 
 impl CvtOutput {
@@ -184,11 +186,10 @@ impl State<'_> {
     }
 
     /// Energy at the current generators and labels, and the weighted sums for the centroid
-    /// update, in one deterministic chunked pass.
-    fn measure(&self) -> (f64, Vec<f64>, Vec<f64>) {
+    /// update (harmonic memberships, or hard means), in one deterministic chunked pass.
+    fn measure(&self, harmonic: bool) -> (f64, Vec<f64>, Vec<f64>) {
         let (l, dim) = (self.l, self.dim);
         let n = self.labels.len();
-        let harmonic = self.p.model == Model::Harmonic;
         let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
         let partials: Vec<(f64, Vec<f64>, Vec<f64>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
@@ -239,20 +240,24 @@ impl State<'_> {
         (e, sums, mass)
     }
 
+    /// Means of the clusters (a cluster with no mass keeps its generator).
+    fn update_mean(&mut self, sums: &[f64], mass: &[f64]) {
+        let dim = self.dim;
+        for k in 0..self.l {
+            if mass[k] > 0.0 {
+                for j in 0..dim {
+                    self.gens[k * dim + j] = sums[k * dim + j] / mass[k];
+                }
+            }
+        }
+    }
+
     /// New generators from the sums (L2) or by Powell's method on each cluster's share of the
     /// energy (L∞). A cluster with no mass keeps its generator.
     fn update(&mut self, sums: &[f64], mass: &[f64]) {
         let dim = self.dim;
         match self.p.metric {
-            Metric::L2 => {
-                for k in 0..self.l {
-                    if mass[k] > 0.0 {
-                        for j in 0..dim {
-                            self.gens[k * dim + j] = sums[k * dim + j] / mass[k];
-                        }
-                    }
-                }
-            }
+            Metric::L2 => self.update_mean(sums, mass),
             Metric::LInf => {
                 let new: Vec<Vec<f64>> = (0..self.l).into_par_iter().map(|k| self.linf_centroid(k)).collect();
                 for (k, g) in new.into_iter().enumerate() {
@@ -357,6 +362,23 @@ pub fn run(
     // Initial labels: nearest generator in feature space alone; the edge term needs labels.
     let changes0 = st.assign(&[]);
     let edge = p.model != Model::Classic && p.lambda > 0.0 && !matches!(nbhd, Neighbourhood::None);
+    let mut warmup_iterations = 0;
+    if edge && p.warm_start {
+        // The model's own iteration at λ = 0 (Lloyd, or harmonic k-means for HEWCVT) until it
+        // settles, so the edge term starts from clusters that mean something rather than from
+        // the Voronoi cells of random generators: a continuation from λ = 0 to λ.
+        let mut prev = f64::INFINITY;
+        for _ in 0..p.max_iterations {
+            let (e, sums, mass) = st.measure(p.model == Model::Harmonic);
+            st.update(&sums, &mass);
+            warmup_iterations += 1;
+            let c = st.assign(&[]);
+            if c == 0 || ((prev - e) / e).abs() < p.epsilon {
+                break;
+            }
+            prev = e;
+        }
+    }
     if edge {
         st.counts = Some(LabelCounts::new(nbhd, &st.labels, l));
     }
@@ -366,7 +388,7 @@ pub fn run(
     let mut converged = false;
     for t in 0..p.max_iterations {
         let c = if t == 0 && !edge { changes0 } else { st.assign(&classes) };
-        let (e, sums, mass) = st.measure();
+        let (e, sums, mass) = st.measure(p.model == Model::Harmonic);
         st.update(&sums, &mass);
         observer.iteration(t, e, c);
         let prev = energy.last().copied();
@@ -381,5 +403,14 @@ pub fn run(
         }
     }
     let iterations = energy.len();
-    Ok(CvtOutput { labels: st.labels, generators: st.gens, dim, energy, changes, iterations, converged })
+    Ok(CvtOutput {
+        labels: st.labels,
+        generators: st.gens,
+        dim,
+        energy,
+        changes,
+        iterations,
+        converged,
+        warmup_iterations,
+    })
 }

@@ -58,31 +58,43 @@ fn random_distinct(points: &Points, l: usize, seed: u64) -> Result<Vec<f64>, Cvt
     Ok(chosen.concat())
 }
 
-/// k-means++ (Arthur & Vassilvitskii 2007): each next generator drawn with probability
-/// proportional to the weighted squared distance to the nearest generator so far.
+/// Greedy k-means++ (Arthur & Vassilvitskii 2007, with the local trials of scikit-learn):
+/// each next generator is the best — by the total weighted squared distance it leaves — of
+/// 2 + ⌊ln L⌋ candidates drawn with probability proportional to the weighted squared distance
+/// to the nearest generator so far.
 fn kmeans_pp(points: &Points, l: usize, seed: u64) -> Result<Vec<f64>, CvtError> {
     let n = points.len();
+    let dim = points.dim();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let trials = 2 + (l as f64).ln().floor() as usize;
     let first = rng.random_range(0..n);
     let mut gens: Vec<f64> = points.point(first).to_vec();
     let mut d2: Vec<f64> = (0..n).map(|i| crate::engine::sq_dist(points, i, points.point(first))).collect();
+    let mut cumulative = vec![0.0; n];
     for _ in 1..l {
-        let total: f64 = (0..n).map(|i| d2[i] * points.weight(i)).sum();
-        if !(total > 0.0) {
-            return Err(CvtError::TooManyClusters { clusters: l, distinct: gens.len() / points.dim() });
-        }
-        let mut t = rng.random::<f64>() * total;
-        let mut pick = n - 1;
+        let mut acc = 0.0;
         for i in 0..n {
-            t -= d2[i] * points.weight(i);
-            if t <= 0.0 && d2[i] > 0.0 {
-                pick = i;
-                break;
+            acc += d2[i] * points.weight(i);
+            cumulative[i] = acc;
+        }
+        if !(acc > 0.0) {
+            return Err(CvtError::TooManyClusters { clusters: l, distinct: gens.len() / dim });
+        }
+        let mut best: Option<(f64, usize)> = None;
+        for _ in 0..trials {
+            let t = rng.random::<f64>() * acc;
+            let mut pick = cumulative.partition_point(|&c| c <= t).min(n - 1);
+            if d2[pick] == 0.0 {
+                pick = (0..n).rev().find(|&i| d2[i] > 0.0).unwrap_or(pick);
+            }
+            let c = points.point(pick);
+            let potential: f64 =
+                (0..n).map(|i| d2[i].min(crate::engine::sq_dist(points, i, c)) * points.weight(i)).sum();
+            if best.is_none_or(|(b, _)| potential < b) {
+                best = Some((potential, pick));
             }
         }
-        if d2[pick] == 0.0 {
-            pick = (0..n).rev().find(|&i| d2[i] > 0.0).unwrap_or(pick);
-        }
+        let pick = best.map_or(0, |(_, p)| p);
         let c = points.point(pick).to_vec();
         for i in 0..n {
             d2[i] = d2[i].min(crate::engine::sq_dist(points, i, &c));

@@ -61,6 +61,11 @@ pub struct CvtParams {
     pub epsilon: f64,
     /// Iteration cap.
     pub max_iterations: usize,
+    /// With an edge term: run the model at λ = 0 (Lloyd for EWCVT, harmonic k-means for
+    /// HEWCVT) to convergence first and start the edge-weighted iterations from that partition, instead of from the Voronoi cells of the initial
+    /// generators. The edge term freezes whatever partition it starts from; from random
+    /// generators that is often one cluster swallowing the image (see the crate docs).
+    pub warm_start: bool,
 }
 
 impl Default for CvtParams {
@@ -73,6 +78,7 @@ impl Default for CvtParams {
             init: Init::Random { seed: 0 },
             epsilon: 1e-4,
             max_iterations: 100,
+            warm_start: false,
         }
     }
 }

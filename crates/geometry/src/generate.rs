@@ -2,7 +2,11 @@
 //! `cargo xtask fixtures`.
 
 use crate::TriMesh;
+use crate::io::{ScalarType, Volume};
 use crate::vec3::{normalize, scale};
+use crate::{Grid2, Grid3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 
 /// Unit icosphere after `level` rounds of 1→4 subdivision with projection to the sphere:
@@ -209,4 +213,82 @@ pub fn voxel_surface(solid: &crate::Grid3<bool>) -> TriMesh {
         }
     }
     TriMesh::new(positions, triangles)
+}
+
+/// A standard normal sample (Box–Muller), so the fixture depends only on the seed.
+pub fn gauss(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// A 2×2×2 cube, 16×16 squares per face, with seeded Gaussian noise along the vertex normals
+/// of σ = 0.2 × the mean edge length: sharp edges for the smoothing and segmentation tests.
+pub fn noisy_cube(seed: u64) -> TriMesh {
+    let mut m = box_mesh([2.0, 2.0, 2.0], 16);
+    let sigma = 0.2 * m.mean_edge_length();
+    let normals = m.vertex_normals();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for (p, n) in m.positions.iter_mut().zip(normals) {
+        let d = sigma * gauss(&mut rng);
+        for k in 0..3 {
+            p[k] += d * n[k];
+        }
+    }
+    m
+}
+
+/// 256×256, the two-class experiment of thesis Fig. 3.2: a star-shaped region (r ≤ 70 + 25·cos 5θ
+/// around the centre) of intensity 120 on a background of 60, additive Gaussian noise σ = 30,
+/// rounded and clamped to 8 bits; and its 0/255 truth.
+pub fn two_class_image(seed: u64) -> (Grid2<u8>, Grid2<u8>) {
+    let n = 256;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut img = Grid2::filled([n, n], 0u8);
+    let mut truth = Grid2::filled([n, n], 0u8);
+    for y in 0..n {
+        for x in 0..n {
+            let (dx, dy) = (x as f64 - 127.5, y as f64 - 127.5);
+            let fg = dx.hypot(dy) <= 70.0 + 25.0 * (5.0 * dy.atan2(dx)).cos();
+            let mean = if fg { 120.0 } else { 60.0 };
+            let v = (mean + 30.0 * gauss(&mut rng)).round().clamp(0.0, 255.0);
+            let i = img.index(x, y);
+            img.data[i] = v as u8;
+            truth.data[i] = if fg { 255 } else { 0 };
+        }
+    }
+    (img, truth)
+}
+
+/// 64³ voxels of 1 mm: three nested materials (1 outer ellipsoid shell, 2 a middle shell,
+/// 3 an off-centre core) in background 0; and a T1-like intensity version with noise.
+pub fn nested_phantom(seed: u64) -> (Volume, Volume) {
+    let n = 64;
+    let mut labels = Grid3::filled([n, n, n], 0.0f64);
+    let mut t1 = Grid3::filled([n, n, n], 0.0f64);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let c = 31.5;
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let (dx, dy, dz) = (x as f64 - c, y as f64 - c, z as f64 - c);
+                let r =
+                    |a: f64, b: f64, cc: f64, ox: f64| ((dx - ox) / a).powi(2) + (dy / b).powi(2) + (dz / cc).powi(2);
+                let l = if r(14.0, 11.0, 10.0, 4.0) <= 1.0 {
+                    3
+                } else if r(22.0, 18.0, 17.0, 1.0) <= 1.0 {
+                    2
+                } else if r(28.0, 25.0, 24.0, 0.0) <= 1.0 {
+                    1
+                } else {
+                    0
+                };
+                let i = labels.index(x, y, z);
+                labels.data[i] = l as f64;
+                let mean = [0.0, 64.0, 140.0, 217.0][l];
+                t1.data[i] = (mean + 12.0 * gauss(&mut rng)).round().clamp(0.0, 255.0);
+            }
+        }
+    }
+    (Volume { grid: labels, scalar: ScalarType::U8 }, Volume { grid: t1, scalar: ScalarType::U8 })
 }
