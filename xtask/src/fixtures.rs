@@ -32,10 +32,20 @@ pub fn run(root: &Path) -> Result<()> {
     let (labels, intensity) = nested_phantom(SEED + 2);
     io::write_volume(&dir.join("phantom64_labels.nii.gz"), &labels)?;
     io::write_volume(&dir.join("phantom64_t1.nii.gz"), &intensity)?;
+    // A float volume with one NaN voxel: segmentation must refuse it by name.
+    let mut nan = Grid3::filled([4, 4, 4], 0.5f64);
+    nan.data[21] = f64::NAN;
+    io::write_volume(&dir.join("nan_volume.nii.gz"), &io::Volume { grid: nan, scalar: io::ScalarType::F32 })?;
     for p in &written {
         println!("wrote {}", p.display());
     }
-    for f in ["two_class_noisy.png", "two_class_truth.png", "phantom64_labels.nii.gz", "phantom64_t1.nii.gz"] {
+    for f in [
+        "two_class_noisy.png",
+        "two_class_truth.png",
+        "phantom64_labels.nii.gz",
+        "phantom64_t1.nii.gz",
+        "nan_volume.nii.gz",
+    ] {
         println!("wrote {}", dir.join(f).display());
     }
     Ok(())

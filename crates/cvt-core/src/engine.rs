@@ -114,11 +114,17 @@ struct State<'a> {
     labels: Vec<u32>,
     gens: Vec<f64>,
     counts: Option<LabelCounts>,
+    /// Unweighted 1-D L2 (grey images): the distance without slices or weight lookups.
+    scalar: bool,
 }
 
 impl State<'_> {
     #[inline]
     fn d2(&self, i: usize, k: usize) -> f64 {
+        if self.scalar {
+            let d = self.points.data()[i] - self.gens[k];
+            return d * d;
+        }
         metric_sq_dist(self.points, self.p.metric, i, &self.gens[k * self.dim..(k + 1) * self.dim])
     }
 
@@ -358,7 +364,8 @@ pub fn run(
     }
     let dim = points.dim();
     let gens = initial_generators(points, l, &p.init)?;
-    let mut st = State { points, nbhd, p, l, dim, labels: vec![0; n], gens, counts: None };
+    let scalar = dim == 1 && points.dim_weights().is_none() && p.metric == Metric::L2;
+    let mut st = State { points, nbhd, p, l, dim, labels: vec![0; n], gens, counts: None, scalar };
     // Initial labels: nearest generator in feature space alone; the edge term needs labels.
     let changes0 = st.assign(&[]);
     let edge = p.model != Model::Classic && p.lambda > 0.0 && !matches!(nbhd, Neighbourhood::None);

@@ -28,6 +28,18 @@
 //!
 //! Clusters are renumbered by increasing generator intensity, so label 0 is the darkest and
 //! results are comparable across seeds.
+//!
+//! ## Departures from the thesis
+//! - **Warm start** (default): EWCVT/HEWCVT start from the method's own converged λ = 0
+//!   clustering (Lloyd / harmonic k-means) instead of the Voronoi cells of the random
+//!   generators; the thesis' cold start lets the edge term freeze a bad first partition (one
+//!   cluster swallowing the image in a quarter of the random starts on the two-class image).
+//! - **Initialisation**: greedy k-means++ by default, `InitKind::Random` for the thesis'
+//!   protocol.
+//! - The EWCVT energy is reported as Σ(d² + λñ), the energy its assignment descends (see
+//!   cvt-core).
+//!
+//! Measured results and open questions: `docs/segmentation.md`.
 
 pub mod error;
 pub mod features;

@@ -1,0 +1,91 @@
+//! HEWCVT / EWCVT / k-means on a 181×217 MRI slice and on a 197×233×189 phantom volume.
+//! `baseline_kmeans_*` is the ratio baseline: the same number of Lloyd iterations on the same
+//! features, so `ratio` reads as "cost per iteration relative to k-means".
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use cvt_core::{CvtParams, Init, Model, Neighbourhood, Points, Silent, StencilShape, run};
+
+fn fixtures() -> PathBuf {
+    std::env::var_os("CVTMESH_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures")))
+}
+
+fn load(rel: &str) -> Option<(Vec<f64>, [usize; 3])> {
+    let p = fixtures().join(rel);
+    if geometry::io::is_volume_path(&p) {
+        let v = geometry::io::read_volume(&p).ok()?;
+        Some((image_seg::features::scalar_features(&v.grid.data).ok()?, v.grid.dims))
+    } else {
+        let r = geometry::io::read_image(&p).ok()?;
+        let d = r.channels[0].dims;
+        Some((image_seg::features::scalar_features(&r.channels[0].data).ok()?, [d[0], d[1], 1]))
+    }
+}
+
+fn params(model: Model, iterations: usize) -> CvtParams {
+    CvtParams {
+        clusters: 4,
+        model,
+        lambda: 0.005,
+        init: Init::Given(vec![0.05, 0.3, 0.55, 0.8]),
+        // fixed iteration count: no early stop, so every variant does the same work
+        epsilon: 1e-300,
+        max_iterations: iterations,
+        ..Default::default()
+    }
+}
+
+fn bench_case(
+    c: &mut Criterion,
+    group: &str,
+    rel: &str,
+    shape: StencilShape,
+    omega: usize,
+    iterations: usize,
+    samples: usize,
+) {
+    let Some((f, dims)) = load(rel) else {
+        eprintln!("skipped {group}: {rel} not found under the shared fixtures");
+        return;
+    };
+    let pts = Points::new(&f, 1).expect("finite features");
+    let nb = Neighbourhood::grid(dims, shape, omega).expect("stencil");
+    let mut g = c.benchmark_group(group);
+    g.sample_size(samples);
+    let label = format!("iters{iterations}");
+    g.bench_function(format!("baseline_kmeans_{label}"), |b| {
+        b.iter(|| {
+            black_box(
+                run(&pts, &Neighbourhood::None, &params(Model::Classic, iterations), &Silent).map(|o| o.iterations),
+            )
+        })
+    });
+    for (name, model) in [("ewcvt", Model::EdgeWeighted), ("hewcvt", Model::Harmonic)] {
+        g.bench_function(format!("{name}_{label}"), |b| {
+            b.iter(|| black_box(run(&pts, &nb, &params(model, iterations), &Silent).map(|o| o.iterations)))
+        });
+    }
+    g.finish();
+    // After timing, the result must still be a segmentation: every label used.
+    let out = run(&pts, &nb, &params(Model::Harmonic, iterations), &Silent).expect("runs");
+    let mut used = [false; 4];
+    out.labels.iter().for_each(|&l| used[l as usize] = true);
+    assert!(used.iter().all(|&u| u), "{group}: a cluster vanished");
+}
+
+fn slice(c: &mut Criterion) {
+    bench_case(c, "seg_slice_181x217", "images/mri/brainweb_t1_slice.png", StencilShape::Disk, 4, 1, 20);
+    bench_case(c, "seg_slice_181x217", "images/mri/brainweb_t1_slice.png", StencilShape::Disk, 4, 10, 20);
+}
+
+fn volume(c: &mut Criterion) {
+    bench_case(c, "seg_volume_197x233x189", "mri/mni_phantom_n5_inu40.nii.gz", StencilShape::Sphere, 2, 1, 10);
+    bench_case(c, "seg_volume_197x233x189", "mri/mni_phantom_n5_inu40.nii.gz", StencilShape::Sphere, 2, 10, 10);
+}
+
+criterion_group!(benches, slice, volume);
+criterion_main!(benches);
