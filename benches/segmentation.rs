@@ -77,14 +77,45 @@ fn bench_case(
     assert!(used.iter().all(|&u| u), "{group}: a cluster vanished");
 }
 
+/// Complete segmentations as a user runs them: k-means++ seeds, warm start, ε = 1e-4.
+fn full_runs(c: &mut Criterion, group: &str, rel: &str, shape: StencilShape, omega: usize, samples: usize) {
+    let Some((f, dims)) = load(rel) else {
+        eprintln!("skipped {group}: {rel} not found under the shared fixtures");
+        return;
+    };
+    let pts = Points::new(&f, 1).expect("finite features");
+    let nb = Neighbourhood::grid(dims, shape, omega).expect("stencil");
+    let full = |model| CvtParams {
+        clusters: 4,
+        model,
+        lambda: 0.005,
+        init: Init::KMeansPlusPlus { seed: 0 },
+        warm_start: true,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group(group);
+    g.sample_size(samples);
+    g.bench_function("baseline_kmeans_full", |b| {
+        b.iter(|| black_box(run(&pts, &Neighbourhood::None, &full(Model::Classic), &Silent).map(|o| o.iterations)))
+    });
+    for (name, model) in [("ewcvt_full", Model::EdgeWeighted), ("hewcvt_full", Model::Harmonic)] {
+        g.bench_function(name, |b| b.iter(|| black_box(run(&pts, &nb, &full(model), &Silent).map(|o| o.iterations))));
+    }
+    g.finish();
+    let out = run(&pts, &nb, &full(Model::Harmonic), &Silent).expect("runs");
+    assert!(out.converged, "{group}: HEWCVT did not converge in {} iterations", out.iterations);
+}
+
 fn slice(c: &mut Criterion) {
     bench_case(c, "seg_slice_181x217", "images/mri/brainweb_t1_slice.png", StencilShape::Disk, 4, 1, 20);
     bench_case(c, "seg_slice_181x217", "images/mri/brainweb_t1_slice.png", StencilShape::Disk, 4, 10, 20);
+    full_runs(c, "seg_slice_181x217_full", "images/mri/brainweb_t1_slice.png", StencilShape::Disk, 2, 20);
 }
 
 fn volume(c: &mut Criterion) {
     bench_case(c, "seg_volume_197x233x189", "mri/mni_phantom_n5_inu40.nii.gz", StencilShape::Sphere, 2, 1, 10);
     bench_case(c, "seg_volume_197x233x189", "mri/mni_phantom_n5_inu40.nii.gz", StencilShape::Sphere, 2, 10, 10);
+    full_runs(c, "seg_volume_197x233x189_full", "mri/mni_phantom_n5_inu40.nii.gz", StencilShape::Sphere, 1, 10);
 }
 
 criterion_group!(benches, slice, volume);

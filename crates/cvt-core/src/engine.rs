@@ -259,13 +259,14 @@ impl State<'_> {
     }
 
     /// New generators from the sums (L2) or by Powell's method on each cluster's share of the
-    /// energy (L∞). A cluster with no mass keeps its generator.
-    fn update(&mut self, sums: &[f64], mass: &[f64]) {
+    /// energy (L∞; the harmonic energy when `harmonic`). A cluster with no mass keeps its
+    /// generator.
+    fn update(&mut self, sums: &[f64], mass: &[f64], harmonic: bool) {
         let dim = self.dim;
         match self.p.metric {
             Metric::L2 => self.update_mean(sums, mass),
             Metric::LInf => {
-                let new: Vec<Vec<f64>> = (0..self.l).into_par_iter().map(|k| self.linf_centroid(k)).collect();
+                let new: Vec<Vec<f64>> = (0..self.l).into_par_iter().map(|k| self.linf_centroid(k, harmonic)).collect();
                 for (k, g) in new.into_iter().enumerate() {
                     self.gens[k * dim..(k + 1) * dim].copy_from_slice(&g);
                 }
@@ -274,13 +275,13 @@ impl State<'_> {
     }
 
     /// Minimises cluster k's share of the energy over c_k with the other generators fixed.
-    fn linf_centroid(&self, k: usize) -> Vec<f64> {
+    fn linf_centroid(&self, k: usize, harmonic: bool) -> Vec<f64> {
         let dim = self.dim;
         let start = self.gens[k * dim..(k + 1) * dim].to_vec();
         let n = self.labels.len();
         let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
         let members: Vec<usize> = (0..n).filter(|&i| self.labels[i] as usize == k).collect();
-        if self.p.model != Model::Harmonic && members.is_empty() {
+        if !harmonic && members.is_empty() {
             return start;
         }
         // Scale of the search: the spread of the cluster's points (or of all points).
@@ -299,7 +300,7 @@ impl State<'_> {
             })
             .fold(0.0, f64::max);
         let f = |c: &[f64]| -> f64 {
-            if self.p.model == Model::Harmonic {
+            if harmonic {
                 // E_H as a function of c_k: Σ_i w_i L / (Σ_{l≠k} 1/D_l + 1/D_k(c)).
                 let mut e = 0.0;
                 for i in 0..n {
@@ -373,11 +374,14 @@ pub fn run(
     if edge && p.warm_start {
         // The model's own iteration at λ = 0 (Lloyd, or harmonic k-means for HEWCVT) until it
         // settles, so the edge term starts from clusters that mean something rather than from
-        // the Voronoi cells of random generators: a continuation from λ = 0 to λ.
+        // the Voronoi cells of random generators: a continuation from λ = 0 to λ. Harmonic
+        // k-means keeps HEWCVT's insensitivity to the seeds (on the 9 %-noise volume it finds
+        // the basin Lloyd misses: docs/segmentation.md).
         let mut prev = f64::INFINITY;
         for _ in 0..p.max_iterations {
-            let (e, sums, mass) = st.measure(p.model == Model::Harmonic);
-            st.update(&sums, &mass);
+            let harmonic = p.model == Model::Harmonic;
+            let (e, sums, mass) = st.measure(harmonic);
+            st.update(&sums, &mass, harmonic);
             warmup_iterations += 1;
             let c = st.assign(&[]);
             if c == 0 || ((prev - e) / e).abs() < p.epsilon {
@@ -395,8 +399,9 @@ pub fn run(
     let mut converged = false;
     for t in 0..p.max_iterations {
         let c = if t == 0 && !edge { changes0 } else { st.assign(&classes) };
-        let (e, sums, mass) = st.measure(p.model == Model::Harmonic);
-        st.update(&sums, &mass);
+        let harmonic = p.model == Model::Harmonic;
+        let (e, sums, mass) = st.measure(harmonic);
+        st.update(&sums, &mass, harmonic);
         observer.iteration(t, e, c);
         let prev = energy.last().copied();
         energy.push(e);

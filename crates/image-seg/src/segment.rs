@@ -72,7 +72,7 @@ pub struct SegParams {
     /// Connected segments (face-connected) smaller than this many pixels/voxels are merged into
     /// the neighbouring segment with the longest shared boundary (7.1 step 4); 0 = off.
     pub min_segment: usize,
-    /// Start EWCVT/HEWCVT from the converged classic CVT of the same seed (see
+    /// Start EWCVT/HEWCVT from the method's converged λ = 0 clustering of the same seed (see
     /// `cvt_core::CvtParams::warm_start`).
     pub warm_start: bool,
 }
