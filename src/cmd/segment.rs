@@ -88,6 +88,8 @@ struct RunsReport {
     scv: f64,
     energies: Vec<f64>,
     best_seed: u64,
+    /// SA of every run, in seed order (with --truth).
+    run_sa: Option<Vec<f64>>,
     sa_mean: Option<f64>,
     sa_min: Option<f64>,
     dice_mean: Option<Vec<f64>>,
@@ -178,6 +180,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             energies: m.energies.clone(),
             best_seed: m.best.seed,
             sa_mean: (!sas.is_empty()).then(|| sas.iter().sum::<f64>() / sas.len() as f64),
+            run_sa: (!sas.is_empty()).then(|| sas.clone()),
             sa_min: sas.iter().copied().reduce(f64::min),
             dice_mean,
         };

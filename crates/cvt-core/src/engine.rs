@@ -384,7 +384,9 @@ pub fn run(
             st.update(&sums, &mass, harmonic);
             warmup_iterations += 1;
             let c = st.assign(&[]);
-            if c == 0 || ((prev - e) / e).abs() < p.epsilon {
+            // Lloyd is done when no label changes; harmonic generators move on without label
+            // changes, so only the energy says when they have settled.
+            if (c == 0 && !harmonic) || ((prev - e) / e).abs() < p.epsilon {
                 break;
             }
             prev = e;
