@@ -1,7 +1,54 @@
 //! # tetmesh — multi-material tetrahedral meshes of labelled volumes
 //!
-//! Will hold dual contouring of labelled voxel grids into conforming multi-material tet meshes
-//! (thesis ch. 7.2), adaptive interiors, and quality improvement: interface smoothing,
-//! optimisation on the Joe-Liu parameter, face swapping and edge removal (ch. 7.3–7.4).
+//! From a labelled voxel volume (`Grid3<u32>`, label 0 = background) to a conforming
+//! multi-material tet mesh by dual contouring (thesis ch. 7.2, "Tetrahedral and Hexahedral Mesh
+//! Generation"):
+//! - [`dual_contour()`]: one dual vertex per cell of voxel centres (the mass centre of its
+//!   material-change edges' midpoints, or the cell centre), a pyramid pair per material-change
+//!   edge and a diamond per interior edge, split into 2 and 4 tets, each labelled with its
+//!   material; background excluded by default ([`DcParams::background`] meshes it too).
+//! - [`check_conformity`]: face matching, interface and boundary faces, and each material's
+//!   boundary surface checked as a closed 2-manifold.
+//! - [`mesh_metrics`]: per material tets, volume against voxel volume, dihedral and Joe–Liu
+//!   extremes; overall [`geometry::quality::TetQuality`].
 //!
-//! Status: created by the foundation issue; the algorithms land with the tet mesh issue.
+//! Quality improvement (7.3–7.4: interface smoothing, Joe–Liu optimisation, face swapping, edge
+//! removal) and adaptive (octree) interiors are not here yet.
+//!
+//! ```
+//! use geometry::Grid3;
+//! use tetmesh::{DcParams, check_conformity, dual_contour, mesh_metrics};
+//!
+//! // A 4×2×2 block: label 1 for x < 2, label 2 for x ≥ 2, in background (the padding).
+//! let mut labels = Grid3::filled([4, 2, 2], 1u32);
+//! for z in 0..2 { for y in 0..2 { for x in 2..4 { let i = labels.index(x, y, z); labels.data[i] = 2; } } }
+//! let out = dual_contour(&labels, &DcParams::default()).unwrap();
+//! out.mesh.validate().unwrap(); // every tet of positive volume
+//! let conf = check_conformity(&out.mesh);
+//! assert!(conf.faces_match() && conf.interface_faces > 0);
+//! assert!(conf.materials.iter().all(|m| m.is_closed_manifold()));
+//! let metrics = mesh_metrics(&out.mesh, &labels);
+//! // mirror-symmetric: both materials get the same volume
+//! let (v1, v2) = (metrics.materials[0].volume, metrics.materials[1].volume);
+//! assert!((v1 - v2).abs() < 1e-9 && v1 > 0.0);
+//! ```
+//!
+//! ## Departures from the thesis
+//! - Ambiguous cells are not split by a trilinear test (thesis ref. 153); the cell-by-cell dual is kept and
+//!   any pyramid that the mass-centre placement would fold is repaired by choosing the better quad
+//!   diagonal, then by pulling the dual vertices of its cells towards their cell centres until
+//!   every tet is positive (details in [the module](mod@dual_contour)). Conforming and valid,
+//!   but a material whose voxels touch only along an edge or a corner gets a non-manifold
+//!   boundary there, which [`check_conformity`] reports.
+//! - The volume is padded with one layer of background (or of a never-meshed outside marker when
+//!   the background is meshed) so that border voxels get complete elements.
+
+pub mod conformity;
+pub mod dual_contour;
+pub mod error;
+pub mod metrics;
+
+pub use conformity::{ConformityReport, SurfaceReport, check_conformity};
+pub use dual_contour::{DcDiagnostics, DcOutput, DcParams, dual_contour};
+pub use error::TetError;
+pub use metrics::{MaterialMetrics, MeshMetrics, mesh_metrics};

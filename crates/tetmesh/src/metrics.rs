@@ -1,0 +1,115 @@
+//! Metrics of a multi-material tet mesh: per material its tets, volume against the voxel volume
+//! of its label, and its extreme dihedral angles and Joe–Liu values; overall quality through
+//! [`geometry::quality::tet_mesh_quality`].
+
+use geometry::quality::{TetQuality, tet_dihedral_angles, tet_joe_liu, tet_mesh_quality, tet_signed_volume};
+use geometry::{Grid3, TetMesh};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// One material's figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MaterialMetrics {
+    /// The label.
+    pub label: i32,
+    /// Tets of this label.
+    pub tets: usize,
+    /// Sum of their (signed) volumes.
+    pub volume: f64,
+    /// Voxels of this label × the voxel volume (0 when the label is not in the volume).
+    pub voxel_volume: f64,
+    /// `(volume − voxel_volume) / voxel_volume` (NaN without voxels).
+    pub relative_difference: f64,
+    /// Smallest dihedral angle, degrees.
+    pub min_dihedral: f64,
+    /// Largest dihedral angle, degrees.
+    pub max_dihedral: f64,
+    /// Smallest Joe–Liu parameter.
+    pub min_joe_liu: f64,
+    /// Mean Joe–Liu parameter.
+    pub mean_joe_liu: f64,
+}
+
+/// The whole mesh's figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MeshMetrics {
+    /// Tets.
+    pub tets: usize,
+    /// Vertices.
+    pub vertices: usize,
+    /// Per material, in label order.
+    pub materials: Vec<MaterialMetrics>,
+    /// Dihedral angles and Joe–Liu over all tets, with the inverted count.
+    pub quality: TetQuality,
+}
+
+impl MeshMetrics {
+    /// The figures of material `label`.
+    pub fn material(&self, label: i32) -> Option<&MaterialMetrics> {
+        self.materials.iter().find(|m| m.label == label)
+    }
+    /// Largest |relative volume difference| over the materials.
+    pub fn max_relative_volume_difference(&self) -> f64 {
+        self.materials.iter().map(|m| m.relative_difference.abs()).fold(0.0, f64::max)
+    }
+}
+
+/// Metrics of `mesh` against the label volume it was made from (voxel volumes per label).
+pub fn mesh_metrics(mesh: &TetMesh, labels: &Grid3<u32>) -> MeshMetrics {
+    let voxel = labels.spacing.iter().product::<f64>();
+    let mut voxels: BTreeMap<i32, usize> = BTreeMap::new();
+    for &l in &labels.data {
+        *voxels.entry(l.min(i32::MAX as u32) as i32).or_default() += 1;
+    }
+    struct Acc {
+        tets: usize,
+        volume: f64,
+        min_d: f64,
+        max_d: f64,
+        min_q: f64,
+        sum_q: f64,
+    }
+    let mut acc: BTreeMap<i32, Acc> = BTreeMap::new();
+    for (e, &l) in mesh.labels.iter().enumerate() {
+        let x = mesh.corners(e);
+        let a = acc.entry(l).or_insert(Acc {
+            tets: 0,
+            volume: 0.0,
+            min_d: f64::INFINITY,
+            max_d: f64::NEG_INFINITY,
+            min_q: f64::INFINITY,
+            sum_q: 0.0,
+        });
+        a.tets += 1;
+        a.volume += tet_signed_volume(&x);
+        for d in tet_dihedral_angles(&x) {
+            a.min_d = a.min_d.min(d);
+            a.max_d = a.max_d.max(d);
+        }
+        let q = tet_joe_liu(&x);
+        a.min_q = a.min_q.min(q);
+        a.sum_q += q;
+    }
+    let materials = acc
+        .into_iter()
+        .map(|(label, a)| {
+            let voxel_volume = voxels.get(&label).copied().unwrap_or(0) as f64 * voxel;
+            MaterialMetrics {
+                label,
+                tets: a.tets,
+                volume: a.volume,
+                voxel_volume,
+                relative_difference: if voxel_volume > 0.0 {
+                    (a.volume - voxel_volume) / voxel_volume
+                } else {
+                    f64::NAN
+                },
+                min_dihedral: a.min_d,
+                max_dihedral: a.max_d,
+                min_joe_liu: a.min_q,
+                mean_joe_liu: a.sum_q / a.tets as f64,
+            }
+        })
+        .collect();
+    MeshMetrics { tets: mesh.len(), vertices: mesh.positions.len(), materials, quality: tet_mesh_quality(mesh) }
+}
