@@ -15,6 +15,11 @@ use crate::powell::{PowellParams, powell};
 /// whatever the number of threads: results are bit-identical for 1 and N threads.
 const CHUNK: usize = 4096;
 
+/// Points per parallel task of an assignment sweep. Decisions within a colour class are
+/// independent and applied in class order, so any size gives the same result; small enough
+/// that a class of a small image still spreads over the threads.
+const SWEEP_CHUNK: usize = 512;
+
 /// Called once per iteration (progress bars, logging). Must be cheap.
 pub trait Observer: Sync {
     /// After iteration `t` (0-based) with its energy and the number of points that changed
@@ -90,19 +95,32 @@ pub fn metric_sq_dist(points: &Points, metric: Metric, i: usize, c: &[f64]) -> f
 /// energy 0.
 #[inline]
 pub fn harmonic_terms(d: &[f64], u: &mut [f64]) -> f64 {
-    let zeros = d.iter().filter(|&&v| v <= 0.0).count();
-    if zeros > 0 {
-        for (uk, &dk) in u.iter_mut().zip(d) {
-            *uk = if dk <= 0.0 { 1.0 / zeros as f64 } else { 0.0 };
-        }
-        return f64::INFINITY;
-    }
-    let s: f64 = d.iter().map(|v| 1.0 / v).sum();
+    // u_k = (D_k S)^-2 = (1/D_k)² / S²: one division per cluster and one for S.
+    let mut s = 0.0;
     for (uk, &dk) in u.iter_mut().zip(d) {
-        let t = dk * s;
-        *uk = 1.0 / (t * t);
+        if dk <= 0.0 {
+            return on_a_generator(d, u);
+        }
+        let inv = 1.0 / dk;
+        *uk = inv;
+        s += inv;
+    }
+    let is = 1.0 / s;
+    let is2 = is * is;
+    for uk in u.iter_mut() {
+        *uk = *uk * *uk * is2;
     }
     s
+}
+
+/// The limit of [`harmonic_terms`] when some D_k = 0.
+#[cold]
+fn on_a_generator(d: &[f64], u: &mut [f64]) -> f64 {
+    let zeros = d.iter().filter(|&&v| v <= 0.0).count();
+    for (uk, &dk) in u.iter_mut().zip(d) {
+        *uk = if dk <= 0.0 { 1.0 / zeros as f64 } else { 0.0 };
+    }
+    f64::INFINITY
 }
 
 struct State<'a> {
@@ -134,21 +152,42 @@ impl State<'_> {
         self.counts.as_ref().map_or(0.0, |c| c.outside(i, k))
     }
 
-    /// The cluster minimising d² + 2λñ; the current one wins ties (no flip-flopping).
+    /// D_k(i) = d²(x_i, c_k) + 2λ·ñ_k(i) for every k, into `out` (`L` long): one pass over the
+    /// point's count row rather than a lookup per cluster.
     #[inline]
-    fn best(&self, i: usize) -> u32 {
+    fn distances(&self, i: usize, two_lambda: f64, out: &mut [f64]) {
+        if self.scalar {
+            let x = self.points.data()[i];
+            for (o, g) in out.iter_mut().zip(&self.gens) {
+                let d = x - g;
+                *o = d * d;
+            }
+        } else {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.d2(i, k);
+            }
+        }
+        if let Some(c) = self.counts.as_ref().filter(|_| two_lambda != 0.0) {
+            let t = c.total(i);
+            for (o, &n) in out.iter_mut().zip(c.row(i)) {
+                *o += two_lambda * (t - n) as f64;
+            }
+        }
+    }
+
+    /// The cluster minimising d² + 2λñ; the current one wins ties (no flip-flopping). `buf` is
+    /// scratch of length L.
+    #[inline]
+    fn best(&self, i: usize, buf: &mut [f64]) -> u32 {
         let cur = self.labels[i] as usize;
         let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
-        let value = |k: usize| self.d2(i, k) + two_lambda * self.outside(i, k);
+        self.distances(i, two_lambda, buf);
         let mut best = cur;
-        let mut best_v = value(cur);
-        for k in 0..self.l {
-            if k != cur {
-                let v = value(k);
-                if v < best_v {
-                    best_v = v;
-                    best = k;
-                }
+        let mut best_v = buf[cur];
+        for (k, &v) in buf.iter().enumerate() {
+            if v < best_v {
+                best_v = v;
+                best = k;
             }
         }
         best as u32
@@ -159,7 +198,10 @@ impl State<'_> {
     /// other member changes, and the class's changes are applied afterwards.
     fn assign(&mut self, classes: &[Vec<u32>]) -> usize {
         if self.counts.is_none() {
-            let new: Vec<u32> = (0..self.labels.len()).into_par_iter().map(|i| self.best(i)).collect();
+            let new: Vec<u32> = (0..self.labels.len())
+                .into_par_iter()
+                .map_init(|| vec![0.0; self.l], |buf, i| self.best(i, buf))
+                .collect();
             let changes = new.iter().zip(&self.labels).filter(|(a, b)| a != b).count();
             self.labels = new;
             return changes;
@@ -168,12 +210,13 @@ impl State<'_> {
         for class in classes {
             let this = &*self;
             let changes: Vec<Vec<(u32, u32)>> = class
-                .par_chunks(CHUNK)
+                .par_chunks(SWEEP_CHUNK)
                 .map(|chunk| {
+                    let mut buf = vec![0.0; this.l];
                     chunk
                         .iter()
                         .filter_map(|&i| {
-                            let b = this.best(i as usize);
+                            let b = this.best(i as usize, &mut buf);
                             (b != this.labels[i as usize]).then_some((i, b))
                         })
                         .collect()
@@ -209,9 +252,7 @@ impl State<'_> {
                     let w = self.points.weight(i);
                     let x = self.points.point(i);
                     if harmonic {
-                        for k in 0..l {
-                            d[k] = self.d2(i, k) + two_lambda * self.outside(i, k);
-                        }
+                        self.distances(i, two_lambda, &mut d);
                         let s = harmonic_terms(&d, &mut u);
                         e += w * l as f64 / s;
                         for k in 0..l {

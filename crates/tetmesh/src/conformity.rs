@@ -231,10 +231,8 @@ mod tests {
 
     #[test]
     fn one_tet_is_a_closed_sphere() {
-        let mut mesh = TetMesh::new(
-            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            vec![[0, 1, 2, 3]],
-        );
+        let mut mesh =
+            TetMesh::new(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], vec![[0, 1, 2, 3]]);
         mesh.labels = vec![7];
         let r = check_conformity(&mesh);
         assert_eq!((r.faces, r.boundary_faces, r.interior_faces), (4, 4, 0));

@@ -338,14 +338,8 @@ fn prepare(labels: &Grid3<u32>, p: &DcParams) -> (Lattice, Duals, DcDiagnostics)
             padded[dst..dst + d[0]].copy_from_slice(&labels.data[src..src + d[0]]);
         }
     }
-    let lat = Lattice {
-        np,
-        nc,
-        labels: padded,
-        spacing: labels.spacing,
-        origin: labels.origin,
-        background: p.background,
-    };
+    let lat =
+        Lattice { np, nc, labels: padded, spacing: labels.spacing, origin: labels.origin, background: p.background };
     let mut diag = DcDiagnostics::default();
 
     // Dual vertices: mass centres of the boundary cells, one z-slab of cells per task.

@@ -33,7 +33,13 @@ fn assert_valid(out: &DcOutput) -> tetmesh::ConformityReport {
     for s in conf.materials.iter().chain([&conf.outer]) {
         assert_eq!(s.boundary_edges, 0, "material {:?} boundary open", s.label);
         let rel = (s.enclosed_volume - s.tet_volume).abs() / s.tet_volume;
-        assert!(rel < 1e-9, "material {:?}: surface encloses {} but tets hold {}", s.label, s.enclosed_volume, s.tet_volume);
+        assert!(
+            rel < 1e-9,
+            "material {:?}: surface encloses {} but tets hold {}",
+            s.label,
+            s.enclosed_volume,
+            s.tet_volume
+        );
     }
     // no unreferenced vertex
     let mut used = vec![false; out.mesh.positions.len()];
@@ -147,7 +153,12 @@ fn two_touching_materials_share_a_flat_interface() {
         assert!((m1.voxel_volume - 48.0 * 0.75).abs() < 1e-12);
         // a 3×4×4-voxel box loses its corners and edges: a small box, so a loose bound
         assert!(m1.relative_difference < 0.0 && m1.relative_difference > -0.3, "{}", m1.relative_difference);
-        println!("two halves (background {background}): volume {} vs voxels {} ({:+.2}%)", m1.volume, m1.voxel_volume, 100.0 * m1.relative_difference);
+        println!(
+            "two halves (background {background}): volume {} vs voxels {} ({:+.2}%)",
+            m1.volume,
+            m1.voxel_volume,
+            100.0 * m1.relative_difference
+        );
     }
 }
 
@@ -215,7 +226,10 @@ fn random_label_volumes_give_valid_conforming_meshes() {
                 let total: f64 = m.materials.iter().map(|m| m.volume).sum();
                 assert!(total < 210.0 && total > 120.0, "{total}");
             }
-            println!("seed {seed} background {background}: relaxed {} rounds {} second {}", out.diagnostics.relaxed_cells, out.diagnostics.relaxation_rounds, out.diagnostics.second_diagonal);
+            println!(
+                "seed {seed} background {background}: relaxed {} rounds {} second {}",
+                out.diagnostics.relaxed_cells, out.diagnostics.relaxation_rounds, out.diagnostics.second_diagonal
+            );
             assert!(conf.materials.iter().all(|s| s.boundary_edges == 0));
         }
     }
@@ -238,13 +252,28 @@ fn nested_phantom_is_conforming_valid_and_keeps_volumes() {
         for (mm, s) in m.materials.iter().zip(&conf.materials) {
             println!(
                 "  label {}: {} tets, volume {:.1} vs voxels {:.1} ({:+.2}%), dihedral [{:.2}, {:.2}], min Joe-Liu {:.4}, surface: {} tris, closed manifold {}, components {}, genus {:?}",
-                mm.label, mm.tets, mm.volume, mm.voxel_volume, 100.0 * mm.relative_difference, mm.min_dihedral,
-                mm.max_dihedral, mm.min_joe_liu, s.triangles, s.is_closed_manifold(), s.components, s.genus
+                mm.label,
+                mm.tets,
+                mm.volume,
+                mm.voxel_volume,
+                100.0 * mm.relative_difference,
+                mm.min_dihedral,
+                mm.max_dihedral,
+                mm.min_joe_liu,
+                s.triangles,
+                s.is_closed_manifold(),
+                s.components,
+                s.genus
             );
         }
         println!(
             "  overall: {} tets, {} vertices, dihedral [{:.2}, {:.2}], Joe-Liu min {:.4} mean {:.4}",
-            m.tets, m.vertices, m.quality.dihedral.min, m.quality.dihedral.max, m.quality.joe_liu.min, m.quality.joe_liu.mean
+            m.tets,
+            m.vertices,
+            m.quality.dihedral.min,
+            m.quality.dihedral.max,
+            m.quality.joe_liu.min,
+            m.quality.joe_liu.mean
         );
         let expected = if background { vec![0, 1, 2, 3] } else { vec![1, 2, 3] };
         assert_eq!(m.materials.iter().map(|m| m.label).collect::<Vec<_>>(), expected);
@@ -287,10 +316,7 @@ fn bad_input_is_named() {
     assert_eq!(dual_contour(&one, &p).err(), Some(TetError::SingleLabel { label: 3 }));
     let mut short = Grid3::filled([4, 4, 4], 0u32);
     short.data.truncate(63);
-    assert_eq!(
-        dual_contour(&short, &p).err(),
-        Some(TetError::SizeMismatch { dims: [4, 4, 4], expected: 64, got: 63 })
-    );
+    assert_eq!(dual_contour(&short, &p).err(), Some(TetError::SizeMismatch { dims: [4, 4, 4], expected: 64, got: 63 }));
     let empty = Grid3 { dims: [0, 4, 4], spacing: [1.0; 3], origin: [0.0; 3], data: Vec::<u32>::new() };
     assert_eq!(dual_contour(&empty, &p).err(), Some(TetError::EmptyVolume { dims: [0, 4, 4] }));
     let mut big = Grid3::filled([4, 4, 4], 0u32);
