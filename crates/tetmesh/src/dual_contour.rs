@@ -189,18 +189,25 @@ fn others(ax: usize) -> (usize, usize) {
 /// seen from +ax: d0 = (0,0), d1 = (−1,0), d2 = (−1,−1), d3 = (0,−1).
 const QUAD: [(usize, usize); 4] = [(0, 0), (1, 0), (1, 1), (0, 1)];
 
+/// An edge along `ax` from point 0 (origin) to point 1, and the four dual vertices 2–5 at the
+/// centres of the cells around it: the configuration in which every template tet is positive.
+fn reference_configuration(ax: usize) -> [[f64; 3]; 6] {
+    let (u, v) = others(ax);
+    let mut x = [[0.0; 3]; 6];
+    x[1][ax] = 1.0;
+    for (i, &(du, dv)) in QUAD.iter().enumerate() {
+        x[2 + i][ax] = 0.5;
+        x[2 + i][u] = 0.5 - du as f64;
+        x[2 + i][v] = 0.5 - dv as f64;
+    }
+    x
+}
+
 impl Templates {
     fn new() -> Self {
         let mut t = Templates { diamond: [[[0; 4]; 4]; 3], pyramid: [[[[[0; 4]; 2]; 2]; 2]; 3] };
         for ax in 0..3 {
-            let (u, v) = others(ax);
-            let mut x = [[0.0; 3]; 6];
-            x[1][ax] = 1.0;
-            for (i, &(du, dv)) in QUAD.iter().enumerate() {
-                x[2 + i][ax] = 0.5;
-                x[2 + i][u] = 0.5 - du as f64;
-                x[2 + i][v] = 0.5 - dv as f64;
-            }
+            let x = reference_configuration(ax);
             let orient = |tet: [usize; 4]| -> [usize; 4] {
                 let vol = tet_signed_volume(&tet.map(|i| x[i]));
                 if vol < 0.0 { [tet[0], tet[2], tet[1], tet[3]] } else { tet }
@@ -577,14 +584,7 @@ mod tests {
     fn templates_are_positive_in_the_reference_configuration() {
         let tpl = Templates::new();
         for ax in 0..3 {
-            let (u, v) = others(ax);
-            let mut x = [[0.0; 3]; 6];
-            x[1][ax] = 1.0;
-            for (i, &(du, dv)) in QUAD.iter().enumerate() {
-                x[2 + i][ax] = 0.5;
-                x[2 + i][u] = 0.5 - du as f64;
-                x[2 + i][v] = 0.5 - dv as f64;
-            }
+            let x = reference_configuration(ax);
             let all = tpl.diamond[ax].iter().chain(tpl.pyramid[ax].iter().flatten().flatten());
             for tet in all {
                 assert!(tet_signed_volume(&tet.map(|i| x[i])) > 0.0);
