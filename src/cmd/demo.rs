@@ -73,6 +73,7 @@ struct SegStep {
     dice: Vec<f64>,
     iterations: usize,
     output: Option<String>,
+    mesh: Option<TetStep>,
 }
 
 /// HEWCVT of the generated two-class image (thesis Fig. 3.2) and of the 64³ phantom, against
@@ -126,9 +127,46 @@ fn segment_demo(a: &Args, ctx: &super::Ctx) -> Result<Vec<SegStep>> {
             }
             None => None,
         };
-        out.push(SegStep { name, method: p.method, sa: m.sa, dice: m.dice, iterations: seg.iterations, output });
+        let mesh = if dims[2] > 1 { Some(tet_demo(&seg.labels, &t1.grid, a, ctx)?) } else { None };
+        out.push(SegStep { name, method: p.method, sa: m.sa, dice: m.dice, iterations: seg.iterations, output, mesh });
     }
     Ok(out)
+}
+
+#[derive(Serialize)]
+struct TetStep {
+    tets: usize,
+    inverted: usize,
+    min_dihedral: f64,
+    conforming: bool,
+    output: Option<String>,
+}
+
+/// The segmented phantom → a conforming tet mesh by dual contouring (thesis 7.2).
+fn tet_demo(labels: &[u32], like: &geometry::Grid3<f64>, a: &Args, ctx: &super::Ctx) -> Result<TetStep> {
+    let grid = geometry::Grid3 { dims: like.dims, spacing: like.spacing, origin: like.origin, data: labels.to_vec() };
+    let out = tetmesh::dual_contour(&grid, &tetmesh::DcParams::default())?;
+    let q = geometry::quality::tet_mesh_quality(&out.mesh);
+    let conforming = tetmesh::check_conformity(&out.mesh).faces_match();
+    ctx.say(format!(
+        "  → tet mesh: {} tets, dihedral {:.2}°–{:.2}°, inverted {}, conforming {conforming}",
+        out.mesh.len(),
+        q.dihedral.min,
+        q.dihedral.max,
+        q.inverted
+    ));
+    let output = match &a.out {
+        Some(dir) => {
+            let path = dir.join("phantom_tets.vtk");
+            // binary VTK: a 64³ phantom gives ~0.8 M tets, too many for a quick ASCII write
+            let cells: geometry::CellMesh = out.mesh.clone().into();
+            io::atomic::write_atomic(&path, |w| io::vtk::write_binary(w, &cells))?;
+            ctx.say(format!("  wrote {}", path.display()));
+            Some(path.display().to_string())
+        }
+        None => None,
+    };
+    Ok(TetStep { tets: out.mesh.len(), inverted: q.inverted, min_dihedral: q.dihedral.min, conforming, output })
 }
 
 fn round(v: &[f64]) -> Vec<f64> {

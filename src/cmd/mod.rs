@@ -7,6 +7,7 @@ mod image_info;
 mod labels_io;
 mod mesh_info;
 mod segment;
+mod tetmesh;
 
 use std::path::{Path, PathBuf};
 
@@ -43,6 +44,8 @@ pub enum Command {
     Segment(segment::Args),
     /// Compare labels with a truth: SA, BR, BP, BF, Dice.
     EvalSeg(eval_seg::Args),
+    /// Conforming multi-material tet mesh of a labelled volume by dual contouring (thesis 7.2).
+    Tetmesh(tetmesh::Args),
     /// Run the main jobs on built-in generated inputs.
     Demo(demo::Args),
 }
@@ -75,6 +78,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Convert(a) => convert::run(&a, &ctx)?,
         Command::Segment(a) => segment::run(&a, &ctx)?,
         Command::EvalSeg(a) => eval_seg::run(&a, &ctx)?,
+        Command::Tetmesh(a) => tetmesh::run(&a, &ctx)?,
         Command::Demo(a) => demo::run(&a, &ctx)?,
     };
     if let Some(path) = &cli.report {

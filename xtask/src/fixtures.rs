@@ -36,6 +36,18 @@ pub fn run(root: &Path) -> Result<()> {
     let mut nan = Grid3::filled([4, 4, 4], 0.5f64);
     nan.data[21] = f64::NAN;
     io::write_volume(&dir.join("nan_volume.nii.gz"), &io::Volume { grid: nan, scalar: io::ScalarType::F32 })?;
+    // Label volumes that the mesher must refuse by name.
+    let all_background = Grid3::filled([8, 8, 8], 0.0f64);
+    io::write_volume(
+        &dir.join("all_background.nii.gz"),
+        &io::Volume { grid: all_background, scalar: io::ScalarType::U8 },
+    )?;
+    let single = Grid3::filled([8, 8, 8], 1.0f64);
+    io::write_volume(&dir.join("single_label.nii.gz"), &io::Volume { grid: single, scalar: io::ScalarType::U8 })?;
+    let mut big = Grid3::filled([8, 8, 8], 0.0f64);
+    big.data[100] = 300.0;
+    big.data[101] = 1.0;
+    io::write_volume(&dir.join("label_300.nii.gz"), &io::Volume { grid: big, scalar: io::ScalarType::U16 })?;
     for p in &written {
         println!("wrote {}", p.display());
     }

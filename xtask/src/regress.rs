@@ -38,7 +38,7 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
     let cases = doc.get("case").and_then(|c| c.as_array()).cloned().unwrap_or_default();
 
     let generated = root.join("fixtures/generated");
-    if !generated.join("nan_volume.nii.gz").is_file() {
+    if !generated.join("label_300.nii.gz").is_file() {
         println!("generating fixtures first (cargo xtask fixtures)");
         crate::fixtures::run(root)?;
     }

@@ -1,0 +1,58 @@
+//! Dual contouring of labelled volumes: the generated 64³ phantom and the 2 mm brain phantom
+//! truth. `baseline_label_scan` (one pass over the labels counting material-change edges) is the
+//! ratio baseline.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use geometry::Grid3;
+use tetmesh::{DcParams, dual_contour};
+
+fn labels_of(v: &geometry::io::Volume) -> Grid3<u32> {
+    Grid3 {
+        dims: v.grid.dims,
+        spacing: v.grid.spacing,
+        origin: v.grid.origin,
+        data: v.grid.data.iter().map(|&x| x as u32).collect(),
+    }
+}
+
+fn change_edges(g: &Grid3<u32>) -> usize {
+    let [nx, ny, nz] = g.dims;
+    let mut n = 0;
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let l = *g.get(x, y, z);
+                n += (x + 1 < nx && *g.get(x + 1, y, z) != l) as usize
+                    + (y + 1 < ny && *g.get(x, y + 1, z) != l) as usize
+                    + (z + 1 < nz && *g.get(x, y, z + 1) != l) as usize;
+            }
+        }
+    }
+    n
+}
+
+fn bench(c: &mut Criterion) {
+    let mut inputs = vec![("phantom64", labels_of(&geometry::generate::nested_phantom(7).0))];
+    let dir = std::env::var_os("CVTMESH_FIXTURES")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures")));
+    if let Ok(v) = geometry::io::read_volume(&dir.join("volumes/mni_phantom_truth_half.nii.gz")) {
+        inputs.push(("brain_2mm", labels_of(&v)));
+    }
+    let mut g = c.benchmark_group("tetmesh_dual_contour");
+    g.sample_size(10);
+    for (name, labels) in &inputs {
+        g.bench_function(format!("baseline_label_scan/{name}"), |b| b.iter(|| black_box(change_edges(labels))));
+        g.bench_function(format!("dual_contour/{name}"), |b| {
+            b.iter(|| black_box(dual_contour(labels, &DcParams::default()).map(|o| o.mesh.len())))
+        });
+        let out = dual_contour(labels, &DcParams::default()).expect("meshes");
+        out.mesh.validate().expect("no inverted tets after timing");
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
