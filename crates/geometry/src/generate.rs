@@ -128,18 +128,22 @@ pub fn box_mesh(size: [f64; 3], n: u32) -> TriMesh {
                     let b = vid(g(1, 0), &mut positions);
                     let c = vid(g(1, 1), &mut positions);
                     let d = vid(g(0, 1), &mut positions);
-                    if side == n {
-                        triangles.push([a, b, c]);
-                        triangles.push([a, c, d]);
-                    } else {
-                        triangles.push([a, c, b]);
-                        triangles.push([a, d, c]);
-                    }
+                    push_quad(&mut triangles, [a, b, c, d], side == n);
                 }
             }
         }
     }
     TriMesh::new(positions, triangles)
+}
+
+/// Two triangles of the quad a-b-c-d (counter-clockwise seen from +axis), facing +axis when
+/// `forward`, −axis otherwise.
+fn push_quad(triangles: &mut Vec<[u32; 3]>, [a, b, c, d]: [u32; 4], forward: bool) {
+    if forward {
+        triangles.extend([[a, b, c], [a, c, d]]);
+    } else {
+        triangles.extend([[a, c, b], [a, d, c]]);
+    }
 }
 
 /// Scales and translates a mesh in place: x ↦ s·x + t.
@@ -200,13 +204,7 @@ pub fn voxel_surface(solid: &crate::Grid3<bool>) -> TriMesh {
                         let c = vid(corner(1, 1), &mut positions);
                         let d = vid(corner(0, 1), &mut positions);
                         // (p, q, axis) is right-handed, so a→b→c faces +axis.
-                        if dir > 0 {
-                            triangles.push([a, b, c]);
-                            triangles.push([a, c, d]);
-                        } else {
-                            triangles.push([a, c, b]);
-                            triangles.push([a, d, c]);
-                        }
+                        push_quad(&mut triangles, [a, b, c, d], dir > 0);
                     }
                 }
             }

@@ -20,7 +20,7 @@ use std::io::Write;
 
 use crate::error::{GeometryError, Location, Result};
 use crate::grid::Grid3;
-use crate::io::raw::{Source, data_size, decode_samples, encode_samples};
+use crate::io::raw::{Source, data_size, decode_samples};
 use crate::io::{ScalarType, Volume};
 
 const FORMAT: &str = "INRIMAGE-4";
@@ -232,16 +232,7 @@ pub fn write(w: &mut dyn Write, v: &Volume, gz: bool) -> std::io::Result<()> {
         ));
     }
     let h = header(v);
-    if gz {
-        let mut enc = flate2::write::GzEncoder::new(w, flate2::Compression::default());
-        enc.write_all(&h)?;
-        encode_samples(&mut enc, &v.grid.data, v.scalar, false)?;
-        enc.finish()?.flush()
-    } else {
-        w.write_all(&h)?;
-        encode_samples(w, &v.grid.data, v.scalar, false)?;
-        w.flush()
-    }
+    crate::io::raw::write_header_and_samples(w, &h, v, gz)
 }
 
 #[cfg(test)]

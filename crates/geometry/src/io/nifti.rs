@@ -24,7 +24,7 @@
 
 use std::io::Write;
 
-use crate::io::raw::{Source, data_size, decode_samples, encode_samples};
+use crate::io::raw::{Source, data_size, decode_samples};
 
 use crate::error::{GeometryError, Location, Result};
 use crate::grid::Grid3;
@@ -265,16 +265,7 @@ fn header_bytes(v: &Volume) -> std::io::Result<Vec<u8>> {
 /// Spacing and origin are stored as f32, as NIfTI-1 defines them.
 pub fn write(w: &mut dyn Write, v: &Volume, gz: bool) -> std::io::Result<()> {
     let header = header_bytes(v)?;
-    if gz {
-        let mut enc = flate2::write::GzEncoder::new(w, flate2::Compression::default());
-        enc.write_all(&header)?;
-        encode_samples(&mut enc, &v.grid.data, v.scalar, false)?;
-        enc.finish()?.flush()
-    } else {
-        w.write_all(&header)?;
-        encode_samples(w, &v.grid.data, v.scalar, false)?;
-        w.flush()
-    }
+    crate::io::raw::write_header_and_samples(w, &header, v, gz)
 }
 
 #[cfg(test)]

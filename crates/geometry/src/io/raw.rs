@@ -120,3 +120,23 @@ pub(crate) fn encode_samples(w: &mut dyn Write, data: &[f64], t: ScalarType, big
 pub(crate) fn data_size(dims: [usize; 3], size: usize) -> Option<usize> {
     dims[0].checked_mul(dims[1])?.checked_mul(dims[2])?.checked_mul(size)
 }
+
+/// Writes `header` then the volume's samples (little-endian), the whole gzip-compressed when
+/// `gz`: the body of every single-file volume format here.
+pub(crate) fn write_header_and_samples(
+    w: &mut dyn Write,
+    header: &[u8],
+    v: &crate::io::Volume,
+    gz: bool,
+) -> std::io::Result<()> {
+    if gz {
+        let mut enc = flate2::write::GzEncoder::new(w, flate2::Compression::default());
+        enc.write_all(header)?;
+        encode_samples(&mut enc, &v.grid.data, v.scalar, false)?;
+        enc.finish()?.flush()
+    } else {
+        w.write_all(header)?;
+        encode_samples(w, &v.grid.data, v.scalar, false)?;
+        w.flush()
+    }
+}
