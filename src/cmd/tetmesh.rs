@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use geometry::Grid3;
 use serde::Serialize;
-use tetmesh::{DcParams, check_conformity, dual_contour, mesh_metrics};
+use tetmesh::{DcParams, ImproveParams, check_conformity, dual_contour, improve, mesh_metrics, voxel_volumes};
 
 use super::labels_io::read_labels;
 use crate::outcome::input;
@@ -20,6 +20,9 @@ pub struct Args {
     /// Largest label value accepted.
     #[arg(long, default_value_t = 255)]
     pub max_label: u32,
+    /// Improve the mesh: interface smoothing, volume correction, optimisation-based smoothing.
+    #[arg(long)]
+    pub improve: bool,
     /// Tet mesh out: .mesh (MEDIT) or .vtk, with material labels.
     #[arg(long, short)]
     pub output: PathBuf,
@@ -39,6 +42,8 @@ struct Report {
     closed_material_surfaces: bool,
     nonmanifold_surface_edges: usize,
     diagnostics: tetmesh::DcDiagnostics,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    improvement: Option<tetmesh::ImproveStats>,
     seconds: f64,
     output: String,
 }
@@ -57,7 +62,14 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     let v = geometry::io::read_volume(&a.input).with_context(|| format!("reading {name}"))?;
     let grid = Grid3 { dims, spacing: v.grid.spacing, origin: v.grid.origin, data: labels };
     let p = DcParams { background: a.background, max_label: a.max_label };
-    let out = dual_contour(&grid, &p).with_context(|| format!("meshing {name}"))?;
+    let mut out = dual_contour(&grid, &p).with_context(|| format!("meshing {name}"))?;
+    let improvement = a.improve.then(|| {
+        let present: std::collections::BTreeSet<i32> = out.mesh.labels.iter().copied().collect();
+        let mut targets = voxel_volumes(&grid);
+        targets.retain(|l, _| present.contains(l));
+        let ip = ImproveParams { fix_boundary: a.background, ..ImproveParams::default() };
+        improve(&mut out.mesh, &targets, &ip)
+    });
     let conf = check_conformity(&out.mesh);
     let m = mesh_metrics(&out.mesh, &grid);
     geometry::io::write_cell_mesh(&a.output, &out.mesh.clone().into())
@@ -76,6 +88,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         closed_material_surfaces: conf.materials.iter().all(|s| s.is_closed_manifold()),
         nonmanifold_surface_edges: conf.materials.iter().map(|s| s.nonmanifold_edges).sum(),
         diagnostics: out.diagnostics.clone(),
+        improvement,
         seconds: start.elapsed().as_secs_f64(),
         output: a.output.display().to_string(),
     };

@@ -91,8 +91,20 @@ pub fn tet_dihedral_angles(x: &[[f64; 3]; 4]) -> [f64; 6] {
     let n = [face(1, 2, 3, 0), face(0, 2, 3, 1), face(0, 1, 3, 2), face(0, 1, 2, 3)];
     // The edge (a, b) lies on the two faces opposite the other two vertices (c, d).
     let edges = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    // the two vertices off edge (a, b), as (c, d) with c < d
+    let off = |a: usize, b: usize| {
+        let mut o = [0usize; 2];
+        let mut k = 0;
+        for v in 0..4 {
+            if v != a && v != b {
+                o[k] = v;
+                k += 1;
+            }
+        }
+        o
+    };
     edges.map(|(a, b)| {
-        let others: Vec<usize> = (0..4).filter(|&v| v != a && v != b).collect();
+        let others = off(a, b);
         let (nc, nd) = (normalize(n[others[0]]), normalize(n[others[1]]));
         // interior dihedral angle = π − angle between inward normals
         let c = dot(nc, nd).clamp(-1.0, 1.0);

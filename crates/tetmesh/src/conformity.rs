@@ -9,6 +9,7 @@
 
 use geometry::quality::tet_signed_volume;
 use geometry::{TetMesh, Topology, TriMesh};
+use crate::faces::{OUTSIDE, classify_faces, vertex_stars};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -87,34 +88,22 @@ impl ConformityReport {
     }
 }
 
-/// Outward faces of a positively oriented tet `(v0, v1, v2, v3)`, opposite v3, v2, v1, v0.
-const FACES: [[usize; 3]; 4] = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
-
-/// Sorted key of a triangle and the parity of the permutation that sorts it.
-fn key(f: [u32; 3]) -> ([u32; 3], bool) {
-    let mut k = f;
-    let mut odd = false;
-    for (i, j) in [(0, 1), (1, 2), (0, 1)] {
-        if k[i] > k[j] {
-            k.swap(i, j);
-            odd = !odd;
-        }
-    }
-    (k, odd)
-}
-
 fn surface_report(mesh: &TetMesh, label: Option<i32>, tris: &[[u32; 3]], tet_volume: f64) -> SurfaceReport {
-    let mut remap: BTreeMap<u32, u32> = BTreeMap::new();
+    // Compact numbering of the referenced vertices, in vertex order.
+    let mut remap = vec![u32::MAX; mesh.positions.len()];
     for t in tris {
         for &v in t {
-            remap.entry(v).or_insert(0);
+            remap[v as usize] = 0;
         }
     }
-    for (i, val) in remap.values_mut().enumerate() {
-        *val = i as u32;
+    let mut positions: Vec<[f64; 3]> = Vec::new();
+    for (v, r) in remap.iter_mut().enumerate() {
+        if *r == 0 {
+            *r = positions.len() as u32;
+            positions.push(mesh.positions[v]);
+        }
     }
-    let positions: Vec<[f64; 3]> = remap.keys().map(|&v| mesh.positions[v as usize]).collect();
-    let triangles: Vec<[u32; 3]> = tris.iter().map(|t| t.map(|v| remap[&v])).collect();
+    let triangles: Vec<[u32; 3]> = tris.iter().map(|t| t.map(|v| remap[v as usize])).collect();
     let surface = TriMesh::new(positions, triangles);
     let empty = SurfaceReport {
         label,
@@ -150,49 +139,16 @@ fn surface_report(mesh: &TetMesh, label: Option<i32>, tris: &[[u32; 3]], tet_vol
 /// Tets are taken as given: an inverted tet's faces are oriented inwards and show up as
 /// inconsistent faces or inconsistent surface edges.
 pub fn check_conformity(mesh: &TetMesh) -> ConformityReport {
-    // (key, tet, face) for every face of every tet, sorted: equal keys are adjacent.
-    let mut recs: Vec<([u32; 3], u32, u8)> = mesh
-        .cells
-        .par_iter()
-        .enumerate()
-        .flat_map_iter(|(t, c)| (0..4u8).map(move |f| (key(FACES[f as usize].map(|i| c[i])).0, t as u32, f)))
-        .collect();
-    recs.par_sort_unstable();
-    let oriented = |t: u32, f: u8| FACES[f as usize].map(|i| mesh.cells[t as usize][i]);
-    let mut report_faces = (0, 0, 0, 0, 0, 0);
+    let faces = classify_faces(mesh, &vertex_stars(mesh));
     let mut outer: Vec<[u32; 3]> = Vec::new();
     let mut per_label: BTreeMap<i32, Vec<[u32; 3]>> = BTreeMap::new();
-    let mut i = 0;
-    while i < recs.len() {
-        let mut j = i + 1;
-        while j < recs.len() && recs[j].0 == recs[i].0 {
-            j += 1;
+    for f in &faces.surface {
+        per_label.entry(f.inner).or_default().push(f.v);
+        if f.outer == OUTSIDE {
+            outer.push(f.v);
+        } else {
+            per_label.entry(f.outer).or_default().push([f.v[0], f.v[2], f.v[1]]);
         }
-        report_faces.0 += 1;
-        match j - i {
-            1 => {
-                let (_, t, f) = recs[i];
-                report_faces.3 += 1;
-                outer.push(oriented(t, f));
-                per_label.entry(mesh.labels[t as usize]).or_default().push(oriented(t, f));
-            }
-            2 => {
-                let ((_, t1, f1), (_, t2, f2)) = (recs[i], recs[i + 1]);
-                if key(oriented(t1, f1)).1 == key(oriented(t2, f2)).1 {
-                    report_faces.5 += 1;
-                }
-                let (l1, l2) = (mesh.labels[t1 as usize], mesh.labels[t2 as usize]);
-                if l1 == l2 {
-                    report_faces.1 += 1;
-                } else {
-                    report_faces.2 += 1;
-                    per_label.entry(l1).or_default().push(oriented(t1, f1));
-                    per_label.entry(l2).or_default().push(oriented(t2, f2));
-                }
-            }
-            _ => report_faces.4 += 1,
-        }
-        i = j;
     }
     let mut volume: BTreeMap<i32, f64> = BTreeMap::new();
     for (t, &l) in mesh.labels.iter().enumerate() {
@@ -200,16 +156,16 @@ pub fn check_conformity(mesh: &TetMesh) -> ConformityReport {
     }
     let total: f64 = volume.values().sum();
     let materials = volume
-        .iter()
+        .par_iter()
         .map(|(&l, &v)| surface_report(mesh, Some(l), per_label.get(&l).map_or(&[][..], |t| &t[..]), v))
         .collect();
     ConformityReport {
-        faces: report_faces.0,
-        interior_faces: report_faces.1,
-        interface_faces: report_faces.2,
-        boundary_faces: report_faces.3,
-        overshared_faces: report_faces.4,
-        inconsistent_faces: report_faces.5,
+        faces: faces.total,
+        interior_faces: faces.interior,
+        interface_faces: faces.interface,
+        boundary_faces: faces.boundary,
+        overshared_faces: faces.overshared,
+        inconsistent_faces: faces.inconsistent,
         outer: surface_report(mesh, None, &outer, total),
         materials,
     }
@@ -218,16 +174,6 @@ pub fn check_conformity(mesh: &TetMesh) -> ConformityReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn key_parity() {
-        assert_eq!(key([1, 2, 3]), ([1, 2, 3], false));
-        assert_eq!(key([2, 3, 1]), ([1, 2, 3], false));
-        assert_eq!(key([3, 1, 2]), ([1, 2, 3], false));
-        assert_eq!(key([1, 3, 2]), ([1, 2, 3], true));
-        assert_eq!(key([3, 2, 1]), ([1, 2, 3], true));
-        assert_eq!(key([2, 1, 3]), ([1, 2, 3], true));
-    }
 
     #[test]
     fn one_tet_is_a_closed_sphere() {

@@ -46,9 +46,18 @@
 pub mod conformity;
 pub mod dual_contour;
 pub mod error;
+pub mod faces;
+pub mod guard;
+pub mod improve;
 pub mod metrics;
+pub mod optimise;
+pub mod smooth;
+pub mod vertex_class;
+pub mod volume;
 
 pub use conformity::{ConformityReport, SurfaceReport, check_conformity};
 pub use dual_contour::{DcDiagnostics, DcOutput, DcParams, dual_contour};
 pub use error::TetError;
-pub use metrics::{MaterialMetrics, MeshMetrics, mesh_metrics};
+pub use guard::Targets;
+pub use improve::{ImproveParams, ImproveStats, improve};
+pub use metrics::{MaterialMetrics, MeshMetrics, mesh_metrics, voxel_volumes};

@@ -54,13 +54,19 @@ impl MeshMetrics {
     }
 }
 
+/// Voxels of each label × the voxel volume: what each material's volume should be.
+pub fn voxel_volumes(labels: &Grid3<u32>) -> BTreeMap<i32, f64> {
+    let voxel = labels.spacing.iter().product::<f64>();
+    let mut counts: BTreeMap<i32, usize> = BTreeMap::new();
+    for &l in &labels.data {
+        *counts.entry(l.min(i32::MAX as u32) as i32).or_default() += 1;
+    }
+    counts.into_iter().map(|(l, c)| (l, c as f64 * voxel)).collect()
+}
+
 /// Metrics of `mesh` against the label volume it was made from (voxel volumes per label).
 pub fn mesh_metrics(mesh: &TetMesh, labels: &Grid3<u32>) -> MeshMetrics {
-    let voxel = labels.spacing.iter().product::<f64>();
-    let mut voxels: BTreeMap<i32, usize> = BTreeMap::new();
-    for &l in &labels.data {
-        *voxels.entry(l.min(i32::MAX as u32) as i32).or_default() += 1;
-    }
+    let voxels = voxel_volumes(labels);
     struct Acc {
         tets: usize,
         volume: f64,
@@ -93,7 +99,7 @@ pub fn mesh_metrics(mesh: &TetMesh, labels: &Grid3<u32>) -> MeshMetrics {
     let materials = acc
         .into_iter()
         .map(|(label, a)| {
-            let voxel_volume = voxels.get(&label).copied().unwrap_or(0) as f64 * voxel;
+            let voxel_volume = voxels.get(&label).copied().unwrap_or(0.0);
             MaterialMetrics {
                 label,
                 tets: a.tets,
