@@ -23,7 +23,10 @@
 //! is excluded (so materials touching the volume border get a boundary half a voxel outside
 //! their border voxels' centres, exactly like an interface with background), and with an
 //! *outside* marker, never meshed, when the background is meshed (so the background's outer
-//! boundary is the volume's voxel boundary and the mesh covers the whole volume). Every edge with
+//! boundary is the volume's voxel boundary and the mesh covers the whole volume: edges into the
+//! outside are not material changes, and a dual vertex of a cell straddling the outside keeps
+//! the box face — its cell's centre plane — along that axis, so the mesh fills the voxel box
+//! exactly). Every edge with
 //! a real endpoint then has its four cells, so no element is missing at the border.
 //!
 //! **Orientation and validity.** Tets are emitted in the orientation they have in the undistorted
@@ -370,7 +373,9 @@ fn prepare(labels: &Grid3<u32>, p: &DcParams) -> (Lattice, Duals, DcDiagnostics)
                     for b in 0..8 {
                         for k in 0..3 {
                             let bit = 1 << k;
-                            if b & bit == 0 && l[b] != l[b | bit] {
+                            // edges into the never-meshed outside are not material changes
+                            let real = l[b] != OUTSIDE && l[b | bit] != OUTSIDE;
+                            if b & bit == 0 && l[b] != l[b | bit] && real {
                                 let (pa, pb) = (lat.point_pos(corner(b)), lat.point_pos(corner(b | bit)));
                                 for i in 0..3 {
                                     sum[i] += 0.5 * (pa[i] + pb[i]);
@@ -389,7 +394,21 @@ fn prepare(labels: &Grid3<u32>, p: &DcParams) -> (Lattice, Duals, DcDiagnostics)
                         })
                     });
                     ambiguous += usize::from(is_amb);
-                    out.push((lat.cidx(c), sum.map(|s| s / count as f64)));
+                    if count == 0 {
+                        continue;
+                    }
+                    let mut m = sum.map(|s| s / count as f64);
+                    // A cell straddling the outside keeps the box face (its centre plane) along
+                    // that axis, so a meshed background fills exactly the voxel box.
+                    if lat.background {
+                        let centre = lat.cell_centre(c);
+                        for k in 0..3 {
+                            if c[k] == 0 || c[k] + 1 == nc[k] {
+                                m[k] = centre[k];
+                            }
+                        }
+                    }
+                    out.push((lat.cidx(c), m));
                 }
             }
             (out, ambiguous)

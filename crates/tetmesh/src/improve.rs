@@ -93,7 +93,7 @@ pub fn improve(mesh: &mut TetMesh, target_volumes: &BTreeMap<i32, f64>, p: &Impr
     split(0, &mut stats);
     stats.smooth = smooth_interfaces(mesh, &stars, &classes, &p.smooth, &th);
     split(1, &mut stats);
-    stats.volume = correct_volumes(mesh, &stars, &faces, &classes, target_volumes, &p.volume, &th);
+    stats.volume = correct_volumes(mesh, &stars, &classes, target_volumes, &p.volume, &th);
     split(2, &mut stats);
     // Guarded moves never make a tet bad, so the tets bad now are the only candidates later.
     let bad = bad_tets(mesh, &th);
@@ -102,7 +102,7 @@ pub fn improve(mesh: &mut TetMesh, target_volumes: &BTreeMap<i32, f64>, p: &Impr
     let (o, bad) = optimise_vertices(mesh, &stars, &classes, &normals, &th, &p.optimise, on, &bad);
     stats.optimise = o;
     split(3, &mut stats);
-    stats.volume_again = correct_volumes(mesh, &stars, &faces, &classes, target_volumes, &p.volume, &th);
+    stats.volume_again = correct_volumes(mesh, &stars, &classes, target_volumes, &p.volume, &th);
     split(4, &mut stats);
     let normals = sheet_normals(mesh, &faces, &classes);
     let (o, bad) = optimise_vertices(mesh, &stars, &classes, &normals, &th, &p.optimise, on, &bad);
@@ -112,7 +112,7 @@ pub fn improve(mesh: &mut TetMesh, target_volumes: &BTreeMap<i32, f64>, p: &Impr
         let (o, _) = optimise_vertices(mesh, &stars, &classes, &normals, &th, &p.optimise, Freedom::Free, &bad);
         stats.rescue = o;
         split(6, &mut stats);
-        stats.volume_final = correct_volumes(mesh, &stars, &faces, &classes, target_volumes, &p.volume, &th);
+        stats.volume_final = correct_volumes(mesh, &stars, &classes, target_volumes, &p.volume, &th);
         split(7, &mut stats);
     }
     stats.seconds = start.elapsed().as_secs_f64();

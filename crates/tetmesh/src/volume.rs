@@ -1,22 +1,22 @@
-//! Volume correction: every material gets back the volume of its voxels by moving its interface
-//! sheets along their normals.
+//! Volume correction: every material gets back the volume of its voxels by moving the vertices
+//! on its boundary.
 //!
-//! With one multiplier μ_a per material (0 for a material without a target, such as the
-//! outside), each sheet between `a` and `b` moves by `t_ab = μ_a − μ_b` along its unit normal,
-//! which changes `V_a` by ≈ `W_ab·t_ab` (`W_ab` = Σ |g_v| over the sheet, g the volume gradient
-//! of [`crate::vertex_class::sheet_normals`]). The μ solving `Σ_b W_ab (μ_a − μ_b) = ΔV_a` give
-//! the smallest such offsets in the W-weighted sense — a weighted graph Laplacian over the
-//! materials, solved densely (a label volume has at most a few hundred materials). Triple lines
-//! and junctions stay; the linearisation and the guard's refusals are made up by repeating.
+//! For a vertex v and a label l, `G_vl` = ∂V_l/∂x_v is the sum of the volume gradients of v's
+//! tets of label l (zero unless v is on l's boundary; the `G_vl` of one vertex sum to zero
+//! inside the mesh). The smallest displacements (Σ|δ_v|²) that change each material with a
+//! target by its shortfall ΔV_l to first order are `δ_v = Σ_l μ_l G_vl`, with μ solving the
+//! Gram system `Σ_m (Σ_v G_vl·G_vm) μ_m = ΔV_l` — one unknown per material (a few hundred at
+//! most), solved densely. Sheets, triple lines and junctions all take part; vertices held fixed
+//! do not. The linearisation, the step cap and the guard's refusals are made up by repeating.
 //!
-//! The offset is uniform per sheet: a material's total volume is restored, not each part's. A
-//! thin sheet that DC thinned locally gets thickened everywhere by the same distance.
+//! The correction restores each material's total volume, spread over its whole boundary; it does
+//! not restore each part's. A thin sheet that dual contouring thinned locally gets thickened
+//! wherever the solution puts the correction.
 
-use crate::faces::{Faces, OUTSIDE};
 use crate::guard::{Thresholds, apply_guarded};
-use crate::vertex_class::{VertexClass, VertexClasses, sheet_normals};
+use crate::vertex_class::{VertexClass, VertexClasses};
 use geometry::quality::tet_signed_volume;
-use geometry::vec3::{norm, scale};
+use geometry::vec3::{cross, dot, norm, sub};
 use geometry::{Csr, TetMesh};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -30,7 +30,7 @@ pub struct VolumeParams {
     pub rounds: usize,
     /// Stop when every material is within this relative error.
     pub tolerance: f64,
-    /// Largest move per round, as a fraction of the vertex' mean surface edge length.
+    /// Largest move per round, as a fraction of the mean edge length at the vertex.
     pub max_step: f64,
 }
 
@@ -49,7 +49,7 @@ pub struct VolumeStats {
     pub max_error_before: f64,
     /// The same after.
     pub max_error_after: f64,
-    /// Sheet vertex moves kept by the guard, over all rounds.
+    /// Vertex moves kept by the guard, over all rounds.
     pub moves_kept: usize,
     /// Moves proposed.
     pub moves_proposed: usize,
@@ -122,28 +122,67 @@ fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
     x
 }
 
-/// Mean length of the surface edges at each vertex (0 without any).
-pub fn surface_edge_scale(mesh: &TetMesh, classes: &VertexClasses) -> Vec<f64> {
-    let nb = &classes.surface_neighbours;
+/// Mean length of the edges at vertex `v` in its star.
+fn edge_scale(mesh: &TetMesh, stars: &Csr, v: usize) -> f64 {
+    let x = mesh.positions[v];
+    let (mut sum, mut n) = (0.0, 0usize);
+    for &t in stars.row(v) {
+        for w in mesh.cells[t as usize] {
+            if w as usize != v {
+                sum += norm(sub(mesh.positions[w as usize], x));
+                n += 1;
+            }
+        }
+    }
+    if n == 0 { 0.0 } else { sum / n as f64 }
+}
+
+/// ∂vol/∂x_k of a tet for each of its vertices.
+fn volume_gradients(x: &[[f64; 3]; 4]) -> [[f64; 3]; 4] {
+    let (a, b, c) = (sub(x[1], x[0]), sub(x[2], x[0]), sub(x[3], x[0]));
+    let g1 = cross(b, c).map(|v| v / 6.0);
+    let g2 = cross(c, a).map(|v| v / 6.0);
+    let g3 = cross(a, b).map(|v| v / 6.0);
+    let g0 = std::array::from_fn(|k| -(g1[k] + g2[k] + g3[k]));
+    [g0, g1, g2, g3]
+}
+
+/// For every movable vertex on a material boundary: `(vertex, [(material index, G_vl)])` over
+/// the materials with a target that it touches.
+fn boundary_gradients(
+    mesh: &TetMesh,
+    stars: &Csr,
+    classes: &VertexClasses,
+    index: &BTreeMap<i32, usize>,
+) -> Vec<(u32, Vec<(usize, [f64; 3])>)> {
     (0..mesh.positions.len())
         .into_par_iter()
-        .map(|v| {
-            let row = nb.row(v);
-            if row.is_empty() {
-                return 0.0;
+        .with_min_len(1 << 12)
+        .filter(|&v| !matches!(classes.class[v], VertexClass::Interior | VertexClass::Fixed))
+        .filter_map(|v| {
+            let mut g: Vec<(usize, [f64; 3])> = Vec::new();
+            for &t in stars.row(v) {
+                let Some(&l) = index.get(&mesh.labels[t as usize]) else { continue };
+                let c = mesh.cells[t as usize];
+                let k = c.iter().position(|&w| w as usize == v).unwrap_or(0);
+                let d = volume_gradients(&mesh.corners(t as usize))[k];
+                match g.iter_mut().find(|e| e.0 == l) {
+                    Some(e) => e.1 = std::array::from_fn(|i| e.1[i] + d[i]),
+                    None => g.push((l, d)),
+                }
             }
-            let x = mesh.positions[v];
-            row.iter().map(|&w| norm(geometry::vec3::sub(mesh.positions[w as usize], x))).sum::<f64>() / row.len() as f64
+            g.retain(|e| dot(e.1, e.1) > 0.0);
+            (!g.is_empty()).then_some((v as u32, g))
         })
         .collect()
 }
 
-/// Moves the interface sheets until every material with a target volume has it (see the module
-/// docs). `targets`: label → volume; labels without one (and the outside) absorb the change.
+/// Moves the material boundaries until every material with a target volume has it (see the
+/// module docs). `targets`: label → volume; labels without one (and the outside) absorb the
+/// change.
 pub fn correct_volumes(
     mesh: &mut TetMesh,
     stars: &Csr,
-    faces: &Faces,
     classes: &VertexClasses,
     targets: &BTreeMap<i32, f64>,
     p: &VolumeParams,
@@ -153,57 +192,41 @@ pub fn correct_volumes(
     let mut volumes = label_volumes(mesh);
     stats.max_error_before = max_error(&volumes, targets);
     stats.max_error_after = stats.max_error_before;
-    let scale_len = surface_edge_scale(mesh, classes);
-    // Materials with a target, numbered.
-    let index: BTreeMap<i32, usize> =
-        targets.keys().filter(|&&l| l != OUTSIDE).enumerate().map(|(i, &l)| (l, i)).collect();
+    let index: BTreeMap<i32, usize> = targets.keys().enumerate().map(|(i, &l)| (l, i)).collect();
     for _ in 0..p.rounds {
         if stats.max_error_after <= p.tolerance {
             break;
         }
         stats.rounds += 1;
-        let g = sheet_normals(mesh, faces, classes);
+        let grads = boundary_gradients(mesh, stars, classes, &index);
         let m = index.len();
         let mut a = vec![vec![0.0; m]; m];
-        for (v, c) in classes.class.iter().enumerate() {
-            if let VertexClass::Sheet([i, o]) = *c {
-                let w = norm(g[v]);
-                let (ii, oo) = (index.get(&i).copied(), index.get(&o).copied());
-                if let Some(ii) = ii {
-                    a[ii][ii] += w;
-                }
-                if let Some(oo) = oo {
-                    a[oo][oo] += w;
-                }
-                if let (Some(ii), Some(oo)) = (ii, oo) {
-                    a[ii][oo] -= w;
-                    a[oo][ii] -= w;
+        for (_, g) in &grads {
+            for &(l, gl) in g {
+                for &(k, gk) in g {
+                    a[l][k] += dot(gl, gk);
                 }
             }
         }
-        let b: Vec<f64> =
-            index.keys().map(|l| targets[l] - volumes.get(l).copied().unwrap_or(0.0)).collect();
+        let b: Vec<f64> = index.keys().map(|l| targets[l] - volumes.get(l).copied().unwrap_or(0.0)).collect();
         let mu = solve_dense(a, b);
-        let mu_of = |l: i32| index.get(&l).map_or(0.0, |&i| mu[i]);
-        let moves: Vec<(u32, [f64; 3])> = classes
-            .class
+        let moves: Vec<(u32, [f64; 3])> = grads
             .par_iter()
-            .enumerate()
-            .filter_map(|(v, c)| {
-                let VertexClass::Sheet([i, o]) = *c else { return None };
-                let w = norm(g[v]);
-                if w == 0.0 {
+            .filter_map(|(v, g)| {
+                let mut d = [0.0; 3];
+                for &(l, gl) in g {
+                    for k in 0..3 {
+                        d[k] += mu[l] * gl[k];
+                    }
+                }
+                let len = norm(d);
+                if len == 0.0 {
                     return None;
                 }
-                let mut t = mu_of(i) - mu_of(o);
-                let cap = p.max_step * scale_len[v];
-                t = t.clamp(-cap, cap);
-                if t == 0.0 {
-                    return None;
-                }
-                let x = mesh.positions[v];
-                let d = scale(g[v], t / w);
-                Some((v as u32, [x[0] + d[0], x[1] + d[1], x[2] + d[2]]))
+                let cap = p.max_step * edge_scale(mesh, stars, *v as usize);
+                let f = if len > cap { cap / len } else { 1.0 };
+                let x = mesh.positions[*v as usize];
+                Some((*v, std::array::from_fn(|k| x[k] + f * d[k])))
             })
             .collect();
         stats.moves_proposed += moves.len();

@@ -151,8 +151,13 @@ fn two_touching_materials_share_a_flat_interface() {
         // mirror symmetry about the interface
         assert!((m1.volume - m2.volume).abs() < 1e-9 * m1.volume, "{} vs {}", m1.volume, m2.volume);
         assert!((m1.voxel_volume - 48.0 * 0.75).abs() < 1e-12);
-        // a 3×4×4-voxel box loses its corners and edges: a small box, so a loose bound
-        assert!(m1.relative_difference < 0.0 && m1.relative_difference > -0.3, "{}", m1.relative_difference);
+        if background {
+            // the meshed box is the voxel box, cut in two halves by the flat interface
+            assert!(m1.relative_difference.abs() < 1e-12, "{}", m1.relative_difference);
+        } else {
+            // a 3×4×4-voxel box loses its corners and edges: a small box, so a loose bound
+            assert!(m1.relative_difference < 0.0 && m1.relative_difference > -0.3, "{}", m1.relative_difference);
+        }
         println!(
             "two halves (background {background}): volume {} vs voxels {} ({:+.2}%)",
             m1.volume,
@@ -218,13 +223,9 @@ fn random_label_volumes_give_valid_conforming_meshes() {
             let conf = assert_valid(&out);
             let m = mesh_metrics(&out.mesh, &g);
             if background {
-                // The whole box is meshed. Its outer boundary runs through the dual vertices of
-                // the border cells, which lie strictly between the border voxels' centres and
-                // the padding: the total lies between the box of voxel centres (6·5·4) and the
-                // voxel box (7·6·5). (Interior change edges pull border dual vertices inwards,
-                // so random labels lose much more than a uniform box.)
+                // The whole box is meshed and its outer boundary is the voxel box (7·6·5).
                 let total: f64 = m.materials.iter().map(|m| m.volume).sum();
-                assert!(total < 210.0 && total > 120.0, "{total}");
+                assert!((total - 210.0).abs() < 1e-9, "{total}");
             }
             println!(
                 "seed {seed} background {background}: relaxed {} rounds {} second {}",

@@ -1,0 +1,140 @@
+//! Quality improvement on generated volumes: validity, conformity, volumes, targets,
+//! determinism.
+
+use geometry::generate::nested_phantom;
+use geometry::quality::tet_mesh_quality;
+use geometry::{Grid3, TetMesh};
+use std::collections::BTreeMap;
+use tetmesh::{DcParams, ImproveParams, ImproveStats, check_conformity, dual_contour, improve, mesh_metrics, voxel_volumes};
+
+fn set(g: &mut Grid3<u32>, x: usize, y: usize, z: usize, l: u32) {
+    let i = g.index(x, y, z);
+    g.data[i] = l;
+}
+
+/// Raw and improved meshes of `labels`, with the improvement's statistics.
+fn raw_and_improved(labels: &Grid3<u32>, background: bool) -> (TetMesh, TetMesh, ImproveStats) {
+    let out = dual_contour(labels, &DcParams { background, ..DcParams::default() }).expect("dual contouring");
+    let present: std::collections::BTreeSet<i32> = out.mesh.labels.iter().copied().collect();
+    let mut targets: BTreeMap<i32, f64> = voxel_volumes(labels);
+    targets.retain(|l, _| present.contains(l));
+    let mut mesh = out.mesh.clone();
+    let stats = improve(&mut mesh, &targets, &ImproveParams { fix_boundary: background, ..ImproveParams::default() });
+    (out.mesh, mesh, stats)
+}
+
+/// What must hold after every improvement: valid, conforming with the same connectivity, closed
+/// material surfaces bounding their tets, every material within 2 % of its voxel volume, and the
+/// worst dihedral angles and Joe–Liu no worse than the raw mesh's (or inside the targets).
+fn assert_improved(labels: &Grid3<u32>, raw: &TetMesh, mesh: &TetMesh, name: &str) {
+    mesh.validate().unwrap_or_else(|e| panic!("{name}: invalid mesh: {e}"));
+    assert_eq!(mesh.cells, raw.cells, "{name}: connectivity changed");
+    let conf = check_conformity(mesh);
+    assert!(conf.faces_match(), "{name}: faces do not match");
+    for s in conf.materials.iter().chain([&conf.outer]) {
+        assert_eq!(s.boundary_edges, 0, "{name}: surface {:?} open", s.label);
+        let rel = (s.enclosed_volume - s.tet_volume).abs() / s.tet_volume;
+        assert!(rel < 1e-9, "{name}: surface {:?} encloses {} but tets hold {}", s.label, s.enclosed_volume, s.tet_volume);
+    }
+    let m = mesh_metrics(mesh, labels);
+    for mm in &m.materials {
+        assert!(
+            mm.relative_difference.abs() < 0.02,
+            "{name}: label {} volume {} vs voxels {}",
+            mm.label,
+            mm.volume,
+            mm.voxel_volume
+        );
+    }
+    let (q0, q1) = (tet_mesh_quality(raw), tet_mesh_quality(mesh));
+    assert_eq!(q1.inverted, 0);
+    assert!(q1.dihedral.min >= q0.dihedral.min.min(16.0) - 1e-9, "{name}: min dihedral {} < raw {}", q1.dihedral.min, q0.dihedral.min);
+    assert!(q1.dihedral.max <= q0.dihedral.max.max(164.0) + 1e-9, "{name}: max dihedral {} > raw {}", q1.dihedral.max, q0.dihedral.max);
+    assert!(q1.joe_liu.min >= q0.joe_liu.min.min(0.15) - 1e-12, "{name}: min Joe-Liu {} < raw {}", q1.joe_liu.min, q0.joe_liu.min);
+    println!(
+        "{name}: dihedral {:.2}–{:.2} → {:.2}–{:.2}, Joe-Liu min {:.3} → {:.3}, volumes {:?}",
+        q0.dihedral.min,
+        q0.dihedral.max,
+        q1.dihedral.min,
+        q1.dihedral.max,
+        q0.joe_liu.min,
+        q1.joe_liu.min,
+        m.materials.iter().map(|m| (m.label, format!("{:+.4}%", 100.0 * m.relative_difference))).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn a_single_voxel_gets_its_volume_back() {
+    let mut g = Grid3::filled([3, 3, 3], 0u32);
+    set(&mut g, 1, 1, 1, 1);
+    for background in [false, true] {
+        let (raw, mesh, stats) = raw_and_improved(&g, background);
+        // raw: the octahedral cell of one voxel holds a third of it
+        let m0 = mesh_metrics(&raw, &g);
+        assert!(m0.material(1).map(|m| m.relative_difference).unwrap_or(0.0) < -0.5);
+        assert_improved(&g, &raw, &mesh, &format!("single voxel (background {background})"));
+        assert!(stats.volume.max_error_after < 1e-3, "{:?}", stats.volume);
+    }
+}
+
+#[test]
+fn two_touching_materials_meet_the_targets() {
+    let mut g = Grid3::filled([6, 5, 4], 1u32);
+    for z in 0..4 {
+        for y in 0..5 {
+            for x in 0..6 {
+                if x + y / 2 >= 3 {
+                    set(&mut g, x, y, z, 2);
+                }
+            }
+        }
+    }
+    for background in [false, true] {
+        let (raw, mesh, _) = raw_and_improved(&g, background);
+        assert_improved(&g, &raw, &mesh, &format!("two materials (background {background})"));
+        let q = tet_mesh_quality(&mesh);
+        assert!(q.dihedral.min >= 15.0 && q.dihedral.max <= 165.0 && q.joe_liu.min >= 0.1, "{q:?}");
+    }
+}
+
+#[test]
+fn checkerboard_is_improved_without_harm() {
+    let mut g = Grid3::filled([4, 4, 3], 0u32);
+    for z in 0..3 {
+        for y in 0..4 {
+            for x in 0..4 {
+                set(&mut g, x, y, z, 1 + ((x + y + z) % 2) as u32);
+            }
+        }
+    }
+    for background in [false, true] {
+        let (raw, mesh, _) = raw_and_improved(&g, background);
+        assert_improved(&g, &raw, &mesh, &format!("checkerboard (background {background})"));
+    }
+}
+
+#[test]
+fn nested_phantom_meets_every_target() {
+    let (labels, _) = nested_phantom(7);
+    let g = labels.grid.map(|&v| v.round() as u32);
+    let (raw, mesh, stats) = raw_and_improved(&g, false);
+    assert_improved(&g, &raw, &mesh, "nested phantom");
+    let q = tet_mesh_quality(&mesh);
+    assert!(q.dihedral.min >= 15.0 && q.dihedral.max <= 165.0 && q.joe_liu.min >= 0.1, "{q:?}");
+    // the smoothing did move the interfaces
+    assert!(stats.smooth.kept > stats.sheet_vertices, "{:?}", stats.smooth);
+    let moved = raw.positions.iter().zip(&mesh.positions).filter(|(a, b)| a != b).count();
+    assert!(moved > stats.sheet_vertices / 2);
+}
+
+#[test]
+fn improvement_is_the_same_on_any_thread_count() {
+    let (labels, _) = nested_phantom(3);
+    let g = labels.grid.map(|&v| v.round() as u32);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        pool.install(|| raw_and_improved(&g, false).1)
+    };
+    let (a, b) = (run(1), run(3));
+    assert!(a.positions == b.positions, "positions differ between 1 and 3 threads");
+}
