@@ -45,6 +45,11 @@ pub struct Args {
     /// thesis does, instead of from the method's converged λ = 0 clustering.
     #[arg(long)]
     pub no_warm_start: bool,
+    /// HEWCVT: the points each generator's harmonic update (3.8) sums over: all (K-harmonic
+    /// means, the stationarity condition of (3.6)) or cluster (its own edge-weighted Voronoi
+    /// cluster, as the thesis' algorithm step 2 reads; not a descent of (3.6)).
+    #[arg(long, value_enum, default_value = "all")]
+    pub harmonic_sum: HarmonicSumArg,
     /// Iteration cap.
     #[arg(long, default_value_t = 100)]
     pub max_iterations: usize,
@@ -68,6 +73,12 @@ pub enum MethodArg {
     Cvt,
     Ewcvt,
     Hewcvt,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum HarmonicSumArg {
+    All,
+    Cluster,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -104,6 +115,7 @@ struct Report {
     shape: Shape,
     init: image_seg::InitKind,
     warm_start: bool,
+    harmonic_sum: image_seg::HarmonicSum,
     dims: [usize; 3],
     iterations: usize,
     converged: bool,
@@ -150,6 +162,10 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         max_iterations: a.max_iterations,
         min_segment: a.min_segment,
         warm_start: !a.no_warm_start,
+        harmonic_sum: match a.harmonic_sum {
+            HarmonicSumArg::All => image_seg::HarmonicSum::All,
+            HarmonicSumArg::Cluster => image_seg::HarmonicSum::Cluster,
+        },
     };
     let truth = match &a.truth {
         Some(t) => {
@@ -224,6 +240,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         shape: p.shape,
         init: p.init,
         warm_start: p.warm_start,
+        harmonic_sum: p.harmonic_sum,
         dims: seg.dims,
         iterations: seg.iterations,
         converged: seg.converged,

@@ -7,7 +7,7 @@ use crate::counts::LabelCounts;
 use crate::error::{CvtError, invalid};
 use crate::init::initial_generators;
 use crate::neighbourhood::Neighbourhood;
-use crate::params::{CvtParams, Metric, Model};
+use crate::params::{CvtParams, HarmonicSum, Metric, Model};
 use crate::points::Points;
 use crate::powell::{PowellParams, powell};
 
@@ -235,9 +235,11 @@ impl State<'_> {
     }
 
     /// Energy at the current generators and labels, and the weighted sums for the centroid
-    /// update (harmonic memberships, or hard means), in one deterministic chunked pass.
+    /// update (harmonic memberships over all points or over each point's own cluster, see
+    /// [`HarmonicSum`]; or hard means), in one deterministic chunked pass.
     fn measure(&self, harmonic: bool) -> (f64, Vec<f64>, Vec<f64>) {
         let (l, dim) = (self.l, self.dim);
+        let own_cluster = self.p.harmonic_sum == HarmonicSum::Cluster;
         let n = self.labels.len();
         let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
         let partials: Vec<(f64, Vec<f64>, Vec<f64>)> = (0..n.div_ceil(CHUNK))
@@ -255,6 +257,15 @@ impl State<'_> {
                         self.distances(i, two_lambda, &mut d);
                         let s = harmonic_terms(&d, &mut u);
                         e += w * l as f64 / s;
+                        if own_cluster {
+                            let k = self.labels[i] as usize;
+                            let wk = w * u[k];
+                            mass[k] += wk;
+                            for j in 0..dim {
+                                sums[k * dim + j] += wk * x[j];
+                            }
+                            continue;
+                        }
                         for k in 0..l {
                             let wk = w * u[k];
                             mass[k] += wk;
@@ -322,7 +333,8 @@ impl State<'_> {
         let n = self.labels.len();
         let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
         let members: Vec<usize> = (0..n).filter(|&i| self.labels[i] as usize == k).collect();
-        if !harmonic && members.is_empty() {
+        let own_cluster = self.p.harmonic_sum == HarmonicSum::Cluster;
+        if (!harmonic || own_cluster) && members.is_empty() {
             return start;
         }
         // Scale of the search: the spread of the cluster's points (or of all points).
@@ -342,9 +354,15 @@ impl State<'_> {
             .fold(0.0, f64::max);
         let f = |c: &[f64]| -> f64 {
             if harmonic {
-                // E_H as a function of c_k: Σ_i w_i L / (Σ_{l≠k} 1/D_l + 1/D_k(c)).
+                // E_H as a function of c_k: Σ_i w_i L / (Σ_{l≠k} 1/D_l + 1/D_k(c)), over all
+                // points or (HarmonicSum::Cluster) over cluster k's members.
                 let mut e = 0.0;
-                for i in 0..n {
+                let over: Box<dyn Iterator<Item = usize>> = if own_cluster {
+                    Box::new(members.iter().copied())
+                } else {
+                    Box::new(0..n)
+                };
+                for i in over {
                     let mut s = 0.0;
                     let mut zero = false;
                     for l in 0..self.l {
@@ -417,7 +435,8 @@ pub fn run(
         // settles, so the edge term starts from clusters that mean something rather than from
         // the Voronoi cells of random generators: a continuation from λ = 0 to λ. Harmonic
         // k-means keeps HEWCVT's insensitivity to the seeds (on the 9 %-noise volume it finds
-        // the basin Lloyd misses: docs/segmentation.md).
+        // the basin Lloyd misses: docs/segmentation.md). With HarmonicSum::Cluster the warm-up
+        // is that reading's own update at λ = 0 (harmonically weighted hard means).
         let mut prev = f64::INFINITY;
         for _ in 0..p.max_iterations {
             let harmonic = p.model == Model::Harmonic;

@@ -5,7 +5,8 @@
 //! - **assign**: label_i = argmin_k d²(x_i, c_k) + 2λ·ñ_k(i), where ñ_k(i) counts the
 //!   neighbours of i outside cluster k (the edge-weighted distance of (3.5); λ = 0 is k-means);
 //! - **update**: the mean of each cluster (classic CVT (3.3), EWCVT), the harmonic soft
-//!   memberships u_ik of (3.8) over all points (HEWCVT), or Powell's method on the cluster's
+//!   memberships u_ik of (3.8) over all points (HEWCVT; or over each cluster's own points
+//!   with [`HarmonicSum::Cluster`]), or Powell's method on the cluster's
 //!   share of the energy for the L∞ metric ((6.14)–(6.15));
 //! - **stop** when |E_{t+1} − E_t| / E_t < ε (1e-4) or at the iteration cap.
 //!
@@ -62,5 +63,5 @@ pub use engine::{CvtOutput, Observer, Silent, harmonic_terms, run};
 pub use error::CvtError;
 pub use multistart::{run_seeds, scv};
 pub use neighbourhood::{CsrNeighbourhood, GridStencil, Neighbourhood, StencilShape};
-pub use params::{CvtParams, Init, Metric, Model};
+pub use params::{CvtParams, HarmonicSum, Init, Metric, Model};
 pub use points::Points;

@@ -15,6 +15,25 @@ pub enum Model {
     Harmonic,
 }
 
+/// Which points the harmonic update (3.8) of a generator sums over (HEWCVT only).
+///
+/// The thesis writes (3.8) as a sum over all n points — the stationarity condition (3.7) of
+/// the energy (3.6) — but its algorithm says "for each cluster V_l, determine the cluster
+/// means c_l^* by (3.8)" after the hard edge-weighted Voronoi assignment. The two readings:
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HarmonicSum {
+    /// c_k = Σ_i u_ik x_i / Σ_i u_ik over all points (K-harmonic means; a fixed-point step
+    /// of ∂E_H/∂c_k = 0, (3.7)).
+    #[default]
+    All,
+    /// c_k = Σ_{i∈V_k} u_ik x_i / Σ_{i∈V_k} u_ik over the points of the edge-weighted Voronoi
+    /// cluster V_k only: a hard partition with the harmonic memberships as robust weights.
+    /// Not a stationarity condition of (3.6), so the energy need not decrease per iteration.
+    /// With L∞, Powell minimises cluster k's members' share of (3.6).
+    Cluster,
+}
+
 /// Distance in feature space.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -66,6 +85,9 @@ pub struct CvtParams {
     /// generators. The edge term freezes whatever partition it starts from; from random
     /// generators that is often one cluster swallowing the image (see the crate docs).
     pub warm_start: bool,
+    /// HEWCVT: the points each generator's harmonic update sums over (default: all).
+    #[serde(default)]
+    pub harmonic_sum: HarmonicSum,
 }
 
 impl Default for CvtParams {
@@ -79,6 +101,7 @@ impl Default for CvtParams {
             epsilon: 1e-4,
             max_iterations: 100,
             warm_start: false,
+            harmonic_sum: HarmonicSum::All,
         }
     }
 }

@@ -205,6 +205,47 @@ fn harmonic_update_is_the_closed_form() {
 }
 
 #[test]
+fn harmonic_cluster_update_sums_over_the_cluster() {
+    // As above, but each generator's (3.8) sums over its own Voronoi cluster only:
+    // labels (0, 0, 1) for generators 0.5, 2.5 on the points 0, 1, 3.
+    let x = [0.0, 1.0, 3.0];
+    let w = [1.0, 2.0, 1.0];
+    let c = [0.5, 2.5];
+    let labels = [0usize, 0, 1];
+    let pts = Points::new(&x, 1).unwrap().with_weights(&w).unwrap();
+    let p = CvtParams {
+        clusters: 2,
+        model: Model::Harmonic,
+        lambda: 0.0,
+        init: Init::Given(c.to_vec()),
+        max_iterations: 1,
+        harmonic_sum: HarmonicSum::Cluster,
+        ..Default::default()
+    };
+    for (nb, lambda, outside) in [
+        (Neighbourhood::None, 0.0, [[0.0; 2]; 3]),
+        (Neighbourhood::csr(3, &[0, 1, 3, 4], &[1, 0, 2, 1]).unwrap(), 0.1, [[0.0, 1.0], [1.0, 1.0], [0.0, 1.0]]),
+    ] {
+        let out = run(&pts, &nb, &CvtParams { lambda, ..p.clone() }, &Silent).unwrap();
+        assert_eq!(out.labels, vec![0, 0, 1]);
+        let (mut num, mut den, mut e) = ([0.0; 2], [0.0; 2], 0.0);
+        for i in 0..3 {
+            let d: Vec<f64> = (0..2).map(|k| (x[i] - c[k]).powi(2) + 2.0 * lambda * outside[i][k]).collect();
+            let k = labels[i];
+            let u = (d[k] / d[0] + d[k] / d[1]).powi(-2);
+            num[k] += w[i] * u * x[i];
+            den[k] += w[i] * u;
+            e += w[i] * 2.0 / (1.0 / d[0] + 1.0 / d[1]);
+        }
+        for k in 0..2 {
+            assert!((out.generators[k] - num[k] / den[k]).abs() < 1e-14, "{:?}", out.generators);
+        }
+        // the energy is still (3.6) over all points
+        assert!((out.energy[0] - e).abs() < 1e-14);
+    }
+}
+
+#[test]
 fn same_bits_for_one_and_two_threads() {
     let v = noisy_image(64, 48, 0.2, 4);
     let pts = Points::new(&v, 1).unwrap();

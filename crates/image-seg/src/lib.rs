@@ -49,6 +49,7 @@ pub mod metrics;
 pub mod render;
 pub mod segment;
 
+pub use cvt_core::HarmonicSum;
 pub use error::SegError;
 pub use metrics::{SegMetrics, evaluate};
 pub use segment::{InitKind, Method, MultiRun, RunSummary, SegParams, Segmentation, Shape, segment, segment_runs};

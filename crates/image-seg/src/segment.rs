@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use cvt_core::{CvtParams, Init, Model, Neighbourhood, Observer, Points, StencilShape, run, run_seeds, scv};
+use cvt_core::{CvtParams, HarmonicSum, Init, Model, Neighbourhood, Observer, Points, StencilShape, run, run_seeds, scv};
 use serde::{Deserialize, Serialize};
 
 use crate::error::SegError;
@@ -75,6 +75,10 @@ pub struct SegParams {
     /// Start EWCVT/HEWCVT from the method's converged λ = 0 clustering of the same seed (see
     /// `cvt_core::CvtParams::warm_start`).
     pub warm_start: bool,
+    /// HEWCVT: whether each generator's harmonic update (3.8) sums over all pixels (the
+    /// default) or over its own edge-weighted Voronoi cluster (`cvt_core::HarmonicSum`).
+    #[serde(default)]
+    pub harmonic_sum: HarmonicSum,
 }
 
 impl Default for SegParams {
@@ -91,6 +95,7 @@ impl Default for SegParams {
             max_iterations: 100,
             min_segment: 0,
             warm_start: true,
+            harmonic_sum: HarmonicSum::All,
         }
     }
 }
@@ -200,6 +205,7 @@ fn problem<'a>(
         epsilon: p.epsilon,
         max_iterations: p.max_iterations,
         warm_start: p.warm_start,
+        harmonic_sum: p.harmonic_sum,
     };
     if !(p.lambda >= 0.0) || !p.lambda.is_finite() {
         return Err(SegError::InvalidParameter {
