@@ -1,12 +1,14 @@
 //! Dual contouring of labelled volumes: the generated 64³ phantom and the 2 mm brain phantom
 //! truth. `baseline_label_scan` (one pass over the labels counting material-change edges) is the
-//! ratio baseline.
+//! ratio baseline. Group `tetmesh_improve`: meshing plus quality improvement of the phantom and
+//! the 1 mm and 2 mm brain truths, against dual contouring alone (`baseline_dual_contour`), and
+//! the guard's per-tet quality test over the raw mesh (`quality_scan`).
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use geometry::Grid3;
-use tetmesh::{DcParams, dual_contour};
+use tetmesh::{DcParams, ImproveParams, dual_contour, improve, voxel_volumes};
 
 fn labels_of(v: &geometry::io::Volume) -> Grid3<u32> {
     Grid3 {
@@ -50,6 +52,33 @@ fn bench(c: &mut Criterion) {
         });
         let out = dual_contour(labels, &DcParams::default()).expect("meshes");
         out.mesh.validate().expect("no inverted tets after timing");
+    }
+    g.finish();
+
+    if let Ok(v) = geometry::io::read_volume(&dir.join("mri/mni_phantom_truth.nii.gz")) {
+        inputs.push(("brain_1mm", labels_of(&v)));
+    }
+    let mut g = c.benchmark_group("tetmesh_improve");
+    g.sample_size(10);
+    for (name, labels) in &inputs {
+        let mut targets = voxel_volumes(labels);
+        targets.remove(&0);
+        let mesh_and_improve = || {
+            let mut out = dual_contour(labels, &DcParams::default()).expect("meshes");
+            let stats = improve(&mut out.mesh, &targets, &ImproveParams::default());
+            (out.mesh, stats)
+        };
+        g.bench_function(format!("baseline_dual_contour/{name}"), |b| {
+            b.iter(|| black_box(dual_contour(labels, &DcParams::default()).map(|o| o.mesh.len())))
+        });
+        let raw = dual_contour(labels, &DcParams::default()).expect("meshes").mesh;
+        let th = tetmesh::Targets::default().thresholds();
+        g.bench_function(format!("quality_scan/{name}"), |b| {
+            b.iter(|| black_box(tetmesh::optimise::bad_tets(&raw, &th).len()))
+        });
+        g.bench_function(format!("mesh_and_improve/{name}"), |b| b.iter(|| black_box(mesh_and_improve().1.seconds)));
+        let (mesh, _) = mesh_and_improve();
+        mesh.validate().expect("no inverted tets after improvement");
     }
     g.finish();
 }

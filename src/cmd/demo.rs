@@ -142,18 +142,25 @@ struct TetStep {
     output: Option<String>,
 }
 
-/// The segmented phantom → a conforming tet mesh by dual contouring (thesis 7.2).
+/// The segmented phantom → a conforming tet mesh by dual contouring (thesis 7.2), improved
+/// (7.3): materials back to their voxel volumes, dihedral angles inside 15°–165°.
 fn tet_demo(labels: &[u32], like: &geometry::Grid3<f64>, a: &Args, ctx: &super::Ctx) -> Result<TetStep> {
     let grid = geometry::Grid3 { dims: like.dims, spacing: like.spacing, origin: like.origin, data: labels.to_vec() };
-    let out = tetmesh::dual_contour(&grid, &tetmesh::DcParams::default())?;
-    let q = geometry::quality::tet_mesh_quality(&out.mesh);
+    let mut out = tetmesh::dual_contour(&grid, &tetmesh::DcParams::default())?;
+    let mut targets = tetmesh::voxel_volumes(&grid);
+    targets.remove(&0);
+    targets.retain(|l, _| out.mesh.labels.contains(l));
+    tetmesh::improve(&mut out.mesh, &targets, &tetmesh::ImproveParams::default());
+    let m = tetmesh::mesh_metrics(&out.mesh, &grid);
+    let q = &m.quality;
     let conforming = tetmesh::check_conformity(&out.mesh).faces_match();
     ctx.say(format!(
-        "  → tet mesh: {} tets, dihedral {:.2}°–{:.2}°, inverted {}, conforming {conforming}",
+        "  → improved tet mesh: {} tets, dihedral {:.2}°–{:.2}°, inverted {}, conforming {conforming}, worst material volume {:+.3}% of its voxels",
         out.mesh.len(),
         q.dihedral.min,
         q.dihedral.max,
-        q.inverted
+        q.inverted,
+        100.0 * m.max_relative_volume_difference()
     ));
     let output = match &a.out {
         Some(dir) => {

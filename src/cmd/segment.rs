@@ -16,6 +16,25 @@ pub struct Args {
     /// Number of clusters L.
     #[arg(long, short = 'L')]
     pub clusters: usize,
+    #[command(flatten)]
+    pub seg: SegOptions,
+    /// Run this many seeds; report SCV (3.14) and keep the lowest-energy result.
+    #[arg(long, default_value_t = 1)]
+    pub runs: usize,
+    /// A truth labelling: report SA, BR, BP, BF and Dice (per run with --runs).
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+    /// Labels out: .png (2D, 16-bit ids) or a volume format.
+    #[arg(long, short)]
+    pub output: PathBuf,
+    /// The input with label colours and boundaries (2D only).
+    #[arg(long)]
+    pub overlay: Option<PathBuf>,
+}
+
+/// The segmentation options shared by `segment` and `tetmesh --segment`.
+#[derive(Debug, clap::Args)]
+pub struct SegOptions {
     /// kmeans | cvt | ewcvt | hewcvt.
     #[arg(long, value_enum, default_value = "hewcvt")]
     pub method: MethodArg,
@@ -35,9 +54,6 @@ pub struct Args {
     /// Seed of the random initialisation (runs use seed, seed+1, …).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Run this many seeds; report SCV (3.14) and keep the lowest-energy result.
-    #[arg(long, default_value_t = 1)]
-    pub runs: usize,
     /// Merge connected segments smaller than this many pixels/voxels (7.1 step 4).
     #[arg(long, default_value_t = 0)]
     pub min_segment: usize,
@@ -56,15 +72,40 @@ pub struct Args {
     /// Stopping tolerance on the relative energy change.
     #[arg(long, default_value_t = 1e-4)]
     pub epsilon: f64,
-    /// A truth labelling: report SA, BR, BP, BF and Dice (per run with --runs).
-    #[arg(long)]
-    pub truth: Option<PathBuf>,
-    /// Labels out: .png (2D, 16-bit ids) or a volume format.
-    #[arg(long, short)]
-    pub output: PathBuf,
-    /// The input with label colours and boundaries (2D only).
-    #[arg(long)]
-    pub overlay: Option<PathBuf>,
+}
+
+impl SegOptions {
+    /// The library parameters for `clusters` clusters; ω defaults by dimension.
+    pub fn params(&self, clusters: usize, volume: bool) -> SegParams {
+        SegParams {
+            clusters,
+            method: match self.method {
+                MethodArg::Kmeans => Method::KMeans,
+                MethodArg::Cvt => Method::Cvt,
+                MethodArg::Ewcvt => Method::Ewcvt,
+                MethodArg::Hewcvt => Method::Hewcvt,
+            },
+            lambda: self.lambda,
+            omega: self.omega.unwrap_or(if volume { 3 } else { 4 }),
+            shape: match self.shape {
+                ShapeArg::Disk => Shape::Disk,
+                ShapeArg::Square => Shape::Square,
+            },
+            init: match self.init {
+                InitArg::KmeansPp => image_seg::InitKind::KMeansPlusPlus,
+                InitArg::Random => image_seg::InitKind::Random,
+            },
+            seed: self.seed,
+            epsilon: self.epsilon,
+            max_iterations: self.max_iterations,
+            min_segment: self.min_segment,
+            warm_start: !self.no_warm_start,
+            harmonic_sum: match self.harmonic_sum {
+                HarmonicSumArg::All => image_seg::HarmonicSum::All,
+                HarmonicSumArg::Cluster => image_seg::HarmonicSum::Cluster,
+            },
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -138,35 +179,8 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         return Err(input("--runs must be at least 1"));
     }
     let inp = read_input(&a.input)?;
-    let omega = a.omega.unwrap_or(if inp.dims[2] > 1 { 3 } else { 4 });
-    let p = SegParams {
-        clusters: a.clusters,
-        method: match a.method {
-            MethodArg::Kmeans => Method::KMeans,
-            MethodArg::Cvt => Method::Cvt,
-            MethodArg::Ewcvt => Method::Ewcvt,
-            MethodArg::Hewcvt => Method::Hewcvt,
-        },
-        lambda: a.lambda,
-        omega,
-        shape: match a.shape {
-            ShapeArg::Disk => Shape::Disk,
-            ShapeArg::Square => Shape::Square,
-        },
-        init: match a.init {
-            InitArg::KmeansPp => image_seg::InitKind::KMeansPlusPlus,
-            InitArg::Random => image_seg::InitKind::Random,
-        },
-        seed: a.seed,
-        epsilon: a.epsilon,
-        max_iterations: a.max_iterations,
-        min_segment: a.min_segment,
-        warm_start: !a.no_warm_start,
-        harmonic_sum: match a.harmonic_sum {
-            HarmonicSumArg::All => image_seg::HarmonicSum::All,
-            HarmonicSumArg::Cluster => image_seg::HarmonicSum::Cluster,
-        },
-    };
+    let p = a.seg.params(a.clusters, inp.dims[2] > 1);
+    let omega = p.omega;
     let truth = match &a.truth {
         Some(t) => {
             super::require_file(t)?;

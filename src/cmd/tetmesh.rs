@@ -7,13 +7,28 @@ use geometry::Grid3;
 use serde::Serialize;
 use tetmesh::{DcParams, ImproveParams, check_conformity, dual_contour, improve, mesh_metrics, voxel_volumes};
 
-use super::labels_io::read_labels;
+use super::labels_io::{read_input, read_labels, write_labels};
 use crate::outcome::input;
+use image_seg::segment;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Labelled volume (.nii[.gz] .mha .mhd .inr[.gz]); label 0 is background.
+    /// Labelled volume (.nii[.gz] .mha .mhd .inr[.gz]); label 0 is background. With
+    /// --segment, an intensity volume.
     pub input: PathBuf,
+    /// Segment the (intensity) input into this many clusters first (the `segment` options
+    /// below apply; label 0 is the darkest cluster, the background of a T1 scan).
+    #[arg(long, value_name = "L")]
+    pub segment: Option<usize>,
+    #[command(flatten)]
+    pub seg: super::segment::SegOptions,
+    /// With --segment: write the segmentation here too (a volume format).
+    #[arg(long)]
+    pub labels_output: Option<PathBuf>,
+    /// Write each material's boundary surface to DIR/material_<label>.ply, faces coloured by
+    /// the label across them.
+    #[arg(long, value_name = "DIR")]
+    pub surfaces: Option<PathBuf>,
     /// Mesh the background (label 0) too.
     #[arg(long)]
     pub background: bool,
@@ -26,6 +41,17 @@ pub struct Args {
     /// Tet mesh out: .mesh (MEDIT) or .vtk, with material labels.
     #[arg(long, short)]
     pub output: PathBuf,
+}
+
+#[derive(Serialize)]
+struct SegSummary {
+    method: image_seg::Method,
+    clusters: usize,
+    lambda: f64,
+    omega: usize,
+    iterations: usize,
+    converged: bool,
+    seconds: f64,
 }
 
 #[derive(Serialize)]
@@ -44,6 +70,8 @@ struct Report {
     diagnostics: tetmesh::DcDiagnostics,
     #[serde(skip_serializing_if = "Option::is_none")]
     improvement: Option<tetmesh::ImproveStats>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    segmentation: Option<SegSummary>,
     seconds: f64,
     output: String,
 }
@@ -58,9 +86,42 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         )));
     }
     let name = a.input.display().to_string();
-    let (labels, dims) = read_labels(&a.input)?;
-    let v = geometry::io::read_volume(&a.input).with_context(|| format!("reading {name}"))?;
-    let grid = Grid3 { dims, spacing: v.grid.spacing, origin: v.grid.origin, data: labels };
+    let (grid, segmentation) = match a.segment {
+        None => {
+            if a.labels_output.is_some() {
+                return Err(input("--labels-output goes with --segment"));
+            }
+            let (labels, dims) = read_labels(&a.input)?;
+            let v = geometry::io::read_volume(&a.input).with_context(|| format!("reading {name}"))?;
+            (Grid3 { dims, spacing: v.grid.spacing, origin: v.grid.origin, data: labels }, None)
+        }
+        Some(clusters) => {
+            let inp = read_input(&a.input)?;
+            if inp.dims[2] < 2 {
+                return Err(input(format!("{name}: tetmesh --segment takes a volume, not a 2D image")));
+            }
+            let sp = a.seg.params(clusters, true);
+            let seg = segment(&inp.features, inp.dim, inp.dims, &sp, &cvt_core::Silent)
+                .with_context(|| format!("segmenting {name}"))?;
+            ctx.say(format!(
+                "{name}: {:?} L={clusters} λ={} ω={}: {} iterations, {:.2}s",
+                sp.method, sp.lambda, sp.omega, seg.iterations, seg.seconds
+            ));
+            if let Some(path) = &a.labels_output {
+                write_labels(path, &seg.labels, inp.dims, inp.spacing, inp.origin)?;
+            }
+            let summary = SegSummary {
+                method: seg.method,
+                clusters,
+                lambda: sp.lambda,
+                omega: sp.omega,
+                iterations: seg.iterations,
+                converged: seg.converged,
+                seconds: seg.seconds,
+            };
+            (Grid3 { dims: inp.dims, spacing: inp.spacing, origin: inp.origin, data: seg.labels }, Some(summary))
+        }
+    };
     let p = DcParams { background: a.background, max_label: a.max_label };
     let mut out = dual_contour(&grid, &p).with_context(|| format!("meshing {name}"))?;
     let improvement = a.improve.then(|| {
@@ -74,6 +135,9 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     let m = mesh_metrics(&out.mesh, &grid);
     geometry::io::write_cell_mesh(&a.output, &out.mesh.clone().into())
         .with_context(|| format!("writing {}", a.output.display()))?;
+    if let Some(dir) = &a.surfaces {
+        write_surfaces(dir, &out.mesh)?;
+    }
     let q = &m.quality;
     let report = Report {
         tets: m.tets,
@@ -89,6 +153,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         nonmanifold_surface_edges: conf.materials.iter().map(|s| s.nonmanifold_edges).sum(),
         diagnostics: out.diagnostics.clone(),
         improvement,
+        segmentation,
         seconds: start.elapsed().as_secs_f64(),
         output: a.output.display().to_string(),
     };
@@ -115,4 +180,26 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         ));
     }
     super::to_report(&report)
+}
+
+/// Each material's boundary as DIR/material_<label>.ply, faces coloured by the label across.
+fn write_surfaces(dir: &std::path::Path, mesh: &geometry::TetMesh) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for s in tetmesh::material_surfaces(mesh) {
+        let colours =
+            s.across
+                .iter()
+                .map(|&l| {
+                    if l == tetmesh::faces::OUTSIDE {
+                        [200, 200, 200]
+                    } else {
+                        image_seg::render::label_colour(l as u32)
+                    }
+                })
+                .collect();
+        let path = dir.join(format!("material_{}.ply", s.label));
+        geometry::io::write_mesh_coloured(&path, &s.surface, &geometry::io::Colours::PerFace(colours))
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
 }

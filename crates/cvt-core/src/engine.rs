@@ -357,11 +357,8 @@ impl State<'_> {
                 // E_H as a function of c_k: Σ_i w_i L / (Σ_{l≠k} 1/D_l + 1/D_k(c)), over all
                 // points or (HarmonicSum::Cluster) over cluster k's members.
                 let mut e = 0.0;
-                let over: Box<dyn Iterator<Item = usize>> = if own_cluster {
-                    Box::new(members.iter().copied())
-                } else {
-                    Box::new(0..n)
-                };
+                let over: Box<dyn Iterator<Item = usize>> =
+                    if own_cluster { Box::new(members.iter().copied()) } else { Box::new(0..n) };
                 for i in over {
                     let mut s = 0.0;
                     let mut zero = false;

@@ -181,26 +181,84 @@ pub struct Summary {
 impl Summary {
     /// Summary of `values` with `bins` histogram bins over `[lo, hi]`.
     pub fn of(values: &[f64], lo: f64, hi: f64, bins: usize) -> Summary {
-        let bins = bins.max(1);
-        let mut histogram = vec![0; bins];
-        let (mut min, mut max, mut sum, mut finite) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
+        let mut acc = SummaryAcc::new(lo, hi, bins);
         for &v in values {
-            min = min.min(v);
-            max = max.max(v);
-            if v.is_finite() {
-                sum += v;
-                finite += 1;
-            }
-            let t = ((v - lo) / (hi - lo) * bins as f64).floor();
-            let b = if t.is_nan() { bins - 1 } else { t.clamp(0.0, (bins - 1) as f64) as usize };
-            histogram[b] += 1;
+            acc.push(v);
         }
-        if values.is_empty() {
-            min = f64::NAN;
-            max = f64::NAN;
+        acc.finish()
+    }
+}
+
+/// A [`Summary`] being accumulated, mergeable, so that chunks of a large mesh can be
+/// summarised in parallel (merged in a fixed order, the result does not depend on the threads).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SummaryAcc {
+    lo: f64,
+    hi: f64,
+    count: usize,
+    min: f64,
+    max: f64,
+    sum: f64,
+    finite: usize,
+    histogram: Vec<usize>,
+}
+
+impl SummaryAcc {
+    /// Empty, with `bins` histogram bins over `[lo, hi]`.
+    pub fn new(lo: f64, hi: f64, bins: usize) -> SummaryAcc {
+        let bins = bins.max(1);
+        SummaryAcc {
+            lo,
+            hi,
+            count: 0,
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+            sum: 0.0,
+            finite: 0,
+            histogram: vec![0; bins],
         }
-        let mean = if finite > 0 { sum / finite as f64 } else { f64::NAN };
-        Summary { count: values.len(), min, mean, max, hist_lo: lo, hist_hi: hi, histogram }
+    }
+
+    /// Adds one value; values outside the range go to the end bins, NaN to the last.
+    #[inline]
+    pub fn push(&mut self, v: f64) {
+        let bins = self.histogram.len();
+        self.count += 1;
+        self.min = self.min.min(v);
+        self.max = self.max.max(v);
+        if v.is_finite() {
+            self.sum += v;
+            self.finite += 1;
+        }
+        let t = ((v - self.lo) / (self.hi - self.lo) * bins as f64).floor();
+        let b = if t.is_nan() { bins - 1 } else { t.clamp(0.0, (bins - 1) as f64) as usize };
+        self.histogram[b] += 1;
+    }
+
+    /// Adds everything `other` holds (same range and bins).
+    pub fn merge(&mut self, other: &SummaryAcc) {
+        self.count += other.count;
+        self.min = self.min.min(other.min);
+        self.max = self.max.max(other.max);
+        self.sum += other.sum;
+        self.finite += other.finite;
+        for (a, b) in self.histogram.iter_mut().zip(&other.histogram) {
+            *a += b;
+        }
+    }
+
+    /// The summary (min, max and mean NaN when empty).
+    pub fn finish(self) -> Summary {
+        let empty = self.count == 0;
+        Summary {
+            count: self.count,
+            min: if empty { f64::NAN } else { self.min },
+            mean: if self.finite > 0 { self.sum / self.finite as f64 } else { f64::NAN },
+            max: if empty { f64::NAN } else { self.max },
+            hist_lo: self.lo,
+            hist_hi: self.hi,
+            histogram: self.histogram,
+        }
     }
 }
 
@@ -240,16 +298,54 @@ pub fn hex_mesh_quality(mesh: &crate::HexMesh) -> HexQuality {
 
 /// Quality of a tet mesh.
 pub fn tet_mesh_quality(mesh: &crate::TetMesh) -> TetQuality {
-    let mut angles = Vec::with_capacity(6 * mesh.len());
-    let mut q = Vec::with_capacity(mesh.len());
-    let mut inverted = 0;
+    let mut acc = TetQualityAcc::new();
     for e in 0..mesh.len() {
-        let x = mesh.corners(e);
-        angles.extend(tet_dihedral_angles(&x));
-        q.push(tet_joe_liu(&x));
-        if !(tet_signed_volume(&x) > 0.0) {
-            inverted += 1;
+        acc.push(&mesh.corners(e));
+    }
+    acc.finish()
+}
+
+/// A [`TetQuality`] being accumulated (mergeable, for parallel chunks).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TetQualityAcc {
+    dihedral: SummaryAcc,
+    joe_liu: SummaryAcc,
+    inverted: usize,
+}
+
+impl Default for TetQualityAcc {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl TetQualityAcc {
+    /// Empty, with [`tet_mesh_quality`]'s ranges.
+    pub fn new() -> Self {
+        TetQualityAcc { dihedral: SummaryAcc::new(0.0, 180.0, 18), joe_liu: SummaryAcc::new(0.0, 1.0, 20), inverted: 0 }
+    }
+    /// Adds one tet.
+    pub fn push(&mut self, x: &[[f64; 3]; 4]) {
+        self.push_measured(&tet_dihedral_angles(x), tet_joe_liu(x), tet_signed_volume(x));
+    }
+    /// Adds one tet whose dihedral angles, Joe–Liu parameter and volume are known.
+    pub fn push_measured(&mut self, dihedral: &[f64; 6], joe_liu: f64, volume: f64) {
+        for &a in dihedral {
+            self.dihedral.push(a);
+        }
+        self.joe_liu.push(joe_liu);
+        if !(volume > 0.0) {
+            self.inverted += 1;
         }
     }
-    TetQuality { dihedral: Summary::of(&angles, 0.0, 180.0, 18), joe_liu: Summary::of(&q, 0.0, 1.0, 20), inverted }
+    /// Adds everything `other` holds.
+    pub fn merge(&mut self, other: &TetQualityAcc) {
+        self.dihedral.merge(&other.dihedral);
+        self.joe_liu.merge(&other.joe_liu);
+        self.inverted += other.inverted;
+    }
+    /// The quality summary.
+    pub fn finish(self) -> TetQuality {
+        TetQuality { dihedral: self.dihedral.finish(), joe_liu: self.joe_liu.finish(), inverted: self.inverted }
+    }
 }

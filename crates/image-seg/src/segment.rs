@@ -2,7 +2,9 @@
 
 use std::time::Instant;
 
-use cvt_core::{CvtParams, HarmonicSum, Init, Model, Neighbourhood, Observer, Points, StencilShape, run, run_seeds, scv};
+use cvt_core::{
+    CvtParams, HarmonicSum, Init, Model, Neighbourhood, Observer, Points, StencilShape, run, run_seeds, scv,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::error::SegError;

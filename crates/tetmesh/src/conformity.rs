@@ -7,9 +7,9 @@
 //! hanging node, a T-junction) leaves both unmatched: they show up as extra boundary faces, and
 //! the surface they belong to is no longer the closed 2-manifold it should be.
 
+use crate::faces::{OUTSIDE, classify_faces, vertex_stars};
 use geometry::quality::tet_signed_volume;
 use geometry::{TetMesh, Topology, TriMesh};
-use crate::faces::{OUTSIDE, classify_faces, vertex_stars};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;

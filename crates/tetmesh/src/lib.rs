@@ -12,8 +12,16 @@
 //! - [`mesh_metrics`]: per material tets, volume against voxel volume, dihedral and Joe–Liu
 //!   extremes; overall [`geometry::quality::TetQuality`].
 //!
-//! Quality improvement (7.3–7.4: interface smoothing, Joe–Liu optimisation, face swapping, edge
-//! removal) and adaptive (octree) interiors are not here yet.
+//! - [`improve()`] (thesis 7.3): Taubin smoothing of the interface sheets and triple lines
+//!   ([`smooth`]), per-material volume correction back to the voxel volumes ([`volume`]),
+//!   optimisation-based smoothing on the thesis' Joe–Liu objective plus the dihedral targets
+//!   ([`optimise`]); every move is guarded ([`guard`]): no tet inverts, none gets worse
+//!   against the targets. The connectivity is the dual-contoured one.
+//! - [`material_surfaces`]: each material's boundary as a triangle mesh, for viewing.
+//!
+//! Not here yet: face swapping and edge removal (vertex relocation alone reaches the targets on
+//! the fixtures, see `docs/tetmesh.md`), adaptive (octree) interiors, and the trilinear
+//! splitting of ambiguous cells.
 //!
 //! ```
 //! use geometry::Grid3;
@@ -31,6 +39,15 @@
 //! // mirror-symmetric: both materials get the same volume
 //! let (v1, v2) = (metrics.materials[0].volume, metrics.materials[1].volume);
 //! assert!((v1 - v2).abs() < 1e-9 && v1 > 0.0);
+//!
+//! // Improvement: each material back to its voxel volume, quality inside the targets.
+//! let mut mesh = out.mesh;
+//! let targets = tetmesh::voxel_volumes(&labels).into_iter().filter(|(l, _)| *l != 0).collect();
+//! let stats = tetmesh::improve(&mut mesh, &targets, &tetmesh::ImproveParams::default());
+//! mesh.validate().unwrap();
+//! let after = mesh_metrics(&mesh, &labels);
+//! assert!(after.max_relative_volume_difference() < 1e-3, "{:?}", stats.volume);
+//! assert!(after.quality.dihedral.min >= 15.0);
 //! ```
 //!
 //! ## Departures from the thesis
@@ -52,6 +69,7 @@ pub mod improve;
 pub mod metrics;
 pub mod optimise;
 pub mod smooth;
+pub mod surfaces;
 pub mod vertex_class;
 pub mod volume;
 
@@ -61,3 +79,4 @@ pub use error::TetError;
 pub use guard::Targets;
 pub use improve::{ImproveParams, ImproveStats, improve};
 pub use metrics::{MaterialMetrics, MeshMetrics, mesh_metrics, voxel_volumes};
+pub use surfaces::{MaterialSurface, material_surfaces};

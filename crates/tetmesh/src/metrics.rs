@@ -2,8 +2,9 @@
 //! of its label, and its extreme dihedral angles and Joe–Liu values; overall quality through
 //! [`geometry::quality::tet_mesh_quality`].
 
-use geometry::quality::{TetQuality, tet_dihedral_angles, tet_joe_liu, tet_mesh_quality, tet_signed_volume};
+use geometry::quality::{TetQuality, TetQualityAcc, tet_dihedral_angles, tet_joe_liu, tet_signed_volume};
 use geometry::{Grid3, TetMesh};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -67,6 +68,7 @@ pub fn voxel_volumes(labels: &Grid3<u32>) -> BTreeMap<i32, f64> {
 /// Metrics of `mesh` against the label volume it was made from (voxel volumes per label).
 pub fn mesh_metrics(mesh: &TetMesh, labels: &Grid3<u32>) -> MeshMetrics {
     let voxels = voxel_volumes(labels);
+    #[derive(Clone, Copy)]
     struct Acc {
         tets: usize,
         volume: f64,
@@ -75,26 +77,61 @@ pub fn mesh_metrics(mesh: &TetMesh, labels: &Grid3<u32>) -> MeshMetrics {
         min_q: f64,
         sum_q: f64,
     }
-    let mut acc: BTreeMap<i32, Acc> = BTreeMap::new();
-    for (e, &l) in mesh.labels.iter().enumerate() {
-        let x = mesh.corners(e);
-        let a = acc.entry(l).or_insert(Acc {
-            tets: 0,
-            volume: 0.0,
-            min_d: f64::INFINITY,
-            max_d: f64::NEG_INFINITY,
-            min_q: f64::INFINITY,
-            sum_q: 0.0,
-        });
-        a.tets += 1;
-        a.volume += tet_signed_volume(&x);
-        for d in tet_dihedral_angles(&x) {
-            a.min_d = a.min_d.min(d);
-            a.max_d = a.max_d.max(d);
+    impl Acc {
+        fn merge(&mut self, o: &Acc) {
+            self.tets += o.tets;
+            self.volume += o.volume;
+            self.min_d = self.min_d.min(o.min_d);
+            self.max_d = self.max_d.max(o.max_d);
+            self.min_q = self.min_q.min(o.min_q);
+            self.sum_q += o.sum_q;
         }
-        let q = tet_joe_liu(&x);
-        a.min_q = a.min_q.min(q);
-        a.sum_q += q;
+    }
+    // Fixed chunks merged in order: the sums do not depend on the thread count.
+    const CHUNK: usize = 1 << 16;
+    let parts: Vec<(BTreeMap<i32, Acc>, TetQualityAcc)> = mesh
+        .labels
+        .par_chunks(CHUNK)
+        .enumerate()
+        .map(|(c, labels)| {
+            let mut acc: BTreeMap<i32, Acc> = BTreeMap::new();
+            let mut q_all = TetQualityAcc::new();
+            for (i, &l) in labels.iter().enumerate() {
+                let x = mesh.corners(c * CHUNK + i);
+                let a = acc.entry(l).or_insert(Acc {
+                    tets: 0,
+                    volume: 0.0,
+                    min_d: f64::INFINITY,
+                    max_d: f64::NEG_INFINITY,
+                    min_q: f64::INFINITY,
+                    sum_q: 0.0,
+                });
+                let (dih, q, vol) = (tet_dihedral_angles(&x), tet_joe_liu(&x), tet_signed_volume(&x));
+                a.tets += 1;
+                a.volume += vol;
+                for &d in &dih {
+                    a.min_d = a.min_d.min(d);
+                    a.max_d = a.max_d.max(d);
+                }
+                a.min_q = a.min_q.min(q);
+                a.sum_q += q;
+                q_all.push_measured(&dih, q, vol);
+            }
+            (acc, q_all)
+        })
+        .collect();
+    let mut acc: BTreeMap<i32, Acc> = BTreeMap::new();
+    let mut quality = TetQualityAcc::new();
+    for (pa, pq) in &parts {
+        for (l, a) in pa {
+            match acc.get_mut(l) {
+                Some(e) => e.merge(a),
+                None => {
+                    acc.insert(*l, *a);
+                }
+            }
+        }
+        quality.merge(pq);
     }
     let materials = acc
         .into_iter()
@@ -117,5 +154,5 @@ pub fn mesh_metrics(mesh: &TetMesh, labels: &Grid3<u32>) -> MeshMetrics {
             }
         })
         .collect();
-    MeshMetrics { tets: mesh.len(), vertices: mesh.positions.len(), materials, quality: tet_mesh_quality(mesh) }
+    MeshMetrics { tets: mesh.len(), vertices: mesh.positions.len(), materials, quality: quality.finish() }
 }

@@ -35,11 +35,7 @@ pub struct VertexClasses {
 
 /// Canonical `[inner, outer]` of a face's two sides (as [`crate::faces::classify_faces`] orders them).
 fn pair_of(a: i32, b: i32) -> [i32; 2] {
-    if a == OUTSIDE || b == OUTSIDE {
-        [a.max(b), OUTSIDE]
-    } else {
-        [a.min(b), a.max(b)]
-    }
+    if a == OUTSIDE || b == OUTSIDE { [a.max(b), OUTSIDE] } else { [a.min(b), a.max(b)] }
 }
 
 /// Classifies every vertex; with `fix_boundary` a vertex on the outer boundary never moves (a

@@ -147,6 +147,9 @@ fn volume_gradients(x: &[[f64; 3]; 4]) -> [[f64; 3]; 4] {
     [g0, g1, g2, g3]
 }
 
+/// A vertex and its `(material index, G_vl)` per material with a target.
+type BoundaryGradient = (u32, Vec<(usize, [f64; 3])>);
+
 /// For every movable vertex on a material boundary: `(vertex, [(material index, G_vl)])` over
 /// the materials with a target that it touches.
 fn boundary_gradients(
@@ -154,7 +157,7 @@ fn boundary_gradients(
     stars: &Csr,
     classes: &VertexClasses,
     index: &BTreeMap<i32, usize>,
-) -> Vec<(u32, Vec<(usize, [f64; 3])>)> {
+) -> Vec<BoundaryGradient> {
     (0..mesh.positions.len())
         .into_par_iter()
         .with_min_len(1 << 12)

@@ -5,7 +5,9 @@ use geometry::generate::nested_phantom;
 use geometry::quality::tet_mesh_quality;
 use geometry::{Grid3, TetMesh};
 use std::collections::BTreeMap;
-use tetmesh::{DcParams, ImproveParams, ImproveStats, check_conformity, dual_contour, improve, mesh_metrics, voxel_volumes};
+use tetmesh::{
+    DcParams, ImproveParams, ImproveStats, check_conformity, dual_contour, improve, mesh_metrics, voxel_volumes,
+};
 
 fn set(g: &mut Grid3<u32>, x: usize, y: usize, z: usize, l: u32) {
     let i = g.index(x, y, z);
@@ -34,7 +36,13 @@ fn assert_improved(labels: &Grid3<u32>, raw: &TetMesh, mesh: &TetMesh, name: &st
     for s in conf.materials.iter().chain([&conf.outer]) {
         assert_eq!(s.boundary_edges, 0, "{name}: surface {:?} open", s.label);
         let rel = (s.enclosed_volume - s.tet_volume).abs() / s.tet_volume;
-        assert!(rel < 1e-9, "{name}: surface {:?} encloses {} but tets hold {}", s.label, s.enclosed_volume, s.tet_volume);
+        assert!(
+            rel < 1e-9,
+            "{name}: surface {:?} encloses {} but tets hold {}",
+            s.label,
+            s.enclosed_volume,
+            s.tet_volume
+        );
     }
     let m = mesh_metrics(mesh, labels);
     for mm in &m.materials {
@@ -48,9 +56,24 @@ fn assert_improved(labels: &Grid3<u32>, raw: &TetMesh, mesh: &TetMesh, name: &st
     }
     let (q0, q1) = (tet_mesh_quality(raw), tet_mesh_quality(mesh));
     assert_eq!(q1.inverted, 0);
-    assert!(q1.dihedral.min >= q0.dihedral.min.min(16.0) - 1e-9, "{name}: min dihedral {} < raw {}", q1.dihedral.min, q0.dihedral.min);
-    assert!(q1.dihedral.max <= q0.dihedral.max.max(164.0) + 1e-9, "{name}: max dihedral {} > raw {}", q1.dihedral.max, q0.dihedral.max);
-    assert!(q1.joe_liu.min >= q0.joe_liu.min.min(0.15) - 1e-12, "{name}: min Joe-Liu {} < raw {}", q1.joe_liu.min, q0.joe_liu.min);
+    assert!(
+        q1.dihedral.min >= q0.dihedral.min.min(16.0) - 1e-9,
+        "{name}: min dihedral {} < raw {}",
+        q1.dihedral.min,
+        q0.dihedral.min
+    );
+    assert!(
+        q1.dihedral.max <= q0.dihedral.max.max(164.0) + 1e-9,
+        "{name}: max dihedral {} > raw {}",
+        q1.dihedral.max,
+        q0.dihedral.max
+    );
+    assert!(
+        q1.joe_liu.min >= q0.joe_liu.min.min(0.15) - 1e-12,
+        "{name}: min Joe-Liu {} < raw {}",
+        q1.joe_liu.min,
+        q0.joe_liu.min
+    );
     println!(
         "{name}: dihedral {:.2}–{:.2} → {:.2}–{:.2}, Joe-Liu min {:.3} → {:.3}, volumes {:?}",
         q0.dihedral.min,
