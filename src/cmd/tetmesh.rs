@@ -38,6 +38,9 @@ pub struct Args {
     /// Improve the mesh: interface smoothing, volume correction, optimisation-based smoothing.
     #[arg(long)]
     pub improve: bool,
+    /// Coarsen the material interiors away from the interfaces: edges up to 2^LEVELS voxels.
+    #[arg(long, value_name = "LEVELS")]
+    pub adaptive: Option<u32>,
     /// Tet mesh out: .mesh (MEDIT) or .vtk, with material labels.
     #[arg(long, short)]
     pub output: PathBuf,
@@ -68,6 +71,8 @@ struct Report {
     closed_material_surfaces: bool,
     nonmanifold_surface_edges: usize,
     diagnostics: tetmesh::DcDiagnostics,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    adaptivity: Option<tetmesh::CoarsenStats>,
     #[serde(skip_serializing_if = "Option::is_none")]
     improvement: Option<tetmesh::ImproveStats>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -124,6 +129,10 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     };
     let p = DcParams { background: a.background, max_label: a.max_label };
     let mut out = dual_contour(&grid, &p).with_context(|| format!("meshing {name}"))?;
+    let adaptivity = a.adaptive.map(|levels| {
+        let cp = tetmesh::CoarsenParams { levels, ..tetmesh::CoarsenParams::default() };
+        tetmesh::coarsen(&mut out.mesh, &cp, &tetmesh::Targets::default().thresholds(), a.background)
+    });
     let improvement = a.improve.then(|| {
         let present: std::collections::BTreeSet<i32> = out.mesh.labels.iter().copied().collect();
         let mut targets = voxel_volumes(&grid);
@@ -152,6 +161,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         closed_material_surfaces: conf.materials.iter().all(|s| s.is_closed_manifold()),
         nonmanifold_surface_edges: conf.materials.iter().map(|s| s.nonmanifold_edges).sum(),
         diagnostics: out.diagnostics.clone(),
+        adaptivity,
         improvement,
         segmentation,
         seconds: start.elapsed().as_secs_f64(),

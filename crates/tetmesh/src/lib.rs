@@ -60,6 +60,7 @@
 //! - The volume is padded with one layer of background (or of a never-meshed outside marker when
 //!   the background is meshed) so that border voxels get complete elements.
 
+pub mod coarsen;
 pub mod conformity;
 pub mod dual_contour;
 pub mod error;
@@ -73,6 +74,7 @@ pub mod surfaces;
 pub mod vertex_class;
 pub mod volume;
 
+pub use coarsen::{CoarsenParams, CoarsenStats, coarsen};
 pub use conformity::{ConformityReport, SurfaceReport, check_conformity};
 pub use dual_contour::{DcDiagnostics, DcOutput, DcParams, dual_contour};
 pub use error::TetError;

@@ -161,3 +161,67 @@ fn improvement_is_the_same_on_any_thread_count() {
     let (a, b) = (run(1), run(3));
     assert!(a.positions == b.positions, "positions differ between 1 and 3 threads");
 }
+
+#[test]
+fn adaptive_interior_is_coarser_conforming_and_keeps_the_interfaces() {
+    // nested balls in a 40³ box, thick enough to have interiors worth coarsening
+    let mut g = Grid3::filled([40, 40, 40], 0u32);
+    for z in 0..40 {
+        for y in 0..40 {
+            for x in 0..40 {
+                let r = ((x as f64 - 19.5).powi(2) + (y as f64 - 19.5).powi(2) + (z as f64 - 19.5).powi(2)).sqrt();
+                let l = if r < 8.0 {
+                    3
+                } else if r < 13.0 {
+                    2
+                } else if r < 18.0 {
+                    1
+                } else {
+                    0
+                };
+                set(&mut g, x, y, z, l);
+            }
+        }
+    }
+    let raw = dual_contour(&g, &DcParams::default()).expect("dual contouring").mesh;
+    let mut mesh = raw.clone();
+    let th = tetmesh::Targets::default().thresholds();
+    let stats = tetmesh::coarsen(&mut mesh, &tetmesh::CoarsenParams::default(), &th, false);
+    mesh.validate().expect("no inverted tet");
+    assert!(stats.tets_after * 100 < stats.tets_before * 85, "{stats:?}");
+    assert_eq!(stats.tets_after, mesh.len());
+    let conf = check_conformity(&mesh);
+    assert!(conf.faces_match());
+    for s in conf.materials.iter().chain([&conf.outer]) {
+        assert!(s.is_closed_manifold() || s.label.is_none(), "{s:?}");
+        assert_eq!(s.boundary_edges, 0);
+    }
+    // only interior vertices go: every material keeps its volume and its boundary exactly
+    let (m0, m1) = (mesh_metrics(&raw, &g), mesh_metrics(&mesh, &g));
+    for (a, b) in m0.materials.iter().zip(&m1.materials) {
+        assert!((a.volume - b.volume).abs() < 1e-9 * a.volume, "label {}: {} → {}", a.label, a.volume, b.volume);
+    }
+    let (c0, c1) = (check_conformity(&raw), conf);
+    assert_eq!(c0.interface_faces, c1.interface_faces);
+    assert_eq!(c0.boundary_faces, c1.boundary_faces);
+    // the new tets meet the targets; the raw worst tets (at the interfaces) are untouched
+    let (q0, q1) = (tet_mesh_quality(&raw), tet_mesh_quality(&mesh));
+    assert!(q1.dihedral.min >= q0.dihedral.min - 1e-9 && q1.dihedral.max <= q0.dihedral.max.max(164.0) + 1e-9);
+    // deterministic on any thread count
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().expect("pool");
+    let again = pool.install(|| {
+        let mut m = raw.clone();
+        tetmesh::coarsen(&mut m, &tetmesh::CoarsenParams::default(), &th, false);
+        m
+    });
+    assert!(again.cells == mesh.cells && again.positions == mesh.positions);
+    // and the improvement still meets every target on the coarser mesh
+    let mut targets = voxel_volumes(&g);
+    targets.remove(&0);
+    let coarse = mesh.clone();
+    improve(&mut mesh, &targets, &ImproveParams::default());
+    assert_improved(&g, &coarse, &mesh, "adaptive balls");
+    let q = tet_mesh_quality(&mesh);
+    assert!(q.dihedral.min >= 15.0 && q.dihedral.max <= 165.0 && q.joe_liu.min >= 0.1, "{q:?}");
+    println!("adaptive: {} → {} tets in {} rounds", stats.tets_before, stats.tets_after, stats.collapses.len());
+}
