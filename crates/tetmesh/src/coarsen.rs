@@ -293,10 +293,10 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
                         sites.push(std::array::from_fn(|k| 0.5 * (x[k] + y[k])));
                     }
                     for s in sites {
-                        if let Some(score) = evaluate(mesh, &stars, u, w, s, &size, th) {
-                            if best.as_ref().is_none_or(|b| score < b.0) {
-                                best = Some((score, Collapse { u, w, x: s }));
-                            }
+                        if let Some(score) = evaluate(mesh, &stars, u, w, s, &size, th)
+                            && best.as_ref().is_none_or(|b| score < b.0)
+                        {
+                            best = Some((score, Collapse { u, w, x: s }));
                         }
                     }
                 }
