@@ -15,13 +15,15 @@
 //! - [`improve()`] (thesis 7.3): Taubin smoothing of the interface sheets and triple lines
 //!   ([`smooth`]), per-material volume correction back to the voxel volumes ([`volume`]),
 //!   optimisation-based smoothing on the thesis' Joe–Liu objective plus the dihedral targets
-//!   ([`optimise`]); every move is guarded ([`guard`]): no tet inverts, none gets worse
-//!   against the targets. The connectivity is the dual-contoured one.
+//!   ([`optimise`]), and where tets still miss the targets face swaps and edge removal inside
+//!   the materials ([`swap`]); every move is guarded ([`guard`]): no tet inverts, none gets
+//!   worse against the targets.
+//! - [`coarsen()`]: adaptive interiors by guarded edge collapse away from the interfaces.
 //! - [`material_surfaces`]: each material's boundary as a triangle mesh, for viewing.
 //!
-//! Not here yet: face swapping and edge removal (vertex relocation alone reaches the targets on
-//! the fixtures, see `docs/tetmesh.md`), adaptive (octree) interiors, and the trilinear
-//! splitting of ambiguous cells.
+//! Not here yet: the trilinear splitting of ambiguous cells (material surfaces can be
+//! non-manifold where voxels of one material touch along an edge), and an octree-speed
+//! coarsening of large interiors (see `docs/tetmesh.md`).
 //!
 //! ```
 //! use geometry::Grid3;
@@ -71,6 +73,7 @@ pub mod metrics;
 pub mod optimise;
 pub mod smooth;
 pub mod surfaces;
+pub mod swap;
 pub mod vertex_class;
 pub mod volume;
 

@@ -30,8 +30,14 @@ fn raw_and_improved(labels: &Grid3<u32>, background: bool) -> (TetMesh, TetMesh,
 /// worst dihedral angles and Joe–Liu no worse than the raw mesh's (or inside the targets).
 fn assert_improved(labels: &Grid3<u32>, raw: &TetMesh, mesh: &TetMesh, name: &str) {
     mesh.validate().unwrap_or_else(|e| panic!("{name}: invalid mesh: {e}"));
-    assert_eq!(mesh.cells, raw.cells, "{name}: connectivity changed");
+    // swaps change the connectivity inside the materials, never the vertices or the interfaces
+    assert_eq!(mesh.positions.len(), raw.positions.len(), "{name}: vertices added or removed");
     let conf = check_conformity(mesh);
+    let conf0 = check_conformity(raw);
+    assert!(
+        conf.interface_faces == conf0.interface_faces && conf.boundary_faces == conf0.boundary_faces,
+        "{name}: interfaces changed"
+    );
     assert!(conf.faces_match(), "{name}: faces do not match");
     for s in conf.materials.iter().chain([&conf.outer]) {
         assert_eq!(s.boundary_edges, 0, "{name}: surface {:?} open", s.label);
@@ -224,4 +230,32 @@ fn adaptive_interior_is_coarser_conforming_and_keeps_the_interfaces() {
     let q = tet_mesh_quality(&mesh);
     assert!(q.dihedral.min >= 15.0 && q.dihedral.max <= 165.0 && q.joe_liu.min >= 0.1, "{q:?}");
     println!("adaptive: {} → {} tets in {} rounds", stats.tets_before, stats.tets_after, stats.collapses.len());
+}
+
+#[test]
+fn swaps_keep_volumes_interfaces_and_conformity_and_lift_the_worst_tets() {
+    let (labels, _) = nested_phantom(5);
+    let g = labels.grid.map(|&v| v.round() as u32);
+    // the improved mesh: its poorest tets are inside the materials, where swaps may act
+    let (_, raw, _) = raw_and_improved(&g, false);
+    let mut mesh = raw.clone();
+    let th = tetmesh::Targets::default().thresholds();
+    let p = tetmesh::swap::SwapParams { below_joe_liu: 0.4, ..Default::default() };
+    let stats = tetmesh::swap::swap_tets(&mut mesh, &p, &th);
+    let ops: usize = stats.edge_removals.iter().chain(&stats.face_swaps).sum();
+    assert!(ops > 0, "{stats:?}");
+    mesh.validate().expect("no inverted tet");
+    assert_eq!(mesh.positions, raw.positions);
+    let (c0, c1) = (check_conformity(&raw), check_conformity(&mesh));
+    assert!(c1.faces_match());
+    assert_eq!((c0.interface_faces, c0.boundary_faces), (c1.interface_faces, c1.boundary_faces));
+    let (m0, m1) = (mesh_metrics(&raw, &g), mesh_metrics(&mesh, &g));
+    for (a, b) in m0.materials.iter().zip(&m1.materials) {
+        assert!((a.volume - b.volume).abs() < 1e-9 * a.volume, "label {}: {} → {}", a.label, a.volume, b.volume);
+        // every replacement beats the worst tet it replaced, so no material's worst gets worse
+        assert!(b.min_joe_liu >= a.min_joe_liu - 1e-12 && b.min_dihedral >= a.min_dihedral.min(16.0) - 1e-9);
+    }
+    // each op lifts the worst of the tets it replaces and leaves no more with Joe–Liu < 0.3
+    let low = |m: &TetMesh| (0..m.len()).filter(|&t| geometry::quality::tet_joe_liu(&m.corners(t)) < 0.3).count();
+    assert!(low(&mesh) <= low(&raw), "{} vs {}", low(&mesh), low(&raw));
 }
