@@ -38,6 +38,11 @@ pub struct Args {
     /// Improve the mesh: interface smoothing, volume correction, optimisation-based smoothing.
     #[arg(long)]
     pub improve: bool,
+    /// Resolve pinched material surfaces (voxels of one material touching along an edge or at
+    /// a corner) by relabelling tets around them: removes nearly all non-manifold edges, but not
+    /// yet every non-manifold vertex (docs/tetmesh.md).
+    #[arg(long)]
+    pub manifold: bool,
     /// Coarsen the material interiors away from the interfaces: edges up to 2^LEVELS voxels.
     #[arg(long, value_name = "LEVELS")]
     pub adaptive: Option<u32>,
@@ -70,7 +75,10 @@ struct Report {
     conforming: bool,
     closed_material_surfaces: bool,
     nonmanifold_surface_edges: usize,
+    nonmanifold_surface_vertices: usize,
     diagnostics: tetmesh::DcDiagnostics,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    manifold: Option<tetmesh::ManifoldStats>,
     #[serde(skip_serializing_if = "Option::is_none")]
     adaptivity: Option<tetmesh::CoarsenStats>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -129,6 +137,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     };
     let p = DcParams { background: a.background, max_label: a.max_label };
     let mut out = dual_contour(&grid, &p).with_context(|| format!("meshing {name}"))?;
+    let manifold = a.manifold.then(|| tetmesh::make_manifold(&mut out.mesh, 30));
     let adaptivity = a.adaptive.map(|levels| {
         let cp = tetmesh::CoarsenParams { levels, ..tetmesh::CoarsenParams::default() };
         tetmesh::coarsen(&mut out.mesh, &cp, &tetmesh::Targets::default().thresholds(), a.background)
@@ -160,7 +169,9 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         conforming: conf.faces_match(),
         closed_material_surfaces: conf.materials.iter().all(|s| s.is_closed_manifold()),
         nonmanifold_surface_edges: conf.materials.iter().map(|s| s.nonmanifold_edges).sum(),
+        nonmanifold_surface_vertices: conf.materials.iter().map(|s| s.nonmanifold_vertices).sum(),
         diagnostics: out.diagnostics.clone(),
+        manifold,
         adaptivity,
         improvement,
         segmentation,

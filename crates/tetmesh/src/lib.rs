@@ -19,11 +19,12 @@
 //!   the materials ([`swap`]); every move is guarded ([`guard`]): no tet inverts, none gets
 //!   worse against the targets.
 //! - [`coarsen()`]: adaptive interiors by guarded edge collapse away from the interfaces.
+//! - [`make_manifold`]: pinched material surfaces resolved by relabelling (removes the
+//!   non-manifold edges; non-manifold vertices can remain, see `docs/tetmesh.md`).
 //! - [`material_surfaces`]: each material's boundary as a triangle mesh, for viewing.
 //!
-//! Not here yet: the trilinear splitting of ambiguous cells (material surfaces can be
-//! non-manifold where voxels of one material touch along an edge), and an octree-speed
-//! coarsening of large interiors (see `docs/tetmesh.md`).
+//! Not here yet: a complete resolution of ambiguous cells (every label's region a disk on every
+//! vertex link), and an octree-speed coarsening of large interiors (see `docs/tetmesh.md`).
 //!
 //! ```
 //! use geometry::Grid3;
@@ -69,6 +70,7 @@ pub mod error;
 pub mod faces;
 pub mod guard;
 pub mod improve;
+pub mod manifold;
 pub mod metrics;
 pub mod optimise;
 pub mod smooth;
@@ -83,5 +85,6 @@ pub use dual_contour::{DcDiagnostics, DcOutput, DcParams, dual_contour};
 pub use error::TetError;
 pub use guard::Targets;
 pub use improve::{ImproveParams, ImproveStats, improve};
+pub use manifold::{ManifoldStats, make_manifold};
 pub use metrics::{MaterialMetrics, MeshMetrics, mesh_metrics, voxel_volumes};
 pub use surfaces::{MaterialSurface, material_surfaces};

@@ -259,3 +259,51 @@ fn swaps_keep_volumes_interfaces_and_conformity_and_lift_the_worst_tets() {
     let low = |m: &TetMesh| (0..m.len()).filter(|&t| geometry::quality::tet_joe_liu(&m.corners(t)) < 0.3).count();
     assert!(low(&mesh) <= low(&raw), "{} vs {}", low(&mesh), low(&raw));
 }
+
+#[test]
+fn pinched_surfaces_are_resolved_by_relabelling() {
+    // a checkerboard pinches both materials at every voxel edge; random labels in many places
+    let mut boards = Vec::new();
+    let mut g = Grid3::filled([4, 4, 3], 0u32);
+    for z in 0..3 {
+        for y in 0..4 {
+            for x in 0..4 {
+                set(&mut g, x, y, z, 1 + ((x + y + z) % 2) as u32);
+            }
+        }
+    }
+    boards.push(("checkerboard", g));
+    let mut s: u64 = 99;
+    let mut r = Grid3::filled([7, 6, 5], 0u32);
+    for v in &mut r.data {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *v = ((s >> 33) % 3) as u32;
+    }
+    boards.push(("random", r));
+    for (name, g) in boards {
+        for background in [false, true] {
+            let raw = dual_contour(&g, &DcParams { background, ..DcParams::default() }).expect("dc").mesh;
+            let before = check_conformity(&raw);
+            let pinched = |c: &tetmesh::ConformityReport| {
+                c.materials.iter().map(|m| m.nonmanifold_edges + m.nonmanifold_vertices).sum::<usize>()
+            };
+            let mut mesh = raw.clone();
+            let stats = tetmesh::make_manifold(&mut mesh, 40);
+            mesh.validate().expect("valid");
+            let after = check_conformity(&mesh);
+            assert!(after.faces_match(), "{name}");
+            assert!(pinched(&before) > 0, "{name}: nothing to resolve");
+            println!("{name} (background {background}): pinches {} → {}, {stats:?}", pinched(&before), pinched(&after));
+            // what is left are pinches of the unmeshed outside itself (see the docs)
+            assert!(pinched(&after) * 4 <= pinched(&before), "{name} (background {background}): {stats:?}");
+            for s in after.materials.iter().chain([&after.outer]) {
+                assert_eq!(s.boundary_edges, 0);
+            }
+            // relabelling only: same vertices and connectivity, every tet still positive
+            assert_eq!(
+                (mesh.positions.len(), mesh.cells.len()),
+                (raw.positions.len(), raw.cells.len() - stats.removed_tets)
+            );
+        }
+    }
+}

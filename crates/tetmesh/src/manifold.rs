@@ -1,0 +1,321 @@
+//! Manifold material surfaces: where voxels of one material touch another of the same material
+//! only along an edge or at a corner (the ambiguous configurations the thesis resolves with a
+//! trilinear test before dualising), dual contouring gives that material a surface pinched at a
+//! vertex of the mesh. Here the ambiguity is resolved afterwards, on the tets: at a vertex v
+//! where the tets of one label fall into two or more groups that share no face at v, the
+//! smallest group of another label that touches two of them is given to that label — the
+//! pinched material is joined, so a thin sheet whose voxels connect only diagonally stays one
+//! sheet (the trilinear decider's choice for a saddle whose centre lies on the pinched
+//! material's side). Where only the unmeshed outside separates the groups, the smallest pinched
+//! group is given to the meshed label it shares most faces with instead. Relabelling never changes the connectivity, so the mesh stays
+//! conforming; it moves a sliver of volume between two labels (restored by
+//! [`crate::volume::correct_volumes`] in the improvement). A pinched group with no meshed label
+//! beside it (only the unmeshed background) is given to the outside: its tets are removed.
+
+use crate::faces::{OUTSIDE, TET_FACES, classify_faces, vertex_stars};
+use geometry::quality::tet_signed_volume;
+use geometry::{Csr, TetMesh};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Label of tets taken out of the mesh (given to the unmeshed outside) while resolving.
+const REMOVED: i32 = i32::MIN + 1;
+
+/// What [`make_manifold`] did.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ManifoldStats {
+    /// Tets relabelled per round.
+    pub relabelled: Vec<usize>,
+    /// Pinches found in the last round that could not be resolved.
+    pub unresolved: usize,
+    /// Tets removed (pinched groups touching only the unmeshed outside, given to it).
+    pub removed_tets: usize,
+}
+
+/// A relabelling: tets of a group and the label they get.
+struct Fix {
+    tets: Vec<u32>,
+    label: i32,
+}
+
+/// The faces at vertex `v` of tet `t`: the sorted pairs of their other two vertices.
+fn faces_at_vertex(mesh: &TetMesh, v: u32, t: u32) -> Vec<[u32; 2]> {
+    let c = mesh.cells[t as usize];
+    TET_FACES
+        .iter()
+        .map(|f| f.map(|i| c[i]))
+        .filter(|fv| fv.contains(&v))
+        .map(|fv| {
+            let mut o = fv.iter().copied().filter(|&w| w != v);
+            let (a, b) = (o.next().unwrap_or(v), o.next().unwrap_or(v));
+            [a.min(b), a.max(b)]
+        })
+        .collect()
+}
+
+/// The faces at edge (a, b) of tet `t`: their third vertex.
+fn faces_at_edge(mesh: &TetMesh, a: u32, b: u32, t: u32) -> Vec<[u32; 2]> {
+    mesh.cells[t as usize].iter().copied().filter(|&w| w != a && w != b).map(|w| [w, u32::MAX]).collect()
+}
+
+/// The fix of the pinches among `star` (the tets around a vertex or an edge, `faces_of` giving
+/// each one's faces at that simplex), if any: see the module docs.
+fn fix_in(
+    mesh: &TetMesh,
+    star: &[u32],
+    faces_of: &dyn Fn(u32) -> Vec<[u32; 2]>,
+    frozen: &[bool],
+) -> (Option<Fix>, bool) {
+    let m = star.len();
+    // face → the (at most two) tets holding it
+    let mut recs: Vec<([u32; 2], usize)> = Vec::with_capacity(3 * m);
+    for (i, &t) in star.iter().enumerate() {
+        for f in faces_of(t) {
+            recs.push((f, i));
+        }
+    }
+    recs.sort_unstable();
+    let mut nb: Vec<Vec<usize>> = vec![Vec::new(); m];
+    let mut i = 0;
+    while i < recs.len() {
+        let mut j = i + 1;
+        while j < recs.len() && recs[j].0 == recs[i].0 {
+            j += 1;
+        }
+        if j - i == 2 {
+            let (a, b) = (recs[i].1, recs[i + 1].1);
+            nb[a].push(b);
+            nb[b].push(a);
+        }
+        i = j;
+    }
+    let label = |i: usize| mesh.labels[star[i] as usize];
+    // groups: connected same-label tets through faces at v
+    let mut group = vec![usize::MAX; m];
+    let mut groups: Vec<(i32, Vec<usize>)> = Vec::new();
+    for s in 0..m {
+        if group[s] != usize::MAX {
+            continue;
+        }
+        let g = groups.len();
+        let mut members = vec![s];
+        group[s] = g;
+        let mut k = 0;
+        while k < members.len() {
+            let x = members[k];
+            for &y in &nb[x] {
+                if group[y] == usize::MAX && label(y) == label(x) {
+                    group[y] = g;
+                    members.push(y);
+                }
+            }
+            k += 1;
+        }
+        groups.push((label(s), members));
+    }
+    // A group holding a tet relabelled before is not relabelled again (no ping-pong between
+    // two materials pinching each other in turn).
+    let volume = |members: &[usize]| -> f64 {
+        if members.iter().any(|&x| frozen[star[x] as usize]) {
+            return f64::INFINITY;
+        }
+        members.iter().map(|&x| tet_signed_volume(&mesh.corners(star[x] as usize))).sum()
+    };
+    let mut pinched = false;
+    let mut best: Option<(f64, Fix)> = None;
+    for (l, _) in &groups {
+        if *l == REMOVED || groups.iter().filter(|(l2, _)| l2 == l).count() < 2 {
+            continue;
+        }
+        pinched = true;
+        // Join first: the smallest group of another label touching two of l's groups goes to
+        // l (a thin sheet that voxels connect only diagonally stays one sheet).
+        for (gi, (l2, members)) in groups.iter().enumerate() {
+            if l2 == l || *l2 == REMOVED {
+                continue;
+            }
+            let mut touching: Vec<usize> = members
+                .iter()
+                .flat_map(|&x| nb[x].iter().copied())
+                .filter(|&y| group[y] != gi && label(y) == *l)
+                .map(|y| group[y])
+                .collect();
+            touching.sort_unstable();
+            touching.dedup();
+            if touching.len() >= 2 {
+                let vol = volume(members);
+                if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
+                    best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: *l }));
+                }
+            }
+        }
+    }
+    if best.is_none() {
+        // Nothing meshed separates the groups on both sides (the outside does): give the
+        // smallest pinched group to the label it shares most faces with.
+        for (gi, (l, members)) in groups.iter().enumerate() {
+            if *l == REMOVED || groups.iter().filter(|(l2, _)| l2 == l).count() < 2 {
+                continue;
+            }
+            let mut across: Vec<i32> =
+                members.iter().flat_map(|&x| nb[x].iter().copied()).filter(|&y| group[y] != gi).map(label).collect();
+            across.sort_unstable();
+            let mut top: Option<(usize, i32)> = None;
+            let mut i = 0;
+            while i < across.len() {
+                let mut j = i + 1;
+                while j < across.len() && across[j] == across[i] {
+                    j += 1;
+                }
+                if across[i] != *l && across[i] != REMOVED && top.is_none_or(|t| j - i > t.0) {
+                    top = Some((j - i, across[i]));
+                }
+                i = j;
+            }
+            // nothing meshed to give it to: the outside takes it (the tets are removed)
+            let to = top.map_or(REMOVED, |t| t.1);
+            let vol = volume(members);
+            if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
+                best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: to }));
+            }
+        }
+    }
+    (best.map(|b| b.1), pinched)
+}
+
+/// Resolves pinched material surfaces by relabelling (see the module docs), in rounds — pinched
+/// vertices, then pinched edges (a material's surface with more than two faces on an edge) —
+/// until none is left or `rounds` is reached.
+pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
+    let mut stats = ManifoldStats::default();
+    let mut frozen = vec![false; mesh.len()];
+    // Relabelling leaves the connectivity alone: one set of stars serves every round, and after
+    // the first round only the vertices around the tets looked at before need another look.
+    let stars = vertex_stars(mesh);
+    let mut candidates: Vec<u32> = (0..mesh.positions.len() as u32).collect();
+    let mut edges_next = false;
+    for _ in 0..rounds {
+        // (tets examined, fix) per pinch, in a fixed order
+        let found: Vec<(Vec<u32>, Option<Fix>)> = if !edges_next {
+            let m = &*mesh;
+            candidates
+                .par_iter()
+                .with_min_len(1 << 10)
+                .filter_map(|&v| {
+                    // only vertices whose star holds two labels or more can be pinched
+                    let s = stars.row(v as usize);
+                    let l0 = s.first().map(|&t| m.labels[t as usize]);
+                    if s.iter().all(|&t| Some(m.labels[t as usize]) == l0) {
+                        return None;
+                    }
+                    let (fix, pinched) = fix_in(m, s, &|t| faces_at_vertex(m, v, t), &frozen);
+                    pinched.then(|| (s.to_vec(), fix))
+                })
+                .collect()
+        } else {
+            let m = &*mesh;
+            pinched_edges(m, &stars)
+                .par_iter()
+                .map(|&(a, b)| {
+                    let ring: Vec<u32> =
+                        stars.row(a as usize).iter().copied().filter(|&t| m.cells[t as usize].contains(&b)).collect();
+                    (ring.clone(), fix_in(m, &ring, &|t| faces_at_edge(m, a, b, t), &frozen).0)
+                })
+                .collect()
+        };
+        stats.unresolved = found.iter().filter(|f| f.1.is_none()).count();
+        // Apply in order; a fix was planned on the labels of all the tets it examined, so one
+        // overlapping a fix made this round waits for the next round.
+        let mut touched = vec![false; mesh.len()];
+        let mut n = 0;
+        let mut next: Vec<u32> = Vec::new();
+        for (examined, fix) in found {
+            next.extend(examined.iter().flat_map(|&t| mesh.cells[t as usize]));
+            let Some(fix) = fix else { continue };
+            if examined.iter().any(|&t| touched[t as usize]) {
+                continue;
+            }
+            for &t in &examined {
+                touched[t as usize] = true;
+            }
+            for &t in &fix.tets {
+                mesh.labels[t as usize] = fix.label;
+                frozen[t as usize] = true;
+            }
+            n += fix.tets.len();
+        }
+        next.sort_unstable();
+        next.dedup();
+        candidates = next;
+        stats.relabelled.push(n);
+        if n == 0 {
+            if edges_next {
+                break;
+            }
+            edges_next = true;
+        } else {
+            edges_next = false;
+        }
+    }
+    stats.removed_tets = remove_marked(mesh);
+    stats
+}
+
+/// Drops the tets labelled [`REMOVED`] and the vertices no tet uses any more (the others keep
+/// their order); returns how many tets went.
+fn remove_marked(mesh: &mut TetMesh) -> usize {
+    let before = mesh.len();
+    if !mesh.labels.contains(&REMOVED) {
+        return 0;
+    }
+    let keep: Vec<usize> = (0..before).filter(|&t| mesh.labels[t] != REMOVED).collect();
+    let mut used = vec![false; mesh.positions.len()];
+    for &t in &keep {
+        for v in mesh.cells[t] {
+            used[v as usize] = true;
+        }
+    }
+    let mut renumber = vec![u32::MAX; mesh.positions.len()];
+    let mut positions = Vec::new();
+    for (v, &u) in used.iter().enumerate() {
+        if u {
+            renumber[v] = positions.len() as u32;
+            positions.push(mesh.positions[v]);
+        }
+    }
+    mesh.cells = keep.iter().map(|&t| mesh.cells[t].map(|v| renumber[v as usize])).collect();
+    mesh.labels = keep.iter().map(|&t| mesh.labels[t]).collect();
+    mesh.positions = positions;
+    before - mesh.len()
+}
+
+/// Edges on which some material's surface has more than two faces.
+fn pinched_edges(mesh: &TetMesh, stars: &Csr) -> Vec<(u32, u32)> {
+    let faces = classify_faces(mesh, stars);
+    let mut recs: Vec<(u32, u32, i32)> = Vec::new();
+    for f in &faces.surface {
+        for l in [f.inner, f.outer] {
+            if l == OUTSIDE {
+                continue;
+            }
+            for k in 0..3 {
+                let (a, b) = (f.v[k], f.v[(k + 1) % 3]);
+                recs.push((a.min(b), a.max(b), l));
+            }
+        }
+    }
+    recs.par_sort_unstable();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < recs.len() {
+        let mut j = i + 1;
+        while j < recs.len() && recs[j] == recs[i] {
+            j += 1;
+        }
+        if j - i > 2 && out.last() != Some(&(recs[i].0, recs[i].1)) {
+            out.push((recs[i].0, recs[i].1));
+        }
+        i = j;
+    }
+    out
+}
