@@ -1,16 +1,21 @@
 //! Manifold material surfaces: where voxels of one material touch another of the same material
 //! only along an edge or at a corner (the ambiguous configurations the thesis resolves with a
-//! trilinear test before dualising), dual contouring gives that material a surface pinched at a
-//! vertex of the mesh. Here the ambiguity is resolved afterwards, on the tets: at a vertex v
-//! where the tets of one label fall into two or more groups that share no face at v, the
-//! smallest group of another label that touches two of them is given to that label — the
-//! pinched material is joined, so a thin sheet whose voxels connect only diagonally stays one
-//! sheet (the trilinear decider's choice for a saddle whose centre lies on the pinched
-//! material's side). Where only the unmeshed outside separates the groups, the smallest pinched
-//! group is given to the meshed label it shares most faces with instead. Relabelling never changes the connectivity, so the mesh stays
-//! conforming; it moves a sliver of volume between two labels (restored by
-//! [`crate::volume::correct_volumes`] in the improvement). A pinched group with no meshed label
-//! beside it (only the unmeshed background) is given to the outside: its tets are removed.
+//! trilinear test before dualising), dual contouring pinches that material's surface at a vertex
+//! or an edge of the mesh. Here the ambiguity is resolved afterwards, on the tets, by relabelling:
+//! at every vertex each label's region on the vertex link must be a disk — one group of tets
+//! sharing faces there, Euler characteristic V − E + F = 1 on the link (2 for the whole link).
+//! - Several groups: the smallest group of another label touching two of them is given to the
+//!   pinched label (so a thin sheet whose voxels connect only diagonally stays one sheet: the
+//!   trilinear decider's choice for a saddle whose centre lies on the pinched material's side);
+//!   failing that the smallest pinched group goes to the meshed label it shares most faces with,
+//!   or, with only the unmeshed background beside it, to the outside (its tets are removed).
+//! - Holes (one group, χ < 1): the smallest meshed component of the rest is given to the label.
+//!
+//! Then the same for the tets around every edge on which a material's surface has more than two
+//! faces. A tet is relabelled at most once. Relabelling never changes the connectivity, so the
+//! mesh stays conforming; it moves slivers of volume between labels (restored by
+//! [`crate::volume::correct_volumes`] in the improvement). Pinches of the outside itself (two
+//! background regions meeting at a vertex) are left: relabelling cannot fill the outside.
 
 use crate::faces::{OUTSIDE, TET_FACES, classify_faces, vertex_stars};
 use geometry::quality::tet_signed_volume;
@@ -65,6 +70,7 @@ fn fix_in(
     star: &[u32],
     faces_of: &dyn Fn(u32) -> Vec<[u32; 2]>,
     frozen: &[bool],
+    on_vertex: bool,
 ) -> (Option<Fix>, bool) {
     let m = star.len();
     // face → the (at most two) tets holding it
@@ -180,6 +186,70 @@ fn fix_in(
             }
         }
     }
+    if best.is_none() && on_vertex {
+        // One group per label, but a label's region on the vertex link may still have holes
+        // (an annulus: its surface has two fans here). Its Euler characteristic V − E + F on
+        // the link is 1 for a disk (2 for the whole sphere); less means holes, which the
+        // smallest meshed component of the rest, given to the label, fills.
+        let mut labels: Vec<i32> = groups.iter().map(|g| g.0).filter(|&l| l != REMOVED).collect();
+        labels.sort_unstable();
+        labels.dedup();
+        for l in labels {
+            let mine: Vec<usize> = (0..m).filter(|&i| label(i) == l).collect();
+            if mine.len() == m {
+                continue;
+            }
+            let mut verts: Vec<u32> = Vec::new();
+            let mut edges: Vec<[u32; 2]> = Vec::new();
+            for &i in &mine {
+                for f in faces_of(star[i]) {
+                    verts.extend(f);
+                    edges.push(f);
+                }
+            }
+            verts.sort_unstable();
+            verts.dedup();
+            edges.sort_unstable();
+            edges.dedup();
+            let chi = verts.len() as i64 - edges.len() as i64 + mine.len() as i64;
+            if chi >= 1 {
+                continue;
+            }
+            pinched = true;
+            // components of the rest (any label), through faces at v
+            let mut comp = vec![usize::MAX; m];
+            let mut comps: Vec<Vec<usize>> = Vec::new();
+            for s0 in 0..m {
+                if label(s0) == l || comp[s0] != usize::MAX {
+                    continue;
+                }
+                let c = comps.len();
+                comp[s0] = c;
+                let mut members = vec![s0];
+                let mut k = 0;
+                while k < members.len() {
+                    let x = members[k];
+                    for &y in &nb[x] {
+                        if comp[y] == usize::MAX && label(y) != l {
+                            comp[y] = c;
+                            members.push(y);
+                        }
+                    }
+                    k += 1;
+                }
+                comps.push(members);
+            }
+            for members in &comps {
+                if members.iter().any(|&x| label(x) == REMOVED) {
+                    continue;
+                }
+                let vol = volume(members);
+                if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
+                    best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: l }));
+                }
+            }
+        }
+    }
     (best.map(|b| b.1), pinched)
 }
 
@@ -208,7 +278,7 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
                     if s.iter().all(|&t| Some(m.labels[t as usize]) == l0) {
                         return None;
                     }
-                    let (fix, pinched) = fix_in(m, s, &|t| faces_at_vertex(m, v, t), &frozen);
+                    let (fix, pinched) = fix_in(m, s, &|t| faces_at_vertex(m, v, t), &frozen, true);
                     pinched.then(|| (s.to_vec(), fix))
                 })
                 .collect()
@@ -219,7 +289,7 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
                 .map(|&(a, b)| {
                     let ring: Vec<u32> =
                         stars.row(a as usize).iter().copied().filter(|&t| m.cells[t as usize].contains(&b)).collect();
-                    (ring.clone(), fix_in(m, &ring, &|t| faces_at_edge(m, a, b, t), &frozen).0)
+                    (ring.clone(), fix_in(m, &ring, &|t| faces_at_edge(m, a, b, t), &frozen, false).0)
                 })
                 .collect()
         };
