@@ -2,7 +2,9 @@
 //! truth. `baseline_label_scan` (one pass over the labels counting material-change edges) is the
 //! ratio baseline. Group `tetmesh_improve`: meshing plus quality improvement of the phantom and
 //! the 1 mm and 2 mm brain truths, against dual contouring alone (`baseline_dual_contour`), and
-//! the guard's per-tet quality test over the raw mesh (`quality_scan`).
+//! the guard's per-tet quality test over the raw mesh (`quality_scan`). Group `tetmesh_stages`
+//! (the generated phantom): the optional stages — pinch resolution (`make_manifold`), adaptive
+//! coarsening (`coarsen`), swaps on the improved mesh (`swap_tets`) — against dual contouring.
 
 use std::hint::black_box;
 
@@ -83,5 +85,40 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+fn stages(c: &mut Criterion) {
+    let labels = labels_of(&geometry::generate::nested_phantom(7).0);
+    let raw = dual_contour(&labels, &DcParams::default()).expect("meshes").mesh;
+    let mut targets = voxel_volumes(&labels);
+    targets.remove(&0);
+    let mut improved = raw.clone();
+    improve(&mut improved, &targets, &ImproveParams::default());
+    let th = tetmesh::Targets::default().thresholds();
+    let mut g = c.benchmark_group("tetmesh_stages");
+    g.sample_size(10);
+    g.bench_function("baseline_dual_contour/phantom64", |b| {
+        b.iter(|| black_box(dual_contour(&labels, &DcParams::default()).map(|o| o.mesh.len())))
+    });
+    g.bench_function("make_manifold/phantom64", |b| {
+        b.iter(|| {
+            let mut m = raw.clone();
+            black_box(tetmesh::make_manifold(&mut m, 30).relabelled.len())
+        })
+    });
+    g.bench_function("coarsen/phantom64", |b| {
+        b.iter(|| {
+            let mut m = raw.clone();
+            black_box(tetmesh::coarsen(&mut m, &tetmesh::CoarsenParams::default(), &th, false).tets_after)
+        })
+    });
+    let sp = tetmesh::swap::SwapParams { below_joe_liu: 0.3, ..Default::default() };
+    g.bench_function("swap_tets/phantom64", |b| {
+        b.iter(|| {
+            let mut m = improved.clone();
+            black_box(tetmesh::swap::swap_tets(&mut m, &sp, &th).tets_after)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, stages);
 criterion_main!(benches);
