@@ -14,8 +14,9 @@
 //! Then the same for the tets around every edge on which a material's surface has more than two
 //! faces. A tet is relabelled at most once. Relabelling never changes the connectivity, so the
 //! mesh stays conforming; it moves slivers of volume between labels (restored by
-//! [`crate::volume::correct_volumes`] in the improvement). Pinches of the outside itself (two
-//! background regions meeting at a vertex) are left: relabelling cannot fill the outside.
+//! [`crate::volume::correct_volumes`] in the improvement). Where the outside itself is pinched
+//! at a vertex (its boundary faces there form two loops or more), the smallest group touching
+//! two of the loops is given to the outside (removed), which joins them.
 
 use crate::faces::{OUTSIDE, TET_FACES, classify_faces, vertex_stars};
 use geometry::quality::tet_signed_volume;
@@ -69,7 +70,7 @@ fn fix_in(
     mesh: &TetMesh,
     star: &[u32],
     faces_of: &dyn Fn(u32) -> Vec<[u32; 2]>,
-    frozen: &[bool],
+    frozen: &[u8],
     on_vertex: bool,
 ) -> (Option<Fix>, bool) {
     let m = star.len();
@@ -82,6 +83,8 @@ fn fix_in(
     }
     recs.sort_unstable();
     let mut nb: Vec<Vec<usize>> = vec![Vec::new(); m];
+    // faces at the simplex with one tet: on the outer boundary (the outside is across them)
+    let mut open_faces: Vec<([u32; 2], usize)> = Vec::new();
     let mut i = 0;
     while i < recs.len() {
         let mut j = i + 1;
@@ -92,6 +95,8 @@ fn fix_in(
             let (a, b) = (recs[i].1, recs[i + 1].1);
             nb[a].push(b);
             nb[b].push(a);
+        } else if j - i == 1 {
+            open_faces.push((recs[i].0, recs[i].1));
         }
         i = j;
     }
@@ -119,13 +124,23 @@ fn fix_in(
         }
         groups.push((label(s), members));
     }
-    // A group holding a tet relabelled before is not relabelled again (no ping-pong between
-    // two materials pinching each other in turn).
+    // A group holding a tet relabelled before is not relabelled again to join or to give away
+    // (no ping-pong between two materials pinching each other in turn); filling a hole and
+    // giving to the outside may take a tet relabelled once, never one relabelled twice.
+    let sum_volume = |members: &[usize]| -> f64 {
+        members.iter().map(|&x| tet_signed_volume(&mesh.corners(star[x] as usize))).sum()
+    };
     let volume = |members: &[usize]| -> f64 {
-        if members.iter().any(|&x| frozen[star[x] as usize]) {
+        if members.iter().any(|&x| frozen[star[x] as usize] > 0) {
             return f64::INFINITY;
         }
-        members.iter().map(|&x| tet_signed_volume(&mesh.corners(star[x] as usize))).sum()
+        sum_volume(members)
+    };
+    let raw_volume = |members: &[usize]| -> f64 {
+        if members.iter().any(|&x| frozen[star[x] as usize] > 1) {
+            return f64::INFINITY;
+        }
+        sum_volume(members)
     };
     let mut pinched = false;
     let mut best: Option<(f64, Fix)> = None;
@@ -243,9 +258,52 @@ fn fix_in(
                 if members.iter().any(|&x| label(x) == REMOVED) {
                     continue;
                 }
-                let vol = volume(members);
+                let vol = raw_volume(members);
                 if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
                     best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: l }));
+                }
+            }
+        }
+    }
+    if best.is_none() && on_vertex && !open_faces.is_empty() {
+        // The outside pinched at v: the boundary faces at v (edges of the link) form two loops
+        // or more, one per piece of outside. The smallest group touching two of them goes to the
+        // outside (is removed), which joins those pieces.
+        let mut ids: Vec<u32> = open_faces.iter().flat_map(|f| f.0).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        let mut parent: Vec<usize> = (0..ids.len()).collect();
+        fn root(p: &mut [usize], mut x: usize) -> usize {
+            while p[x] != x {
+                p[x] = p[p[x]];
+                x = p[x];
+            }
+            x
+        }
+        let at = |v: u32| ids.binary_search(&v).unwrap_or(0);
+        for f in &open_faces {
+            let (a, b) = (root(&mut parent, at(f.0[0])), root(&mut parent, at(f.0[1])));
+            parent[a] = b;
+        }
+        let loop_of: Vec<usize> = open_faces.iter().map(|f| root(&mut parent, at(f.0[0]))).collect();
+        let mut loops = loop_of.clone();
+        loops.sort_unstable();
+        loops.dedup();
+        if loops.len() >= 2 {
+            pinched = true;
+            for (gi, (l, members)) in groups.iter().enumerate() {
+                if *l == REMOVED {
+                    continue;
+                }
+                let mut touched: Vec<usize> =
+                    open_faces.iter().zip(&loop_of).filter(|(f, _)| group[f.1] == gi).map(|(_, &lp)| lp).collect();
+                touched.sort_unstable();
+                touched.dedup();
+                if touched.len() >= 2 {
+                    let vol = raw_volume(members);
+                    if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
+                        best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: REMOVED }));
+                    }
                 }
             }
         }
@@ -258,7 +316,7 @@ fn fix_in(
 /// until none is left or `rounds` is reached.
 pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
     let mut stats = ManifoldStats::default();
-    let mut frozen = vec![false; mesh.len()];
+    let mut frozen = vec![0u8; mesh.len()];
     // Relabelling leaves the connectivity alone: one set of stars serves every round, and after
     // the first round only the vertices around the tets looked at before need another look.
     let stars = vertex_stars(mesh);
@@ -310,7 +368,7 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
             }
             for &t in &fix.tets {
                 mesh.labels[t as usize] = fix.label;
-                frozen[t as usize] = true;
+                frozen[t as usize] = frozen[t as usize].saturating_add(1);
             }
             n += fix.tets.len();
         }

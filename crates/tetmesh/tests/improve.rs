@@ -294,16 +294,22 @@ fn pinched_surfaces_are_resolved_by_relabelling() {
             assert!(after.faces_match(), "{name}");
             assert!(pinched(&before) > 0, "{name}: nothing to resolve");
             println!("{name} (background {background}): pinches {} → {}, {stats:?}", pinched(&before), pinched(&after));
-            // what is left are pinches of the unmeshed outside itself (see the docs)
+            // the checkerboards resolve completely; random labels keep a few (see the docs)
             assert!(pinched(&after) * 4 <= pinched(&before), "{name} (background {background}): {stats:?}");
+            if name == "checkerboard" {
+                assert_eq!(pinched(&after), 0, "{name} (background {background}): {stats:?}");
+            }
             for s in after.materials.iter().chain([&after.outer]) {
                 assert_eq!(s.boundary_edges, 0);
             }
-            // relabelling only: same vertices and connectivity, every tet still positive
-            assert_eq!(
-                (mesh.positions.len(), mesh.cells.len()),
-                (raw.positions.len(), raw.cells.len() - stats.removed_tets)
-            );
+            // relabelling, and removal of the groups given to the outside (with the vertices
+            // only they used): nothing else changes
+            assert_eq!(mesh.cells.len(), raw.cells.len() - stats.removed_tets);
+            assert!(mesh.positions.len() <= raw.positions.len());
+            if stats.removed_tets == 0 {
+                assert_eq!(mesh.positions, raw.positions);
+                assert_eq!(mesh.cells, raw.cells);
+            }
         }
     }
 }
