@@ -1,5 +1,8 @@
 //! Dual contouring on generated volumes: conformity, validity, volumes, errors, determinism.
 
+mod common;
+
+use common::{checkerboard, random_volume, set};
 use geometry::Grid3;
 use geometry::generate::nested_phantom;
 use tetmesh::{DcOutput, DcParams, TetError, check_conformity, dual_contour, mesh_metrics};
@@ -50,11 +53,6 @@ fn assert_valid(out: &DcOutput) -> tetmesh::ConformityReport {
     }
     assert!(used.iter().all(|&u| u), "unreferenced vertices");
     conf
-}
-
-fn set(g: &mut Grid3<u32>, x: usize, y: usize, z: usize, l: u32) {
-    let i = g.index(x, y, z);
-    g.data[i] = l;
 }
 
 #[test]
@@ -169,14 +167,7 @@ fn two_touching_materials_share_a_flat_interface() {
 
 #[test]
 fn checkerboard_is_valid_and_conforming() {
-    let mut g = Grid3::filled([3, 3, 3], 0u32);
-    for z in 0..3 {
-        for y in 0..3 {
-            for x in 0..3 {
-                set(&mut g, x, y, z, 1 + ((x + y + z) % 2) as u32);
-            }
-        }
-    }
+    let g = checkerboard([3, 3, 3]);
     for background in [false, true] {
         let out = run(&g, background);
         let conf = assert_valid(&out);
@@ -201,17 +192,6 @@ fn checkerboard_is_valid_and_conforming() {
             m.quality.dihedral.min,
         );
     }
-}
-
-/// A small deterministic generator for random label volumes.
-fn random_volume(seed: u64, dims: [usize; 3], labels: u32) -> Grid3<u32> {
-    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-    let mut g = Grid3::filled(dims, 0u32);
-    for v in &mut g.data {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        *v = ((s >> 33) % u64::from(labels)) as u32;
-    }
-    g
 }
 
 #[test]

@@ -1,6 +1,9 @@
 //! Quality improvement on generated volumes: validity, conformity, volumes, targets,
 //! determinism.
 
+mod common;
+
+use common::{checkerboard, random_volume, set};
 use geometry::generate::nested_phantom;
 use geometry::quality::tet_mesh_quality;
 use geometry::{Grid3, TetMesh};
@@ -8,11 +11,6 @@ use std::collections::BTreeMap;
 use tetmesh::{
     DcParams, ImproveParams, ImproveStats, check_conformity, dual_contour, improve, mesh_metrics, voxel_volumes,
 };
-
-fn set(g: &mut Grid3<u32>, x: usize, y: usize, z: usize, l: u32) {
-    let i = g.index(x, y, z);
-    g.data[i] = l;
-}
 
 /// Raw and improved meshes of `labels`, with the improvement's statistics.
 fn raw_and_improved(labels: &Grid3<u32>, background: bool) -> (TetMesh, TetMesh, ImproveStats) {
@@ -128,14 +126,7 @@ fn two_touching_materials_meet_the_targets() {
 
 #[test]
 fn checkerboard_is_improved_without_harm() {
-    let mut g = Grid3::filled([4, 4, 3], 0u32);
-    for z in 0..3 {
-        for y in 0..4 {
-            for x in 0..4 {
-                set(&mut g, x, y, z, 1 + ((x + y + z) % 2) as u32);
-            }
-        }
-    }
+    let g = checkerboard([4, 4, 3]);
     for background in [false, true] {
         let (raw, mesh, _) = raw_and_improved(&g, background);
         assert_improved(&g, &raw, &mesh, &format!("checkerboard (background {background})"));
@@ -263,23 +254,8 @@ fn swaps_keep_volumes_interfaces_and_conformity_and_lift_the_worst_tets() {
 #[test]
 fn pinched_surfaces_are_resolved_by_relabelling() {
     // a checkerboard pinches both materials at every voxel edge; random labels in many places
-    let mut boards = Vec::new();
-    let mut g = Grid3::filled([4, 4, 3], 0u32);
-    for z in 0..3 {
-        for y in 0..4 {
-            for x in 0..4 {
-                set(&mut g, x, y, z, 1 + ((x + y + z) % 2) as u32);
-            }
-        }
-    }
-    boards.push(("checkerboard", g));
-    let mut s: u64 = 99;
-    let mut r = Grid3::filled([7, 6, 5], 0u32);
-    for v in &mut r.data {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        *v = ((s >> 33) % 3) as u32;
-    }
-    boards.push(("random", r));
+    let mut boards = vec![("checkerboard", checkerboard([4, 4, 3]))];
+    boards.push(("random", random_volume(99, [7, 6, 5], 3)));
     for (name, g) in boards {
         for background in [false, true] {
             let raw = dual_contour(&g, &DcParams { background, ..DcParams::default() }).expect("dc").mesh;

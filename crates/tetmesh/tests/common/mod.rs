@@ -1,0 +1,33 @@
+//! Label volumes shared by the tetmesh test files.
+#![allow(dead_code)] // each test file uses some of them
+
+use geometry::Grid3;
+
+pub fn set(g: &mut Grid3<u32>, x: usize, y: usize, z: usize, l: u32) {
+    let i = g.index(x, y, z);
+    g.data[i] = l;
+}
+
+/// Labels 1 and 2 alternating like a 3D checkerboard: every voxel pinches both materials.
+pub fn checkerboard(dims: [usize; 3]) -> Grid3<u32> {
+    let mut g = Grid3::filled(dims, 0u32);
+    for z in 0..dims[2] {
+        for y in 0..dims[1] {
+            for x in 0..dims[0] {
+                set(&mut g, x, y, z, 1 + ((x + y + z) % 2) as u32);
+            }
+        }
+    }
+    g
+}
+
+/// A small deterministic generator for random label volumes (labels 0..labels).
+pub fn random_volume(seed: u64, dims: [usize; 3], labels: u32) -> Grid3<u32> {
+    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut g = Grid3::filled(dims, 0u32);
+    for v in &mut g.data {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *v = ((s >> 33) % u64::from(labels)) as u32;
+    }
+    g
+}
