@@ -68,15 +68,28 @@ fn min_max(v: &[f64]) -> (f64, f64) {
     v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)))
 }
 
+/// Reads a label volume with its spacing and origin (one read of the file).
+pub fn read_label_grid(path: &Path) -> Result<geometry::Grid3<u32>> {
+    let name = path.display().to_string();
+    let v = io::read_volume(path).with_context(|| format!("reading {name}"))?;
+    let data = v
+        .grid
+        .data
+        .iter()
+        .map(|&x| to_label(x))
+        .collect::<Option<Vec<u32>>>()
+        .ok_or_else(|| input(format!("{name}: labels must be non-negative integers")))?;
+    Ok(geometry::Grid3 { dims: v.grid.dims, spacing: v.grid.spacing, origin: v.grid.origin, data })
+}
+
 /// Reads a label image or volume: grey values are labels; RGB colours are numbered as
 /// 0xRRGGBB so colour-coded truths work too. Returns labels and dims.
 pub fn read_labels(path: &Path) -> Result<(Vec<u32>, [usize; 3])> {
     let name = path.display().to_string();
     let non_integer = || input(format!("{name}: labels must be non-negative integers"));
     if io::is_volume_path(path) {
-        let v = io::read_volume(path).with_context(|| format!("reading {name}"))?;
-        let labels = v.grid.data.iter().map(|&x| to_label(x)).collect::<Option<Vec<u32>>>().ok_or_else(non_integer)?;
-        return Ok((labels, v.grid.dims));
+        let g = read_label_grid(path)?;
+        return Ok((g.data, g.dims));
     }
     let r = io::read_image(path).with_context(|| format!("reading {name}"))?;
     let d = r.channels[0].dims;

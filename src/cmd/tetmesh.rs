@@ -7,7 +7,7 @@ use geometry::Grid3;
 use serde::Serialize;
 use tetmesh::{DcParams, ImproveParams, check_conformity, dual_contour, improve, mesh_metrics, voxel_volumes};
 
-use super::labels_io::{read_input, read_labels, write_labels};
+use super::labels_io::{read_input, read_label_grid, write_labels};
 use crate::outcome::input;
 use image_seg::segment;
 
@@ -104,9 +104,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             if a.labels_output.is_some() {
                 return Err(input("--labels-output goes with --segment"));
             }
-            let (labels, dims) = read_labels(&a.input)?;
-            let v = geometry::io::read_volume(&a.input).with_context(|| format!("reading {name}"))?;
-            (Grid3 { dims, spacing: v.grid.spacing, origin: v.grid.origin, data: labels }, None)
+            (read_label_grid(&a.input)?, None)
         }
         Some(clusters) => {
             let inp = read_input(&a.input)?;

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{checkerboard, random_volume, set};
+use common::{assert_closed_surfaces, checkerboard, random_volume, set};
 use geometry::Grid3;
 use geometry::generate::nested_phantom;
 use tetmesh::{DcOutput, DcParams, TetError, check_conformity, dual_contour, mesh_metrics};
@@ -33,17 +33,7 @@ fn assert_valid(out: &DcOutput) -> tetmesh::ConformityReport {
     // their tets (divergence theorem).
     assert_eq!(conf.outer.boundary_edges, 0, "outer boundary open");
     assert_eq!(conf.outer.inconsistent_edges, 0);
-    for s in conf.materials.iter().chain([&conf.outer]) {
-        assert_eq!(s.boundary_edges, 0, "material {:?} boundary open", s.label);
-        let rel = (s.enclosed_volume - s.tet_volume).abs() / s.tet_volume;
-        assert!(
-            rel < 1e-9,
-            "material {:?}: surface encloses {} but tets hold {}",
-            s.label,
-            s.enclosed_volume,
-            s.tet_volume
-        );
-    }
+    assert_closed_surfaces(&conf, "dual contouring");
     // no unreferenced vertex
     let mut used = vec![false; out.mesh.positions.len()];
     for c in &out.mesh.cells {

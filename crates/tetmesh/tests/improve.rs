@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{checkerboard, random_volume, set};
+use common::{assert_closed_surfaces, checkerboard, random_volume, set};
 use geometry::generate::nested_phantom;
 use geometry::quality::tet_mesh_quality;
 use geometry::{Grid3, TetMesh};
@@ -37,17 +37,7 @@ fn assert_improved(labels: &Grid3<u32>, raw: &TetMesh, mesh: &TetMesh, name: &st
         "{name}: interfaces changed"
     );
     assert!(conf.faces_match(), "{name}: faces do not match");
-    for s in conf.materials.iter().chain([&conf.outer]) {
-        assert_eq!(s.boundary_edges, 0, "{name}: surface {:?} open", s.label);
-        let rel = (s.enclosed_volume - s.tet_volume).abs() / s.tet_volume;
-        assert!(
-            rel < 1e-9,
-            "{name}: surface {:?} encloses {} but tets hold {}",
-            s.label,
-            s.enclosed_volume,
-            s.tet_volume
-        );
-    }
+    assert_closed_surfaces(&conf, name);
     let m = mesh_metrics(mesh, labels);
     for mm in &m.materials {
         assert!(

@@ -2,6 +2,7 @@
 #![allow(dead_code)] // each test file uses some of them
 
 use geometry::Grid3;
+use tetmesh::ConformityReport;
 
 pub fn set(g: &mut Grid3<u32>, x: usize, y: usize, z: usize, l: u32) {
     let i = g.index(x, y, z);
@@ -30,4 +31,20 @@ pub fn random_volume(seed: u64, dims: [usize; 3], labels: u32) -> Grid3<u32> {
         *v = ((s >> 33) % u64::from(labels)) as u32;
     }
     g
+}
+
+/// Every material's boundary and the outer boundary are closed and bound exactly their tets
+/// (divergence theorem).
+pub fn assert_closed_surfaces(conf: &ConformityReport, name: &str) {
+    for s in conf.materials.iter().chain([&conf.outer]) {
+        assert_eq!(s.boundary_edges, 0, "{name}: surface {:?} open", s.label);
+        let rel = (s.enclosed_volume - s.tet_volume).abs() / s.tet_volume;
+        assert!(
+            rel < 1e-9,
+            "{name}: surface {:?} encloses {} but tets hold {}",
+            s.label,
+            s.enclosed_volume,
+            s.tet_volume
+        );
+    }
 }
