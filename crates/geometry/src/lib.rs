@@ -27,6 +27,7 @@
 //! ```
 
 pub mod cells;
+pub mod colour;
 pub mod csr;
 pub mod error;
 pub mod generate;
