@@ -5,8 +5,12 @@
 //! faithful SLIC baseline (Achanta et al. 2012), and the undersegmentation error (3.15),
 //! boundary recall, ASA and compactness metrics.
 
+pub mod density;
 pub mod error;
 pub mod lab_image;
+pub mod local_hewcvt;
+pub mod physical_cvt;
+pub mod quadtree;
 
 pub use error::SuperpixelError;
 pub use lab_image::LabImage;

@@ -1,0 +1,128 @@
+//! The density ρ of the adaptive CVT (thesis 3.3.1–3.3.2): the Sobel gradient magnitude.
+//!
+//! The thesis takes "the Sobel operator result" as ρ and leaves its scale open. Ours:
+//! 1. Gaussian blur of each Lab channel (σ, default 1 pixel) so single noisy pixels do not
+//!    read as edges;
+//! 2. Sobel in x and y per channel (borders replicated), g = √Σ_c (gx_c² + gy_c²) / 8 — the
+//!    /8 makes g the colour change per pixel of a linear ramp;
+//! 3. ρ = floor + g / ḡ with ḡ the mean of g, then divided by its mean so that mean ρ = 1.
+//!
+//! The floor (default 1) keeps flat regions from having density 0 — with ρ = 0 there a CVT
+//! cell could grow without bound — and bounds the size contrast: a 2D CVT's cells have
+//! diameter ∝ ρ^(-1/4), so ρ spanning [1, 1 + max g/ḡ] shrinks cells on strong edges by a
+//! factor of a few, not by orders. Mean ρ = 1 keeps N_s of (3.9) meaning what it says.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{SuperpixelError, invalid};
+use crate::lab_image::LabImage;
+
+/// Density parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DensityParams {
+    /// Gaussian σ in pixels before the Sobel operator (0 = none).
+    pub sigma: f64,
+    /// The constant added to g/ḡ.
+    pub floor: f64,
+}
+
+impl Default for DensityParams {
+    fn default() -> Self {
+        DensityParams { sigma: 1.0, floor: 1.0 }
+    }
+}
+
+/// ρ per pixel, x fastest, mean 1.
+pub fn density(img: &LabImage, p: &DensityParams) -> Result<Vec<f64>, SuperpixelError> {
+    if !(p.sigma >= 0.0) || !p.sigma.is_finite() || p.sigma > 50.0 {
+        return Err(invalid("sigma", format!("{} (must be in [0, 50])", p.sigma)));
+    }
+    if !(p.floor > 0.0) || !p.floor.is_finite() {
+        return Err(invalid("density floor", format!("{} (must be positive)", p.floor)));
+    }
+    let g = gradient_magnitude(img, p.sigma);
+    let mean = g.iter().sum::<f64>() / g.len() as f64;
+    let mut rho: Vec<f64> = if mean > 0.0 { g.iter().map(|v| p.floor + v / mean).collect() } else { vec![1.0; g.len()] };
+    let m = rho.iter().sum::<f64>() / rho.len() as f64;
+    rho.iter_mut().for_each(|r| *r /= m);
+    Ok(rho)
+}
+
+/// √Σ_c Sobel² of the (blurred) Lab channels, per pixel.
+pub fn gradient_magnitude(img: &LabImage, sigma: f64) -> Vec<f64> {
+    let [w, h] = img.dims;
+    let mut g = vec![0.0; w * h];
+    for c in 0..3 {
+        let mut ch: Vec<f64> = img.lab.iter().map(|p| p[c]).collect();
+        if sigma > 0.0 {
+            ch = blur(&ch, img.dims, sigma);
+        }
+        let at = |x: isize, y: isize| ch[y.clamp(0, h as isize - 1) as usize * w + x.clamp(0, w as isize - 1) as usize];
+        for y in 0..h as isize {
+            for x in 0..w as isize {
+                let gx = (at(x + 1, y - 1) + 2.0 * at(x + 1, y) + at(x + 1, y + 1)) - (at(x - 1, y - 1) + 2.0 * at(x - 1, y) + at(x - 1, y + 1));
+                let gy = (at(x - 1, y + 1) + 2.0 * at(x, y + 1) + at(x + 1, y + 1)) - (at(x - 1, y - 1) + 2.0 * at(x, y - 1) + at(x + 1, y - 1));
+                g[y as usize * w + x as usize] += (gx * gx + gy * gy) / 64.0;
+            }
+        }
+    }
+    g.iter_mut().for_each(|v| *v = v.sqrt());
+    g
+}
+
+/// Separable Gaussian blur with replicated borders, kernel truncated at 3σ.
+fn blur(v: &[f64], dims: [usize; 2], sigma: f64) -> Vec<f64> {
+    let [w, h] = dims;
+    let r = (3.0 * sigma).ceil() as isize;
+    let k: Vec<f64> = (-r..=r).map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp()).collect();
+    let ks: f64 = k.iter().sum();
+    let k: Vec<f64> = k.iter().map(|x| x / ks).collect();
+    let mut tmp = vec![0.0; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            tmp[y * w + x] = (-r..=r).map(|i| k[(i + r) as usize] * v[y * w + (x as isize + i).clamp(0, w as isize - 1) as usize]).sum();
+        }
+    }
+    let mut out = vec![0.0; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            out[y * w + x] = (-r..=r).map(|i| k[(i + r) as usize] * tmp[(y as isize + i).clamp(0, h as isize - 1) as usize * w + x]).sum();
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ramp_has_unit_gradient_per_lab_unit() {
+        let (w, h) = (20, 10);
+        let img = LabImage::new([w, h], (0..w * h).map(|i| [(i % w) as f64 * 3.0, 0.0, 0.0]).collect()).unwrap();
+        let g = gradient_magnitude(&img, 0.0);
+        // Interior pixels of a ramp of 3 L per pixel read 3.
+        assert!((g[5 * w + 10] - 3.0).abs() < 1e-12, "{}", g[5 * w + 10]);
+    }
+
+    #[test]
+    fn density_is_highest_on_the_edge_and_has_mean_one() {
+        let (w, h) = (30, 12);
+        let img = LabImage::new([w, h], (0..w * h).map(|i| if i % w < 15 { [10.0, 0.0, 0.0] } else { [90.0, 0.0, 0.0] }).collect()).unwrap();
+        let rho = density(&img, &DensityParams::default()).unwrap();
+        let mean = rho.iter().sum::<f64>() / rho.len() as f64;
+        assert!((mean - 1.0).abs() < 1e-12);
+        let row = &rho[6 * w..7 * w];
+        let peak = row.iter().cloned().fold(0.0, f64::max);
+        assert!(row[14] == peak || row[15] == peak);
+        assert!(row[0] < row[14] && row[0] > 0.0);
+    }
+
+    #[test]
+    fn constant_image_has_uniform_density() {
+        let img = LabImage::new([5, 4], vec![[50.0, 1.0, 2.0]; 20]).unwrap();
+        let rho = density(&img, &DensityParams::default()).unwrap();
+        assert!(rho.iter().all(|&r| (r - 1.0).abs() < 1e-12));
+        assert!(density(&img, &DensityParams { sigma: -1.0, ..Default::default() }).is_err());
+    }
+}

@@ -1,0 +1,520 @@
+//! Local HEWCVT in 5D Labxy (thesis (3.9)–(3.11)): the superpixel refinement.
+//!
+//! Distance of pixel i to centre k, squared:
+//! D_ik = (d_c/N_c)² + ρ_i (d_s/N_s)² + 2λ ñ_k(i), with d_c the Lab distance, d_s the pixel
+//! distance, N_s = √(HW/K) and ñ_k(i) the pixels of the disk of radius ω around i (i itself
+//! excluded, clipped to the image) that are not in superpixel k.
+//!
+//! Each iteration:
+//! 1. **assign** — every boundary pixel (one with a 4-neighbour in another superpixel) goes to
+//!    the candidate of least D: its own superpixel or one of its 4-neighbours'. The thesis
+//!    offers "all centroids of NC(P(i))", the superpixels adjacent to the pixel's own; we take
+//!    the subset that touches the pixel, so a pixel never jumps to a superpixel it is not
+//!    connected to (a non-touching one has ñ ≈ |N| and would rarely win anyway). The sweep is
+//!    in place over the colour classes (x mod (ω+1), y mod (ω+1)): two pixels of one class are
+//!    further apart than ω, so their decisions are independent and run in parallel.
+//! 2. **update** (3.11) — every pixel i weighs into the centres of NC(i) = its superpixel and
+//!    the superpixels adjacent to it, with the harmonic memberships
+//!    u_ik = (Σ_{l∈NC(i)} D_ik/D_il)^{-2}: Lab as Σu x/Σu, xy as Σuρ x/Σuρ. The edge counts
+//!    come from a window sliding along each row (two pixels per disk row enter and leave per
+//!    step, counted in a per-block array of K counters), never a walk of the disk per cluster.
+//! 3. **stop** when the local harmonic energy (3.10), E = Σ_i |NC(i)| / Σ_{l∈NC(i)} D_il^{-1}
+//!    (the thesis' L read as the size of the pixel's candidate set), changes by less than ε
+//!    relatively, or at the iteration cap.
+//!
+//! Sums over pixels are formed per fixed block of rows and added in block order, so results do
+//! not depend on the thread count.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use cvt_core::harmonic_terms;
+
+use crate::error::{SuperpixelError, invalid};
+use crate::lab_image::LabImage;
+
+/// Parameters of the local HEWCVT; defaults are the thesis' for colour images (Table 3.4:
+/// λ 0.01, ω 4, N_c 15).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LocalParams {
+    /// Edge weight λ ≥ 0.
+    pub lambda: f64,
+    /// Disk radius ω ≥ 1 of the edge term.
+    pub omega: usize,
+    /// Colour normaliser N_c (Lab units).
+    pub nc: f64,
+    /// Stop when the relative energy change is below ε.
+    pub epsilon: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+}
+
+impl Default for LocalParams {
+    fn default() -> Self {
+        LocalParams { lambda: 0.01, omega: 4, nc: 15.0, epsilon: 1e-4, max_iterations: 20 }
+    }
+}
+
+/// The refined superpixels (before the connectivity step).
+#[derive(Debug, Clone, Serialize)]
+pub struct LocalOutput {
+    /// Superpixel of each pixel, x fastest (labels of the input; some may have vanished).
+    #[serde(skip)]
+    pub labels: Vec<u32>,
+    /// Centres (L, a, b, x, y).
+    #[serde(skip)]
+    pub centres: Vec<[f64; 5]>,
+    /// Energy (3.10) after each assignment; entry 0 is the initial partition's.
+    pub energy: Vec<f64>,
+    /// Pixels that changed superpixel in each iteration.
+    pub moved: Vec<usize>,
+    /// Iterations done.
+    pub iterations: usize,
+    /// Whether the ε criterion stopped the run (false: the iteration cap did).
+    pub converged: bool,
+}
+
+const BLOCK_ROWS: usize = 8;
+
+struct Problem<'a> {
+    img: &'a LabImage,
+    rho: &'a [f64],
+    k: usize,
+    inv_nc2: f64,
+    inv_ns2: f64,
+    two_lambda: f64,
+    /// Disk rows: (dy, half-width in x).
+    runs: Vec<(isize, isize)>,
+}
+
+impl Problem<'_> {
+    #[inline]
+    fn dist(&self, i: usize, c: &[f64; 5], outside: f64) -> f64 {
+        let w = self.img.dims[0];
+        let p = self.img.lab[i];
+        let (x, y) = ((i % w) as f64, (i / w) as f64);
+        let dc = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+        let ds = (x - c[3]).powi(2) + (y - c[4]).powi(2);
+        dc * self.inv_nc2 + self.rho[i] * ds * self.inv_ns2 + self.two_lambda * outside
+    }
+}
+
+/// Superpixel adjacency (4-neighbour contacts), each row starting with the superpixel itself.
+fn adjacency(labels: &[u32], dims: [usize; 2], k: usize) -> (Vec<u32>, Vec<u32>) {
+    let [w, h] = dims;
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let a = labels[y * w + x];
+            if x + 1 < w {
+                let b = labels[y * w + x + 1];
+                if a != b {
+                    pairs.push((a, b));
+                    pairs.push((b, a));
+                }
+            }
+            if y + 1 < h {
+                let b = labels[(y + 1) * w + x];
+                if a != b {
+                    pairs.push((a, b));
+                    pairs.push((b, a));
+                }
+            }
+        }
+    }
+    pairs.par_sort_unstable();
+    pairs.dedup();
+    let mut start = vec![0u32; k + 1];
+    let mut items = Vec::with_capacity(pairs.len() + k);
+    let mut p = 0;
+    for a in 0..k {
+        items.push(a as u32);
+        while p < pairs.len() && pairs[p].0 as usize == a {
+            items.push(pairs[p].1);
+            p += 1;
+        }
+        start[a + 1] = items.len() as u32;
+    }
+    (start, items)
+}
+
+fn check(img: &LabImage, rho: &[f64], labels: &[u32], k: usize, p: &LocalParams) -> Result<(), SuperpixelError> {
+    if rho.len() != img.len() {
+        return Err(SuperpixelError::SizeMismatch { what: "density", expected: img.dims, got: [rho.len(), 1] });
+    }
+    if labels.len() != img.len() {
+        return Err(SuperpixelError::SizeMismatch { what: "initial labels", expected: img.dims, got: [labels.len(), 1] });
+    }
+    if k == 0 || labels.iter().any(|&l| l as usize >= k) {
+        return Err(invalid("labels", format!("initial labels must lie in 0..{k}")));
+    }
+    if !(p.lambda >= 0.0) || !p.lambda.is_finite() {
+        return Err(invalid("lambda", format!("{} (must be ≥ 0)", p.lambda)));
+    }
+    if p.omega == 0 || p.omega > 30 {
+        return Err(invalid("omega", format!("{} (must be 1..=30)", p.omega)));
+    }
+    if !(p.nc > 0.0) || !p.nc.is_finite() {
+        return Err(invalid("nc", format!("{} (must be positive)", p.nc)));
+    }
+    if !(p.epsilon >= 0.0) {
+        return Err(invalid("epsilon", format!("{} (must be ≥ 0)", p.epsilon)));
+    }
+    Ok(())
+}
+
+/// Refines the partition `labels` (values in 0..k) of `img` with density `rho`.
+pub fn local_hewcvt(img: &LabImage, rho: &[f64], labels: Vec<u32>, k: usize, p: &LocalParams) -> Result<LocalOutput, SuperpixelError> {
+    check(img, rho, &labels, k, p)?;
+    let [w, h] = img.dims;
+    let n = w * h;
+    let r = p.omega as isize;
+    let runs = (-r..=r).map(|dy| (dy, ((r * r - dy * dy) as f64).sqrt().floor() as isize)).collect();
+    let prob = Problem {
+        img,
+        rho,
+        k,
+        inv_nc2: 1.0 / (p.nc * p.nc),
+        inv_ns2: k as f64 / n as f64,
+        two_lambda: 2.0 * p.lambda,
+        runs,
+    };
+    let mut labels = labels;
+    let mut centres = plain_means(img, &labels, k);
+    let (e0, _) = update(&prob, &labels, &centres);
+    let mut energy = vec![e0];
+    let mut moved = Vec::new();
+    let mut converged = false;
+    let mut iterations = 0;
+    while iterations < p.max_iterations {
+        let changed = assign(&prob, &mut labels, &centres, p.omega);
+        let (e, next) = update(&prob, &labels, &centres);
+        iterations += 1;
+        moved.push(changed);
+        let last = *energy.last().unwrap_or(&e);
+        energy.push(e);
+        for (c, nc) in centres.iter_mut().zip(next) {
+            if let Some(nc) = nc {
+                *c = nc;
+            }
+        }
+        if changed == 0 || (last - e).abs() < p.epsilon * last.abs() {
+            converged = true;
+            break;
+        }
+    }
+    Ok(LocalOutput { labels, centres, energy, moved, iterations, converged })
+}
+
+/// Mean (L, a, b, x, y) of each superpixel; an empty one gets the origin (it is never used).
+pub(crate) fn plain_means(img: &LabImage, labels: &[u32], k: usize) -> Vec<[f64; 5]> {
+    let w = img.dims[0];
+    let mut s = vec![[0.0f64; 6]; k];
+    for (i, &l) in labels.iter().enumerate() {
+        let p = img.lab[i];
+        let a = &mut s[l as usize];
+        a[0] += p[0];
+        a[1] += p[1];
+        a[2] += p[2];
+        a[3] += (i % w) as f64;
+        a[4] += (i / w) as f64;
+        a[5] += 1.0;
+    }
+    s.iter().map(|a| if a[5] > 0.0 { [0, 1, 2, 3, 4].map(|c| a[c] / a[5]) } else { [0.0; 5] }).collect()
+}
+
+/// Step 1: the boundary pixels move to their best touching superpixel, class by class.
+fn assign(prob: &Problem, labels: &mut [u32], centres: &[[f64; 5]], omega: usize) -> usize {
+    let [w, h] = prob.img.dims;
+    let m = omega + 1;
+    let mut classes: Vec<Vec<u32>> = vec![Vec::new(); m * m];
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            let l = labels[i];
+            let boundary = (x > 0 && labels[i - 1] != l) || (x + 1 < w && labels[i + 1] != l) || (y > 0 && labels[i - w] != l) || (y + 1 < h && labels[i + w] != l);
+            if boundary {
+                classes[(y % m) * m + x % m].push(i as u32);
+            }
+        }
+    }
+    let mut changed = 0;
+    for class in &classes {
+        let decisions: Vec<(u32, u32)> = class
+            .par_iter()
+            .filter_map(|&i| {
+                let best = best_touching(prob, labels, centres, i as usize);
+                (best != labels[i as usize]).then_some((i, best))
+            })
+            .collect();
+        changed += decisions.len();
+        for (i, l) in decisions {
+            labels[i as usize] = l;
+        }
+    }
+    changed
+}
+
+/// The candidate of least D among the pixel's superpixel and its 4-neighbours'; ties keep the
+/// current superpixel, then the neighbour met first (left, right, up, down).
+fn best_touching(prob: &Problem, labels: &[u32], centres: &[[f64; 5]], i: usize) -> u32 {
+    let [w, h] = prob.img.dims;
+    let (x, y) = ((i % w) as isize, (i / w) as isize);
+    let own = labels[i];
+    let mut cand = [own; 5];
+    let mut nc = 1;
+    for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+        let (a, b) = (x + dx, y + dy);
+        if a >= 0 && b >= 0 && (a as usize) < w && (b as usize) < h {
+            let l = labels[b as usize * w + a as usize];
+            if !cand[..nc].contains(&l) {
+                cand[nc] = l;
+                nc += 1;
+            }
+        }
+    }
+    if nc == 1 {
+        return own;
+    }
+    let mut inside = [0u32; 5];
+    let mut total = 0u32;
+    for &(dy, half) in &prob.runs {
+        let b = y + dy;
+        if b < 0 || b as usize >= h {
+            continue;
+        }
+        let row = b as usize * w;
+        for a in (x - half).max(0)..=(x + half).min(w as isize - 1) {
+            if dy == 0 && a == x {
+                continue;
+            }
+            total += 1;
+            let l = labels[row + a as usize];
+            if let Some(c) = cand[..nc].iter().position(|&c| c == l) {
+                inside[c] += 1;
+            }
+        }
+    }
+    let mut best = (own, f64::INFINITY);
+    for c in 0..nc {
+        let d = prob.dist(i, &centres[cand[c] as usize], (total - inside[c]) as f64);
+        // Strictly better only: the own superpixel (first) wins ties, then the first neighbour.
+        if d < best.1 {
+            best = (cand[c], d);
+        }
+    }
+    best.0
+}
+
+/// Step 2: the energy (3.10) of `labels` with `centres`, and the harmonic centres (3.11)
+/// (None for a superpixel no pixel weighs into).
+fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Option<[f64; 5]>>) {
+    let [w, h] = prob.img.dims;
+    let k = prob.k;
+    let (start, items) = adjacency(labels, prob.img.dims, k);
+    let blocks: Vec<(f64, Vec<[f64; 7]>)> = (0..h.div_ceil(BLOCK_ROWS))
+        .into_par_iter()
+        .map(|b| {
+            let mut acc = vec![[0.0f64; 7]; k];
+            let mut counts = vec![0u32; k];
+            let mut d = Vec::new();
+            let mut u = Vec::new();
+            let mut e = 0.0;
+            for y in b * BLOCK_ROWS..((b + 1) * BLOCK_ROWS).min(h) {
+                let yi = y as isize;
+                let mut total = 0u32;
+                // The window at x = 0.
+                for &(dy, half) in &prob.runs {
+                    let r = yi + dy;
+                    if r < 0 || r as usize >= h {
+                        continue;
+                    }
+                    for a in 0..=half.min(w as isize - 1) {
+                        counts[labels[r as usize * w + a as usize] as usize] += 1;
+                        total += 1;
+                    }
+                }
+                for x in 0..w {
+                    if x > 0 {
+                        let xi = x as isize;
+                        for &(dy, half) in &prob.runs {
+                            let r = yi + dy;
+                            if r < 0 || r as usize >= h {
+                                continue;
+                            }
+                            let row = r as usize * w;
+                            let out = xi - 1 - half;
+                            if out >= 0 {
+                                counts[labels[row + out as usize] as usize] -= 1;
+                                total -= 1;
+                            }
+                            let inn = xi + half;
+                            if inn < w as isize {
+                                counts[labels[row + inn as usize] as usize] += 1;
+                                total += 1;
+                            }
+                        }
+                    }
+                    let i = y * w + x;
+                    let own = labels[i] as usize;
+                    // The window holds i itself.
+                    let size = (total - 1) as f64;
+                    let nb = &items[start[own] as usize..start[own + 1] as usize];
+                    d.clear();
+                    for &l in nb {
+                        let inside = counts[l as usize] - u32::from(l as usize == own);
+                        d.push(prob.dist(i, &centres[l as usize], size - inside as f64));
+                    }
+                    u.resize(d.len(), 0.0);
+                    let s = harmonic_terms(&d, &mut u);
+                    if s.is_finite() {
+                        e += d.len() as f64 / s;
+                    }
+                    let p = prob.img.lab[i];
+                    let (xf, yf) = (x as f64, y as f64);
+                    let rho = prob.rho[i];
+                    for (&l, &ul) in nb.iter().zip(&u) {
+                        let a = &mut acc[l as usize];
+                        a[0] += ul * p[0];
+                        a[1] += ul * p[1];
+                        a[2] += ul * p[2];
+                        a[3] += ul;
+                        a[4] += ul * rho * xf;
+                        a[5] += ul * rho * yf;
+                        a[6] += ul * rho;
+                    }
+                }
+                // Empty the counters for the next row.
+                for &(dy, half) in &prob.runs {
+                    let r = yi + dy;
+                    if r < 0 || r as usize >= h {
+                        continue;
+                    }
+                    for a in (w as isize - 1 - half).max(0)..w as isize {
+                        counts[labels[r as usize * w + a as usize] as usize] -= 1;
+                    }
+                }
+            }
+            (e, acc)
+        })
+        .collect();
+    let mut e = 0.0;
+    let mut acc = vec![[0.0f64; 7]; k];
+    for (be, bacc) in blocks {
+        e += be;
+        for (a, b) in acc.iter_mut().zip(bacc) {
+            for c in 0..7 {
+                a[c] += b[c];
+            }
+        }
+    }
+    let next = acc.iter().map(|a| (a[3] > 0.0 && a[6] > 0.0).then(|| [a[0] / a[3], a[1] / a[3], a[2] / a[3], a[4] / a[6], a[5] / a[6]])).collect();
+    (e, next)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two colour halves split at x = 20, and a partition into vertical strips that ignores it.
+    fn edge_image() -> (LabImage, Vec<u32>) {
+        let (w, h) = (40, 24);
+        let img = LabImage::new([w, h], (0..w * h).map(|i| if i % w < 20 { [30.0, 5.0, 5.0] } else { [70.0, -5.0, 10.0] }).collect()).unwrap();
+        // Four strips of width 10 with a boundary at x = 17 instead of 20.
+        let cut = [0, 10, 17, 30, 40];
+        let labels = (0..w * h).map(|i| (0..4).find(|&s| i % w >= cut[s] && i % w < cut[s + 1]).unwrap() as u32).collect();
+        (img, labels)
+    }
+
+    #[test]
+    fn boundaries_move_onto_the_colour_edge() {
+        let (img, labels) = edge_image();
+        let rho = vec![1.0; img.len()];
+        let out = local_hewcvt(&img, &rho, labels, 4, &LocalParams { lambda: 0.001, omega: 2, ..Default::default() }).unwrap();
+        let w = 40;
+        for y in 0..24 {
+            for x in 0..40 {
+                let l = out.labels[y * w + x];
+                if x < 20 {
+                    assert!(l <= 1, "pixel ({x}, {y}) in {l}");
+                } else {
+                    assert!(l >= 2, "pixel ({x}, {y}) in {l}");
+                }
+            }
+        }
+        assert!(out.moved[0] > 0);
+    }
+
+    #[test]
+    fn sliding_counts_match_a_direct_walk() {
+        // The energy from the sliding window equals the energy from walking each disk.
+        let (img, labels) = edge_image();
+        let rho: Vec<f64> = (0..img.len()).map(|i| 0.5 + (i % 7) as f64 * 0.2).collect();
+        let k = 4;
+        let p = LocalParams::default();
+        let r = p.omega as isize;
+        let prob = Problem {
+            img: &img,
+            rho: &rho,
+            k,
+            inv_nc2: 1.0 / (p.nc * p.nc),
+            inv_ns2: k as f64 / img.len() as f64,
+            two_lambda: 2.0 * p.lambda,
+            runs: (-r..=r).map(|dy| (dy, ((r * r - dy * dy) as f64).sqrt().floor() as isize)).collect(),
+        };
+        let centres = plain_means(&img, &labels, k);
+        let (e, _) = update(&prob, &labels, &centres);
+        let (start, items) = adjacency(&labels, img.dims, k);
+        let (w, h) = (40isize, 24isize);
+        let mut direct = 0.0;
+        for i in 0..img.len() {
+            let (x, y) = (i as isize % w, i as isize / w);
+            let own = labels[i] as usize;
+            let nb = &items[start[own] as usize..start[own + 1] as usize];
+            let d: Vec<f64> = nb
+                .iter()
+                .map(|&l| {
+                    let mut out = 0;
+                    for dy in -r..=r {
+                        for dx in -r..=r {
+                            let (a, b) = (x + dx, y + dy);
+                            if (dx, dy) != (0, 0) && dx * dx + dy * dy <= r * r && a >= 0 && b >= 0 && a < w && b < h && labels[(b * w + a) as usize] != l {
+                                out += 1;
+                            }
+                        }
+                    }
+                    prob.dist(i, &centres[l as usize], out as f64)
+                })
+                .collect();
+            direct += d.len() as f64 / d.iter().map(|v| 1.0 / v).sum::<f64>();
+        }
+        assert!((e - direct).abs() < 1e-9 * direct, "{e} vs {direct}");
+    }
+
+    #[test]
+    fn same_result_on_one_and_four_threads() {
+        let (img, labels) = edge_image();
+        let rho = vec![1.0; img.len()];
+        let run = |t: usize| {
+            rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap().install(|| local_hewcvt(&img, &rho, labels.clone(), 4, &LocalParams::default()).unwrap())
+        };
+        let (a, b) = (run(1), run(4));
+        assert_eq!(a.labels, b.labels);
+        assert_eq!(a.energy, b.energy);
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        let (img, labels) = edge_image();
+        let rho = vec![1.0; img.len()];
+        for p in [
+            LocalParams { lambda: -1.0, ..Default::default() },
+            LocalParams { omega: 0, ..Default::default() },
+            LocalParams { nc: 0.0, ..Default::default() },
+        ] {
+            assert!(local_hewcvt(&img, &rho, labels.clone(), 4, &p).is_err());
+        }
+        assert!(local_hewcvt(&img, &rho, labels.clone(), 3, &LocalParams::default()).is_err());
+        assert!(local_hewcvt(&img, &rho[1..], labels, 4, &LocalParams::default()).is_err());
+    }
+}

@@ -1,0 +1,245 @@
+//! The density-weighted CVT in the image plane (thesis 3.3.2, Fig. 3.1 d–e): Lloyd's method on
+//! the pixel grid, independent of colour. Each pixel goes to its nearest generator (Euclidean,
+//! in pixel coordinates) and each generator moves to the ρ-weighted mean of its pixels.
+//!
+//! Nearest generators are found exactly through a bucket grid of the generators (rings of
+//! buckets are searched until no closer generator can lie outside them), each pixel on its own,
+//! rows in parallel — so the labels do not depend on the thread count. Ties go to the lower
+//! generator index. The energy Σ ρ_i ‖x_i − g_{l(i)}‖², measured after each assignment, is
+//! non-increasing (Lloyd); the run stops when no generator moves more than `tolerance` pixels,
+//! when the energy changes by less than ε relatively, or at the iteration cap.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{SuperpixelError, invalid};
+
+/// Lloyd parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LloydParams {
+    /// Iteration cap.
+    pub max_iterations: usize,
+    /// Stop when no generator moves more than this (pixels).
+    pub tolerance: f64,
+    /// Stop when the relative energy change is below ε.
+    pub epsilon: f64,
+}
+
+impl Default for LloydParams {
+    fn default() -> Self {
+        LloydParams { max_iterations: 30, tolerance: 0.1, epsilon: 1e-4 }
+    }
+}
+
+/// The CVT in the plane.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlaneCvt {
+    /// Generator of each pixel, x fastest.
+    #[serde(skip)]
+    pub labels: Vec<u32>,
+    /// Final generator positions (x, y); the first and last assignments use these.
+    #[serde(skip)]
+    pub generators: Vec<[f64; 2]>,
+    /// Energy after each assignment.
+    pub energy: Vec<f64>,
+    /// Lloyd iterations done.
+    pub iterations: usize,
+}
+
+/// Exact nearest-generator queries on a grid of buckets.
+pub(crate) struct Buckets {
+    size: f64,
+    nx: usize,
+    ny: usize,
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Buckets {
+    pub(crate) fn new(dims: [usize; 2], gens: &[[f64; 2]]) -> Self {
+        let [w, h] = dims;
+        let size = ((w * h) as f64 / gens.len().max(1) as f64).sqrt().max(1.0);
+        let nx = (w as f64 / size).ceil().max(1.0) as usize;
+        let ny = (h as f64 / size).ceil().max(1.0) as usize;
+        let cell = |g: &[f64; 2]| {
+            let bx = ((g[0] / size).floor().max(0.0) as usize).min(nx - 1);
+            let by = ((g[1] / size).floor().max(0.0) as usize).min(ny - 1);
+            by * nx + bx
+        };
+        let mut count = vec![0u32; nx * ny + 1];
+        for g in gens {
+            count[cell(g) + 1] += 1;
+        }
+        for i in 0..nx * ny {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut items = vec![0u32; gens.len()];
+        for (k, g) in gens.iter().enumerate() {
+            let c = cell(g);
+            items[fill[c] as usize] = k as u32;
+            fill[c] += 1;
+        }
+        Buckets { size, nx, ny, start: count, items }
+    }
+
+    /// The nearest generator to (x, y); ties to the lower index.
+    pub(crate) fn nearest(&self, gens: &[[f64; 2]], x: f64, y: f64) -> u32 {
+        let bx = ((x / self.size).floor().max(0.0) as usize).min(self.nx - 1) as isize;
+        let by = ((y / self.size).floor().max(0.0) as usize).min(self.ny - 1) as isize;
+        let (mut best, mut best_d) = (u32::MAX, f64::INFINITY);
+        let max_r = self.nx.max(self.ny) as isize;
+        for r in 0..=max_r {
+            for j in (by - r)..=(by + r) {
+                if j < 0 || j >= self.ny as isize {
+                    continue;
+                }
+                let on_edge_row = j == by - r || j == by + r;
+                let step = if on_edge_row || r == 0 { 1 } else { (2 * r) as usize };
+                let mut i = bx - r;
+                while i <= bx + r {
+                    if i >= 0 && i < self.nx as isize {
+                        let b = j as usize * self.nx + i as usize;
+                        for &k in &self.items[self.start[b] as usize..self.start[b + 1] as usize] {
+                            let g = gens[k as usize];
+                            let d = (g[0] - x).powi(2) + (g[1] - y).powi(2);
+                            if d < best_d || (d == best_d && k < best) {
+                                best_d = d;
+                                best = k;
+                            }
+                        }
+                    }
+                    i += step as isize;
+                }
+            }
+            // Every generator outside ring r is at least r bucket widths away (the pixel sits
+            // inside bucket (bx, by)), so none can beat a closer one.
+            let reach = r as f64 * self.size;
+            if best != u32::MAX && best_d < reach * reach {
+                break;
+            }
+        }
+        best
+    }
+}
+
+/// Labels every pixel with its nearest generator.
+pub(crate) fn assign(dims: [usize; 2], gens: &[[f64; 2]], labels: &mut [u32]) {
+    let buckets = Buckets::new(dims, gens);
+    let w = dims[0];
+    labels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, l) in row.iter_mut().enumerate() {
+            *l = buckets.nearest(gens, x as f64, y as f64);
+        }
+    });
+}
+
+/// Lloyd's method with density `rho` from `seeds`.
+pub fn plane_cvt(dims: [usize; 2], rho: &[f64], seeds: &[[f64; 2]], p: &LloydParams) -> Result<PlaneCvt, SuperpixelError> {
+    let [w, h] = dims;
+    if w * h == 0 {
+        return Err(SuperpixelError::Empty);
+    }
+    if rho.len() != w * h {
+        return Err(SuperpixelError::SizeMismatch { what: "density", expected: dims, got: [rho.len(), 1] });
+    }
+    if seeds.is_empty() || seeds.len() > w * h {
+        return Err(invalid("count", format!("{} generators for {} pixels", seeds.len(), w * h)));
+    }
+    if let Some(i) = rho.iter().position(|r| !(*r > 0.0) || !r.is_finite()) {
+        return Err(invalid("density", format!("pixel {i} has density {} (must be positive)", rho[i])));
+    }
+    let mut gens = seeds.to_vec();
+    let mut labels = vec![0u32; w * h];
+    let mut energy = Vec::new();
+    let mut iterations = 0;
+    loop {
+        assign(dims, &gens, &mut labels);
+        let mut sum = vec![[0.0f64; 3]; gens.len()];
+        let mut e = 0.0;
+        for (i, &l) in labels.iter().enumerate() {
+            let (x, y) = ((i % w) as f64, (i / w) as f64);
+            let g = gens[l as usize];
+            e += rho[i] * ((x - g[0]).powi(2) + (y - g[1]).powi(2));
+            let s = &mut sum[l as usize];
+            s[0] += rho[i] * x;
+            s[1] += rho[i] * y;
+            s[2] += rho[i];
+        }
+        let converged_energy = energy.last().is_some_and(|&last: &f64| (last - e).abs() <= p.epsilon * last);
+        energy.push(e);
+        if iterations >= p.max_iterations || converged_energy {
+            break;
+        }
+        let mut moved = 0.0f64;
+        for (g, s) in gens.iter_mut().zip(&sum) {
+            // A generator that owns no pixel stays where it is.
+            if s[2] > 0.0 {
+                let c = [s[0] / s[2], s[1] / s[2]];
+                moved = moved.max((c[0] - g[0]).hypot(c[1] - g[1]));
+                *g = c;
+            }
+        }
+        iterations += 1;
+        if moved <= p.tolerance {
+            assign(dims, &gens, &mut labels);
+            let e: f64 = labels.iter().enumerate().map(|(i, &l)| {
+                let g = gens[l as usize];
+                rho[i] * (((i % w) as f64 - g[0]).powi(2) + ((i / w) as f64 - g[1]).powi(2))
+            }).sum();
+            energy.push(e);
+            break;
+        }
+    }
+    Ok(PlaneCvt { labels, generators: gens, energy, iterations })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn buckets_find_the_true_nearest() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let dims = [57, 31];
+        let gens: Vec<[f64; 2]> = (0..40).map(|_| [rng.random_range(0.0..57.0), rng.random_range(0.0..31.0)]).collect();
+        let b = Buckets::new(dims, &gens);
+        for y in 0..31 {
+            for x in 0..57 {
+                let (xf, yf) = (x as f64, y as f64);
+                let brute = (0..gens.len())
+                    .min_by(|&a, &c| {
+                        let da = (gens[a][0] - xf).powi(2) + (gens[a][1] - yf).powi(2);
+                        let dc = (gens[c][0] - xf).powi(2) + (gens[c][1] - yf).powi(2);
+                        da.total_cmp(&dc).then(a.cmp(&c))
+                    })
+                    .unwrap();
+                assert_eq!(b.nearest(&gens, xf, yf) as usize, brute, "pixel ({x}, {y})");
+            }
+        }
+    }
+
+    #[test]
+    fn lloyd_energy_never_increases_and_density_shrinks_cells() {
+        let dims = [64, 48];
+        let rho: Vec<f64> = (0..64 * 48).map(|i| if i % 64 > 40 { 8.0 } else { 1.0 }).collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let seeds: Vec<[f64; 2]> = (0..30).map(|_| [rng.random_range(0.0..64.0), rng.random_range(0.0..48.0)]).collect();
+        let out = plane_cvt(dims, &rho, &seeds, &LloydParams { max_iterations: 60, tolerance: 0.01, epsilon: 0.0 }).unwrap();
+        for w in out.energy.windows(2) {
+            assert!(w[1] <= w[0] * (1.0 + 1e-12), "energy rose: {:?}", out.energy);
+        }
+        // Dense region: more generators per area than the sparse one.
+        let dense = out.generators.iter().filter(|g| g[0] > 40.5).count() as f64 / 23.0;
+        let sparse = out.generators.iter().filter(|g| g[0] <= 40.5).count() as f64 / 41.0;
+        assert!(dense > 1.3 * sparse, "dense {dense} sparse {sparse}");
+    }
+
+    #[test]
+    fn rejects_bad_density() {
+        assert!(plane_cvt([2, 2], &[1.0, 0.0, 1.0, 1.0], &[[0.0, 0.0]], &LloydParams::default()).is_err());
+        assert!(plane_cvt([2, 2], &[1.0; 3], &[[0.0, 0.0]], &LloydParams::default()).is_err());
+        assert!(plane_cvt([2, 2], &[1.0; 4], &[], &LloydParams::default()).is_err());
+    }
+}
