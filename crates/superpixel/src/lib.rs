@@ -5,8 +5,10 @@
 //! faithful SLIC baseline (Achanta et al. 2012), and the undersegmentation error (3.15),
 //! boundary recall, ASA and compactness metrics.
 
+pub mod connectivity;
 pub mod error;
 pub mod lab_image;
 
+pub use connectivity::enforce_connectivity;
 pub use error::SuperpixelError;
 pub use lab_image::LabImage;
