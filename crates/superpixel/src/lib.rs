@@ -8,7 +8,9 @@
 pub mod connectivity;
 pub mod error;
 pub mod lab_image;
+pub mod metrics;
 
 pub use connectivity::enforce_connectivity;
 pub use error::SuperpixelError;
 pub use lab_image::LabImage;
+pub use metrics::{SuperpixelMetrics, evaluate, evaluate_many};
