@@ -5,12 +5,16 @@
 //! faithful SLIC baseline (Achanta et al. 2012), and the undersegmentation error (3.15),
 //! boundary recall, ASA and compactness metrics.
 
+pub mod connectivity;
 pub mod density;
 pub mod error;
 pub mod lab_image;
 pub mod local_hewcvt;
+pub mod metrics;
 pub mod physical_cvt;
 pub mod quadtree;
 
+pub use connectivity::enforce_connectivity;
 pub use error::SuperpixelError;
 pub use lab_image::LabImage;
+pub use metrics::{SuperpixelMetrics, evaluate, evaluate_many};
