@@ -5,6 +5,7 @@
 //! faithful SLIC baseline (Achanta et al. 2012), and the undersegmentation error (3.15),
 //! boundary recall, ASA and compactness metrics.
 
+pub mod adaptive;
 pub mod connectivity;
 pub mod density;
 pub mod error;
@@ -13,7 +14,9 @@ pub mod local_hewcvt;
 pub mod metrics;
 pub mod physical_cvt;
 pub mod quadtree;
+pub mod render;
 
+pub use adaptive::{AdaptiveParams, Mode, Superpixels, superpixels};
 pub use connectivity::enforce_connectivity;
 pub use error::SuperpixelError;
 pub use lab_image::LabImage;

@@ -34,7 +34,7 @@ use crate::error::{SuperpixelError, invalid};
 use crate::lab_image::LabImage;
 
 /// Parameters of the local HEWCVT; defaults are the thesis' for colour images (Table 3.4:
-/// λ 0.01, ω 4, N_c 15).
+/// λ 0.01, ω 4, N_c 10 — the thesis uses 10 for the portrait and brain, 15 for the others).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LocalParams {
     /// Edge weight λ ≥ 0.
@@ -47,11 +47,14 @@ pub struct LocalParams {
     pub epsilon: f64,
     /// Iteration cap.
     pub max_iterations: usize,
+    /// Assignment sweeps per centre update. A sweep moves a boundary by about one pixel, so
+    /// more than one lets boundaries travel further per (costlier) update.
+    pub sweeps: usize,
 }
 
 impl Default for LocalParams {
     fn default() -> Self {
-        LocalParams { lambda: 0.01, omega: 4, nc: 15.0, epsilon: 1e-4, max_iterations: 20 }
+        LocalParams { lambda: 0.01, omega: 4, nc: 10.0, epsilon: 1e-4, max_iterations: 20, sweeps: 1 }
     }
 }
 
@@ -87,15 +90,28 @@ struct Problem<'a> {
     runs: Vec<(isize, isize)>,
 }
 
+/// A pixel's features, gathered once per pixel rather than per candidate.
+#[derive(Clone, Copy)]
+struct Pixel {
+    lab: [f64; 3],
+    x: f64,
+    y: f64,
+    rho: f64,
+}
+
 impl Problem<'_> {
     #[inline]
-    fn dist(&self, i: usize, c: &[f64; 5], outside: f64) -> f64 {
+    fn pixel(&self, i: usize) -> Pixel {
         let w = self.img.dims[0];
-        let p = self.img.lab[i];
-        let (x, y) = ((i % w) as f64, (i / w) as f64);
+        Pixel { lab: self.img.lab[i], x: (i % w) as f64, y: (i / w) as f64, rho: self.rho[i] }
+    }
+
+    #[inline]
+    fn dist(&self, q: &Pixel, c: &[f64; 5], outside: f64) -> f64 {
+        let p = q.lab;
         let dc = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-        let ds = (x - c[3]).powi(2) + (y - c[4]).powi(2);
-        dc * self.inv_nc2 + self.rho[i] * ds * self.inv_ns2 + self.two_lambda * outside
+        let ds = (q.x - c[3]).powi(2) + (q.y - c[4]).powi(2);
+        dc * self.inv_nc2 + q.rho * ds * self.inv_ns2 + self.two_lambda * outside
     }
 }
 
@@ -187,7 +203,10 @@ pub fn local_hewcvt(img: &LabImage, rho: &[f64], labels: Vec<u32>, k: usize, p: 
     let mut converged = false;
     let mut iterations = 0;
     while iterations < p.max_iterations {
-        let changed = assign(&prob, &mut labels, &centres, p.omega);
+        let mut changed = 0;
+        for _ in 0..p.sweeps.max(1) {
+            changed += assign(&prob, &mut labels, &centres, p.omega);
+        }
         let (e, next) = update(&prob, &labels, &centres);
         iterations += 1;
         moved.push(changed);
@@ -273,7 +292,7 @@ fn best_touching(prob: &Problem, labels: &[u32], centres: &[[f64; 5]], i: usize)
             }
         }
     }
-    if nc == 1 {
+    if nc == 1 || !simple(labels, [w, h], x, y, own) {
         return own;
     }
     let mut inside = [0u32; 5];
@@ -296,14 +315,46 @@ fn best_touching(prob: &Problem, labels: &[u32], centres: &[[f64; 5]], i: usize)
         }
     }
     let mut best = (own, f64::INFINITY);
+    let q = prob.pixel(i);
     for c in 0..nc {
-        let d = prob.dist(i, &centres[cand[c] as usize], (total - inside[c]) as f64);
+        let d = prob.dist(&q, &centres[cand[c] as usize], (total - inside[c]) as f64);
         // Strictly better only: the own superpixel (first) wins ties, then the first neighbour.
         if d < best.1 {
             best = (cand[c], d);
         }
     }
     best.0
+}
+
+/// Whether pixel (x, y) can leave superpixel `own` without splitting it: its 4-neighbours in
+/// `own` must be joined by `own` pixels around its 8-ring (one run of the ring holds them
+/// all). Removing such a pixel keeps every superpixel 4-connected (a simple point of digital
+/// topology), so the sweep never creates fragments for the connectivity step to clean up.
+fn simple(labels: &[u32], dims: [usize; 2], x: isize, y: isize, own: u32) -> bool {
+    const RING: [(isize, isize); 8] = [(0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1)];
+    let [w, h] = dims;
+    let mut inside = [false; 8];
+    for (r, &(dx, dy)) in RING.iter().enumerate() {
+        let (a, b) = (x + dx, y + dy);
+        inside[r] = a >= 0 && b >= 0 && (a as usize) < w && (b as usize) < h && labels[b as usize * w + a as usize] == own;
+    }
+    // Runs of `own` around the ring that touch an edge neighbour (even positions).
+    let mut runs = 0;
+    for r in 0..8 {
+        if inside[r] && !inside[(r + 7) % 8] {
+            let mut touches = false;
+            let mut q = r;
+            while inside[q % 8] && q < r + 8 {
+                touches |= q % 2 == 0;
+                q += 1;
+            }
+            runs += usize::from(touches);
+        }
+    }
+    if inside.iter().all(|&v| v) {
+        return true;
+    }
+    runs <= 1
 }
 
 /// Step 2: the energy (3.10) of `labels` with `centres`, and the harmonic centres (3.11)
@@ -361,18 +412,17 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
                     let size = (total - 1) as f64;
                     let nb = &items[start[own] as usize..start[own + 1] as usize];
                     d.clear();
+                    let q = Pixel { lab: prob.img.lab[i], x: x as f64, y: y as f64, rho: prob.rho[i] };
                     for &l in nb {
                         let inside = counts[l as usize] - u32::from(l as usize == own);
-                        d.push(prob.dist(i, &centres[l as usize], size - inside as f64));
+                        d.push(prob.dist(&q, &centres[l as usize], size - inside as f64));
                     }
                     u.resize(d.len(), 0.0);
                     let s = harmonic_terms(&d, &mut u);
                     if s.is_finite() {
                         e += d.len() as f64 / s;
                     }
-                    let p = prob.img.lab[i];
-                    let (xf, yf) = (x as f64, y as f64);
-                    let rho = prob.rho[i];
+                    let (p, xf, yf, rho) = (q.lab, q.x, q.y, q.rho);
                     for (&l, &ul) in nb.iter().zip(&u) {
                         let a = &mut acc[l as usize];
                         a[0] += ul * p[0];
@@ -483,7 +533,7 @@ mod tests {
                             }
                         }
                     }
-                    prob.dist(i, &centres[l as usize], out as f64)
+                    prob.dist(&prob.pixel(i), &centres[l as usize], out as f64)
                 })
                 .collect();
             direct += d.len() as f64 / d.iter().map(|v| 1.0 / v).sum::<f64>();
