@@ -9,8 +9,10 @@ pub mod connectivity;
 pub mod error;
 pub mod lab_image;
 pub mod metrics;
+pub mod slic;
 
 pub use connectivity::enforce_connectivity;
 pub use error::SuperpixelError;
 pub use lab_image::LabImage;
 pub use metrics::{SuperpixelMetrics, evaluate, evaluate_many};
+pub use slic::{SlicOutput, SlicParams, slic};
