@@ -187,3 +187,56 @@ fn hard_fixtures_are_read_and_reported_truthfully() {
     let r = info("bunny_open_nonmanifold.ply");
     assert_eq!(r["closed"], false);
 }
+
+fn write_labels_png(path: &Path, dims: [usize; 2], labels: &[u16]) {
+    let img = geometry::Grid2 { dims, spacing: [1.0; 2], origin: [0.0; 2], data: labels.to_vec() };
+    geometry::io::image::write_png_gray16(path, &img).expect("write label png");
+}
+
+#[test]
+fn eval_superpixels_reports_hand_computed_metrics_and_rejects_other_sizes() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let s = |p: &Path| p.to_str().expect("utf-8").to_string();
+    // the metrics module's 4×4 case: truth halves; superpixels two squares, a 3×2 block
+    // straddling the truth boundary and a 1×2 column
+    let (labels, truth, flipped, small) = (d.join("sp.png"), d.join("gt0.png"), d.join("gt1.png"), d.join("gt3x3.png"));
+    write_labels_png(&labels, [4, 4], &[0, 0, 1, 1, 0, 0, 1, 1, 2, 2, 2, 3, 2, 2, 2, 3]);
+    write_labels_png(&truth, [4, 4], &[7, 7, 9, 9, 7, 7, 9, 9, 7, 7, 9, 9, 7, 7, 9, 9]);
+    write_labels_png(&flipped, [4, 4], &[9, 9, 7, 7, 9, 9, 7, 7, 9, 9, 7, 7, 9, 9, 7, 7]);
+    write_labels_png(&small, [3, 3], &[0; 9]);
+    let r = report(&["eval-superpixels", &s(&labels), "--truth", &s(&truth), &s(&flipped), "--tolerance", "0"], d);
+    let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+    assert!((f("ue") - 6.0 / 16.0).abs() < 1e-12, "{r}");
+    assert!((f("ue_np") - 4.0 / 16.0).abs() < 1e-12, "{r}");
+    assert!((f("asa") - 14.0 / 16.0).abs() < 1e-12, "{r}");
+    assert!((f("br") - 0.5).abs() < 1e-12, "{r}");
+    assert!(f("co") > 0.0 && f("co") <= std::f64::consts::FRAC_PI_4, "{r}");
+    assert_eq!((r["superpixels"].as_u64(), r["truths"].as_u64(), r["tolerance"].as_u64()), (Some(4), Some(2), Some(0)));
+    let per = r["per_truth"].as_array().expect("per_truth");
+    assert_eq!(per.len(), 2);
+    assert_eq!(per[0]["ue"], r["ue"]);
+    assert_eq!(per[1]["truth"].as_str(), Some(s(&flipped).as_str()));
+    // a truth of another size: exit 2, one line naming it
+    let out = run(&["eval-superpixels", &s(&labels), "--truth", &s(&truth), &s(&small)]);
+    assert_one_line_error(&out, 2, "truth of another size");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("gt3x3.png"));
+    assert_eq!(run(&["eval-superpixels", &s(&labels)]).status.code(), Some(2), "--truth is required");
+}
+
+#[test]
+fn eval_superpixels_of_a_bsds_truth_against_itself_is_perfect() {
+    let Some(fx) = fixtures() else { return };
+    let dir = tempfile::tempdir().expect("temp dir");
+    let bsds = fx.join("images/bsds");
+    let gt: Vec<String> = (0..5).map(|k| bsds.join(format!("14037-gt{k}.png")).to_str().expect("utf-8").to_string()).collect();
+    let r = report(&["eval-superpixels", &gt[0], "--truth", &gt[0]], dir.path());
+    assert_eq!((r["ue"].as_f64(), r["ue_np"].as_f64(), r["asa"].as_f64(), r["br"].as_f64()), (Some(0.0), Some(0.0), Some(1.0), Some(1.0)));
+    // against all five: the other annotators disagree a little
+    let mut args = vec!["eval-superpixels", gt[0].as_str(), "--truth"];
+    args.extend(gt.iter().map(String::as_str));
+    let r = report(&args, dir.path());
+    assert_eq!(r["truths"], 5);
+    let asa = r["asa"].as_f64().expect("asa");
+    assert!(asa > 0.5 && asa < 1.0, "{r}");
+}

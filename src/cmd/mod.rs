@@ -3,6 +3,7 @@
 mod convert;
 mod demo;
 mod eval_seg;
+mod eval_superpixels;
 mod image_info;
 mod labels_io;
 mod mesh_info;
@@ -44,6 +45,8 @@ pub enum Command {
     Segment(segment::Args),
     /// Compare labels with a truth: SA, BR, BP, BF, Dice.
     EvalSeg(eval_seg::Args),
+    /// Compare superpixels with one or more human segmentations: UE, UE_NP, BR, ASA, CO.
+    EvalSuperpixels(eval_superpixels::Args),
     /// Conforming multi-material tet mesh of a labelled volume by dual contouring (thesis 7.2).
     Tetmesh(tetmesh::Args),
     /// Run the main jobs on built-in generated inputs.
@@ -78,6 +81,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Convert(a) => convert::run(&a, &ctx)?,
         Command::Segment(a) => segment::run(&a, &ctx)?,
         Command::EvalSeg(a) => eval_seg::run(&a, &ctx)?,
+        Command::EvalSuperpixels(a) => eval_superpixels::run(&a, &ctx)?,
         Command::Tetmesh(a) => tetmesh::run(&a, &ctx)?,
         Command::Demo(a) => demo::run(&a, &ctx)?,
     };
