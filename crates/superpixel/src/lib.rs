@@ -15,9 +15,11 @@ pub mod metrics;
 pub mod physical_cvt;
 pub mod quadtree;
 pub mod render;
+pub mod slic;
 
 pub use adaptive::{AdaptiveParams, Mode, Superpixels, superpixels};
 pub use connectivity::enforce_connectivity;
 pub use error::SuperpixelError;
 pub use lab_image::LabImage;
 pub use metrics::{SuperpixelMetrics, evaluate, evaluate_many};
+pub use slic::{SlicOutput, SlicParams, slic};
