@@ -8,6 +8,7 @@ mod image_info;
 mod labels_io;
 mod mesh_info;
 mod segment;
+mod superpixels;
 mod tetmesh;
 
 use std::path::{Path, PathBuf};
@@ -45,6 +46,8 @@ pub enum Command {
     Segment(segment::Args),
     /// Compare labels with a truth: SA, BR, BP, BF, Dice.
     EvalSeg(eval_seg::Args),
+    /// Adaptive superpixels by quadtree seeds and local HEWCVT, or SLIC (thesis 3.3).
+    Superpixels(superpixels::Args),
     /// Compare superpixels with one or more human segmentations: UE, UE_NP, BR, ASA, CO.
     EvalSuperpixels(eval_superpixels::Args),
     /// Conforming multi-material tet mesh of a labelled volume by dual contouring (thesis 7.2).
@@ -81,6 +84,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Convert(a) => convert::run(&a, &ctx)?,
         Command::Segment(a) => segment::run(&a, &ctx)?,
         Command::EvalSeg(a) => eval_seg::run(&a, &ctx)?,
+        Command::Superpixels(a) => superpixels::run(&a, &ctx)?,
         Command::EvalSuperpixels(a) => eval_superpixels::run(&a, &ctx)?,
         Command::Tetmesh(a) => tetmesh::run(&a, &ctx)?,
         Command::Demo(a) => demo::run(&a, &ctx)?,

@@ -7,12 +7,15 @@
 //!
 //! Each iteration:
 //! 1. **assign** — every boundary pixel (one with a 4-neighbour in another superpixel) goes to
-//!    the candidate of least D: its own superpixel or one of its 4-neighbours'. The thesis
+//!    the candidate of least D: its own superpixel or one of its 4-neighbours' — unless
+//!    leaving would split its superpixel (a pixel that is not simple in digital-topology terms
+//!    stays), so superpixels stay 4-connected throughout. The thesis
 //!    offers "all centroids of NC(P(i))", the superpixels adjacent to the pixel's own; we take
 //!    the subset that touches the pixel, so a pixel never jumps to a superpixel it is not
 //!    connected to (a non-touching one has ñ ≈ |N| and would rarely win anyway). The sweep is
 //!    in place over the colour classes (x mod (ω+1), y mod (ω+1)): two pixels of one class are
-//!    further apart than ω, so their decisions are independent and run in parallel.
+//!    further apart than ω, so their decisions are independent and run in parallel. A boundary
+//!    moves about one pixel per sweep; `sweeps` (default 2) sweeps run per centre update.
 //! 2. **update** (3.11) — every pixel i weighs into the centres of NC(i) = its superpixel and
 //!    the superpixels adjacent to it, with the harmonic memberships
 //!    u_ik = (Σ_{l∈NC(i)} D_ik/D_il)^{-2}: Lab as Σu x/Σu, xy as Σuρ x/Σuρ. The edge counts
@@ -54,7 +57,7 @@ pub struct LocalParams {
 
 impl Default for LocalParams {
     fn default() -> Self {
-        LocalParams { lambda: 0.01, omega: 4, nc: 10.0, epsilon: 1e-4, max_iterations: 20, sweeps: 1 }
+        LocalParams { lambda: 0.01, omega: 4, nc: 10.0, epsilon: 1e-4, max_iterations: 10, sweeps: 2 }
     }
 }
 
@@ -246,29 +249,35 @@ pub(crate) fn plain_means(img: &LabImage, labels: &[u32], k: usize) -> Vec<[f64;
 fn assign(prob: &Problem, labels: &mut [u32], centres: &[[f64; 5]], omega: usize) -> usize {
     let [w, h] = prob.img.dims;
     let m = omega + 1;
-    let mut classes: Vec<Vec<u32>> = vec![Vec::new(); m * m];
-    for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
-            let l = labels[i];
-            let boundary = (x > 0 && labels[i - 1] != l) || (x + 1 < w && labels[i + 1] != l) || (y > 0 && labels[i - w] != l) || (y + 1 < h && labels[i + w] != l);
-            if boundary {
-                classes[(y % m) * m + x % m].push(i as u32);
-            }
-        }
-    }
     let mut changed = 0;
-    for class in &classes {
-        let decisions: Vec<(u32, u32)> = class
-            .par_iter()
-            .filter_map(|&i| {
-                let best = best_touching(prob, labels, centres, i as usize);
-                (best != labels[i as usize]).then_some((i, best))
-            })
-            .collect();
-        changed += decisions.len();
-        for (i, l) in decisions {
-            labels[i as usize] = l;
+    let mut decisions: Vec<(u32, u32)> = Vec::new();
+    // A class is the sublattice (cx + m·i, cy + m·j); a pixel is a boundary pixel if it is one
+    // when its class comes up, so boundaries can advance more than one pixel per sweep.
+    for cy in 0..m.min(h) {
+        for cx in 0..m.min(w) {
+            let current: &[u32] = labels;
+            let rows: Vec<Vec<(u32, u32)>> = (cy..h)
+                .step_by(m)
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .map(|y| {
+                    let mut out = Vec::new();
+                    for x in (cx..w).step_by(m) {
+                        let i = y * w + x;
+                        let best = best_touching(prob, current, centres, i);
+                        if best != current[i] {
+                            out.push((i as u32, best));
+                        }
+                    }
+                    out
+                })
+                .collect();
+            decisions.clear();
+            decisions.extend(rows.into_iter().flatten());
+            changed += decisions.len();
+            for &(i, l) in &decisions {
+                labels[i as usize] = l;
+            }
         }
     }
     changed
@@ -309,8 +318,8 @@ fn best_touching(prob: &Problem, labels: &[u32], centres: &[[f64; 5]], i: usize)
             }
             total += 1;
             let l = labels[row + a as usize];
-            if let Some(c) = cand[..nc].iter().position(|&c| c == l) {
-                inside[c] += 1;
+            for c in 0..5 {
+                inside[c] += u32::from(cand[c] == l);
             }
         }
     }
@@ -371,37 +380,33 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
             let mut d = Vec::new();
             let mut u = Vec::new();
             let mut e = 0.0;
+            let mut valid: Vec<(usize, usize)> = Vec::with_capacity(prob.runs.len());
             for y in b * BLOCK_ROWS..((b + 1) * BLOCK_ROWS).min(h) {
-                let yi = y as isize;
+                // The disk rows inside the image: (start of the image row, half-width).
+                valid.clear();
+                for &(dy, half) in &prob.runs {
+                    let r = y as isize + dy;
+                    if r >= 0 && (r as usize) < h {
+                        valid.push((r as usize * w, half as usize));
+                    }
+                }
                 let mut total = 0u32;
                 // The window at x = 0.
-                for &(dy, half) in &prob.runs {
-                    let r = yi + dy;
-                    if r < 0 || r as usize >= h {
-                        continue;
-                    }
-                    for a in 0..=half.min(w as isize - 1) {
-                        counts[labels[r as usize * w + a as usize] as usize] += 1;
+                for &(row, half) in &valid {
+                    for &l in &labels[row..row + (half + 1).min(w)] {
+                        counts[l as usize] += 1;
                         total += 1;
                     }
                 }
                 for x in 0..w {
                     if x > 0 {
-                        let xi = x as isize;
-                        for &(dy, half) in &prob.runs {
-                            let r = yi + dy;
-                            if r < 0 || r as usize >= h {
-                                continue;
-                            }
-                            let row = r as usize * w;
-                            let out = xi - 1 - half;
-                            if out >= 0 {
-                                counts[labels[row + out as usize] as usize] -= 1;
+                        for &(row, half) in &valid {
+                            if x > half {
+                                counts[labels[row + x - 1 - half] as usize] -= 1;
                                 total -= 1;
                             }
-                            let inn = xi + half;
-                            if inn < w as isize {
-                                counts[labels[row + inn as usize] as usize] += 1;
+                            if x + half < w {
+                                counts[labels[row + x + half] as usize] += 1;
                                 total += 1;
                             }
                         }
@@ -435,13 +440,9 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
                     }
                 }
                 // Empty the counters for the next row.
-                for &(dy, half) in &prob.runs {
-                    let r = yi + dy;
-                    if r < 0 || r as usize >= h {
-                        continue;
-                    }
-                    for a in (w as isize - 1 - half).max(0)..w as isize {
-                        counts[labels[r as usize * w + a as usize] as usize] -= 1;
+                for &(row, half) in &valid {
+                    for &l in &labels[row + w - 1 - half.min(w - 1)..row + w] {
+                        counts[l as usize] -= 1;
                     }
                 }
             }

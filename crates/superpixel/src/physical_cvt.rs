@@ -27,7 +27,7 @@ pub struct LloydParams {
 
 impl Default for LloydParams {
     fn default() -> Self {
-        LloydParams { max_iterations: 30, tolerance: 0.1, epsilon: 1e-4 }
+        LloydParams { max_iterations: 15, tolerance: 0.1, epsilon: 1e-4 }
     }
 }
 
@@ -83,6 +83,24 @@ impl Buckets {
         Buckets { size, nx, ny, start: count, items }
     }
 
+    /// Every generator within `reach` of `c` (with its position), in index order.
+    pub(crate) fn within(&self, gens: &[[f64; 2]], c: [f64; 2], reach: f64, out: &mut Vec<(u32, [f64; 2])>) {
+        let lo = |v: f64, n: usize| (((v - reach) / self.size).floor().max(0.0) as usize).min(n - 1);
+        let hi = |v: f64, n: usize| (((v + reach) / self.size).floor().max(0.0) as usize).min(n - 1);
+        for j in lo(c[1], self.ny)..=hi(c[1], self.ny) {
+            for i in lo(c[0], self.nx)..=hi(c[0], self.nx) {
+                let b = j * self.nx + i;
+                for &k in &self.items[self.start[b] as usize..self.start[b + 1] as usize] {
+                    let g = gens[k as usize];
+                    if (g[0] - c[0]).hypot(g[1] - c[1]) <= reach {
+                        out.push((k, g));
+                    }
+                }
+            }
+        }
+        out.sort_unstable_by_key(|e| e.0);
+    }
+
     /// The nearest generator to (x, y); ties to the lower index.
     pub(crate) fn nearest(&self, gens: &[[f64; 2]], x: f64, y: f64) -> u32 {
         let bx = ((x / self.size).floor().max(0.0) as usize).min(self.nx - 1) as isize;
@@ -123,13 +141,45 @@ impl Buckets {
     }
 }
 
-/// Labels every pixel with its nearest generator.
+/// Labels every pixel with its nearest generator (ties to the lower index).
+///
+/// Per bucket-sized tile of pixels the candidates are gathered once: with c the tile centre,
+/// h its half-diagonal and D = min_g ‖c − g‖ + h (every pixel of the tile has a generator
+/// within D), only generators with ‖c − g‖ ≤ D + h can be nearest to any of its pixels. Each
+/// pixel then scans that short list — exact, and without per-pixel ring bookkeeping.
 pub(crate) fn assign(dims: [usize; 2], gens: &[[f64; 2]], labels: &mut [u32]) {
-    let buckets = Buckets::new(dims, gens);
-    let w = dims[0];
-    labels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, l) in row.iter_mut().enumerate() {
-            *l = buckets.nearest(gens, x as f64, y as f64);
+    let b = Buckets::new(dims, gens);
+    let [w, h] = dims;
+    let tile = b.size.floor().max(1.0) as usize;
+    let rows: Vec<(usize, &mut [u32])> = labels.chunks_mut(w * tile).enumerate().collect();
+    rows.into_par_iter().for_each(|(ty, band)| {
+        let y0 = ty * tile;
+        let y1 = (y0 + tile).min(h);
+        let mut cand: Vec<(u32, [f64; 2])> = Vec::new();
+        for x0 in (0..w).step_by(tile) {
+            let x1 = (x0 + tile).min(w);
+            let c = [(x0 + x1 - 1) as f64 / 2.0, (y0 + y1 - 1) as f64 / 2.0];
+            let half = 0.5 * ((x1 - x0 - 1) as f64).hypot((y1 - y0 - 1) as f64);
+            let near = gens[b.nearest(gens, c[0], c[1]) as usize];
+            let reach = (near[0] - c[0]).hypot(near[1] - c[1]) + 2.0 * half;
+            cand.clear();
+            b.within(gens, c, reach, &mut cand);
+            for y in y0..y1 {
+                let row = &mut band[(y - y0) * w..(y - y0 + 1) * w];
+                let yf = y as f64;
+                for x in x0..x1 {
+                    let xf = x as f64;
+                    let (mut best, mut best_d) = (u32::MAX, f64::INFINITY);
+                    for &(k, g) in &cand {
+                        let d = (g[0] - xf).powi(2) + (g[1] - yf).powi(2);
+                        if d < best_d || (d == best_d && k < best) {
+                            best_d = d;
+                            best = k;
+                        }
+                    }
+                    row[x] = best;
+                }
+            }
         }
     });
 }
@@ -216,6 +266,21 @@ mod tests {
                     })
                     .unwrap();
                 assert_eq!(b.nearest(&gens, xf, yf) as usize, brute, "pixel ({x}, {y})");
+            }
+        }
+    }
+
+    #[test]
+    fn tiled_assignment_is_exact() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for (dims, k) in [([57, 31], 40), ([200, 90], 300), ([13, 7], 3)] {
+            let gens: Vec<[f64; 2]> = (0..k).map(|_| [rng.random_range(0.0..dims[0] as f64), rng.random_range(0.0..dims[1] as f64)]).collect();
+            let mut labels = vec![0; dims[0] * dims[1]];
+            assign(dims, &gens, &mut labels);
+            let b = Buckets::new(dims, &gens);
+            for (i, &l) in labels.iter().enumerate() {
+                let (x, y) = ((i % dims[0]) as f64, (i / dims[0]) as f64);
+                assert_eq!(l, b.nearest(&gens, x, y), "{dims:?} pixel {i}");
             }
         }
     }
