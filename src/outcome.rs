@@ -26,7 +26,11 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             return if g.is_input_error() { 2 } else { 1 };
         }
         // Segmentation and CVT errors are all about the input or the parameters.
-        if cause.is::<image_seg::SegError>() || cause.is::<cvt_core::CvtError>() || cause.is::<tetmesh::TetError>() {
+        if cause.is::<image_seg::SegError>()
+            || cause.is::<cvt_core::CvtError>()
+            || cause.is::<tetmesh::TetError>()
+            || cause.is::<superpixel::SuperpixelError>()
+        {
             return 2;
         }
     }

@@ -47,17 +47,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     if dims[2] != 1 {
         return Err(input(format!("{}: superpixel labels must be a 2D image, not {:?}", a.labels.display(), dims)));
     }
-    let truths = a
-        .truth
-        .iter()
-        .map(|t| {
-            let (truth, tdims) = read_labels(t)?;
-            if tdims != dims {
-                return Err(input(format!("truth {} is {:?} but the labels are {:?}", t.display(), tdims, dims)));
-            }
-            Ok(truth)
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let truths = read_truths(&a.truth, dims)?;
     let (mean, per) = evaluate_many(&labels, &truths, [dims[0], dims[1]], a.tolerance)
         .map_err(|e| input(format!("{}: {e}", a.labels.display())))?;
     ctx.say(format!(
@@ -75,4 +65,19 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     let per_truth =
         a.truth.iter().zip(per).map(|(t, metrics)| PerTruth { truth: t.display().to_string(), metrics }).collect();
     super::to_report(&Report { mean, tolerance: a.tolerance, truths: truths.len(), per_truth })
+}
+
+/// Reads truth label images that must all be `dims` (the superpixels' size).
+pub fn read_truths(paths: &[PathBuf], dims: [usize; 3]) -> Result<Vec<Vec<u32>>> {
+    paths
+        .iter()
+        .map(|t| {
+            super::require_file(t)?;
+            let (truth, tdims) = read_labels(t)?;
+            if tdims != dims {
+                return Err(input(format!("truth {} is {:?} but the labels are {:?}", t.display(), tdims, dims)));
+            }
+            Ok(truth)
+        })
+        .collect()
 }

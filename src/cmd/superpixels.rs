@@ -62,6 +62,9 @@ pub struct Args {
     /// Each superpixel in its mean colour (PNG).
     #[arg(long)]
     pub mean_colour: Option<PathBuf>,
+    /// Human segmentations to evaluate against (UE, UE_NP, BR@2, ASA, CO in the report).
+    #[arg(long, num_args = 1..)]
+    pub truth: Vec<PathBuf>,
     /// Write the stages as PNGs (quadtree, density, initial Voronoi, plane CVT) to this directory.
     #[arg(long)]
     pub stages: Option<PathBuf>,
@@ -93,6 +96,8 @@ struct Report {
     /// Adaptive/uniform: seeds, ε, the plane CVT and local HEWCVT diagnostics.
     adaptive: Option<superpixel::adaptive::Superpixels>,
     params: serde_json::Value,
+    /// With --truth: the metrics averaged over the truths.
+    metrics: Option<superpixel::SuperpixelMetrics>,
     output: String,
 }
 
@@ -128,6 +133,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     let name = a.input.display().to_string();
     let raster = io::read_image(&a.input).with_context(|| format!("reading {name}"))?;
     let img = LabImage::from_raster(&raster).with_context(|| format!("colour of {name}"))?;
+    let truths = super::eval_superpixels::read_truths(&a.truth, [img.dims[0], img.dims[1], 1])?;
     let (labels, count, iterations, energy, adaptive, params) = match a.method {
         MethodArg::Slic => {
             let k = a.count.ok_or_else(|| input("--method slic needs --count"))?;
@@ -186,6 +192,13 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     }
     let seconds = start.elapsed().as_secs_f64();
     ctx.say(format!("{name}: {:?}, {count} superpixels, {iterations} iterations, {seconds:.3}s", a.method));
+    let metrics = if truths.is_empty() {
+        None
+    } else {
+        let (m, _) = superpixel::evaluate_many(&labels, &truths, img.dims, 2)?;
+        ctx.say(format!("  UE {:.4}, UE_NP {:.4}, BR@2 {:.4}, ASA {:.4}, CO {:.4}", m.ue, m.ue_np, m.br, m.asa, m.co));
+        Some(m)
+    };
     super::to_report(&Report {
         method: a.method,
         dims: img.dims,
@@ -196,6 +209,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         seconds,
         adaptive,
         params,
+        metrics,
         output: a.output.display().to_string(),
     })
 }

@@ -46,6 +46,10 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
             md.push_str(&format!("| {} | {} | {} | {} | {:.3} |\n", r.0, r.1, human(r.2), human(r.3), r.2 / base));
         }
     }
+    // The superpixel issue's quality table rides on `cargo xtask bench superpixels`.
+    if args.iter().any(|a| a.contains("superpixel")) {
+        crate::superpixels::run(root)?;
+    }
     let out = root.join("target/bench-report.md");
     std::fs::write(&out, &md).with_context(|| format!("writing {}", out.display()))?;
     println!("{md}\nwrote {}", out.display());

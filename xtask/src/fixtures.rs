@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use geometry::generate::{icosphere, nested_phantom, noisy_cube, torus, two_class_image, voxel_surface};
 use geometry::io;
-use geometry::{Grid3, TriMesh};
+use geometry::{Grid2, Grid3, TriMesh};
 
 /// Seed of every generated fixture: the same bytes on every machine.
 const SEED: u64 = 20261212;
@@ -48,6 +48,11 @@ pub fn run(root: &Path) -> Result<()> {
     big.data[100] = 300.0;
     big.data[101] = 1.0;
     io::write_volume(&dir.join("label_300.nii.gz"), &io::Volume { grid: big, scalar: io::ScalarType::U16 })?;
+    // Superpixel inputs of unusual shape: one pixel, and RGBA (alpha must be dropped, not
+    // misread as a fourth colour).
+    io::image::write_png_rgb8(&dir.join("one_pixel.png"), &Grid2 { dims: [1, 1], spacing: [1.0; 2], origin: [0.0; 2], data: vec![[200, 40, 40]] })?;
+    let rgba = image::RgbaImage::from_fn(64, 48, |x, y| image::Rgba([(x * 4) as u8, (y * 5) as u8, if x > 32 { 200 } else { 30 }, (x + y) as u8]));
+    rgba.save(dir.join("rgba_gradient.png")).context("writing rgba_gradient.png")?;
     for p in &written {
         println!("wrote {}", p.display());
     }
@@ -57,6 +62,8 @@ pub fn run(root: &Path) -> Result<()> {
         "phantom64_labels.nii.gz",
         "phantom64_t1.nii.gz",
         "nan_volume.nii.gz",
+        "one_pixel.png",
+        "rgba_gradient.png",
     ] {
         println!("wrote {}", dir.join(f).display());
     }

@@ -4,6 +4,7 @@
 mod bench;
 mod fixtures;
 mod regress;
+mod superpixels;
 
 use std::path::PathBuf;
 

@@ -222,14 +222,20 @@ pub(crate) fn grid_shape(dims: [usize; 2], count: usize) -> (usize, usize) {
 }
 
 /// The adaptive quadtree whose leaf count is nearest to `count`: ε by bisection (the count
-/// falls as ε grows), within the levels of `p`. Returns the leaves and the ε used.
+/// falls as ε grows), within the levels of `p` — except that MinL is lowered when 4^MinL
+/// exceeds the count. Returns the leaves and the ε used.
 pub fn for_count(img: &LabImage, p: &QuadtreeParams, count: usize) -> Result<(Vec<Cell>, f64), SuperpixelError> {
     check(p)?;
     if count == 0 || count > img.len() {
         return Err(invalid("count", format!("{count} superpixels for {} pixels (must be 1..={})", img.len(), img.len())));
     }
     let integral = Integral::new(img);
-    let at = |eps: f64| leaves(img, &integral, &QuadtreeParams { epsilon: eps, ..*p });
+    // MinL forces 4^MinL leaves; a smaller request lowers it rather than being overshot.
+    let mut min_level = p.min_level;
+    while min_level > 0 && 4usize.pow(min_level) > count {
+        min_level -= 1;
+    }
+    let at = |eps: f64| leaves(img, &integral, &QuadtreeParams { epsilon: eps, min_level, ..*p });
     // The largest variation of any cell bounds ε from above: beyond it nothing splits.
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     while at(hi).len() > count && hi < 1e6 {
