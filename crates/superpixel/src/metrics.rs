@@ -39,8 +39,8 @@ use crate::error::{SuperpixelError, invalid};
 pub struct SuperpixelMetrics {
     /// Undersegmentation error (thesis 3.15), ≥ 0, not bounded by 1.
     pub ue: f64,
-    /// Neubert–Protzel undersegmentation error in [0, 1] (1 only when every superpixel is
-    /// scattered over many truth regions, none holding more than half of it).
+    /// Neubert–Protzel undersegmentation error in [0, 1] (1 only when no truth region holds
+    /// more than half of any superpixel).
     pub ue_np: f64,
     /// Boundary recall at the given tolerance, in [0, 1].
     pub br: f64,

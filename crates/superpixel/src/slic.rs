@@ -22,12 +22,12 @@
 //!   possible; the reference rounds w/S and h/S, which can miss K by 10% or more. S = √(sx·sy)
 //!   normalises d_s, and the search window is ±sx × ±sy (2S×2S for square cells), so the
 //!   windows always cover the image at the start.
-//! - The assignment is computed per pixel (each pixel scans the centres in the 3×3 grid
-//!   buckets around it and keeps those whose window covers it) instead of per centre over its
-//!   window: the same result, but every pixel is independent, so rows run in parallel and the
-//!   output does not depend on the thread count. Ties go to the lower centre index, as in the
-//!   reference's strict `<` over centres in index order. A pixel no window covers keeps its
-//!   previous label, as in the reference.
+//! - The assignment is computed row by row (each row takes the centres whose window covers it,
+//!   found through the grid cells of the neighbouring grid rows, and sweeps their spans in
+//!   index order) instead of centre by centre over whole windows: the same result, but rows
+//!   are independent, so they run in parallel and the output does not depend on the thread
+//!   count. Ties go to the lower centre index, as in the reference's strict `<` over centres
+//!   in index order. A pixel no window covers keeps its previous label, as in the reference.
 //! - The gradient uses clamped neighbours at the border (the reference sets it to 0 there, so
 //!   seeds near the border were drawn onto it).
 //! - A centre that lost all its pixels stays where it is (the reference moved it to (0, 0)).
@@ -129,9 +129,11 @@ pub fn slic(img: &LabImage, p: &SlicParams) -> Result<SlicOutput, SuperpixelErro
     let mut residual = Vec::with_capacity(p.iterations);
     for _ in 0..p.iterations {
         let buckets = Buckets::new(&grid, &centres);
-        labels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            assign_row(img, &grid, &centres, &buckets, spatial_weight, y, row);
-        });
+        let a = Assign { img, grid: &grid, centres: &centres, buckets: &buckets, spatial_weight };
+        labels
+            .par_chunks_mut(w)
+            .enumerate()
+            .for_each_init(|| (Vec::new(), Vec::new()), |scratch, (y, row)| assign_row(&a, y, row, scratch));
         residual.push(update(img, &labels, &mut centres));
     }
 
@@ -211,8 +213,8 @@ fn seeds(img: &LabImage, g: &Grid) -> Vec<Centre> {
     out
 }
 
-/// Centres binned by grid cell (CSR), so that a pixel finds every centre whose window covers
-/// it in the 3×3 cells around its own.
+/// Centres binned by grid cell (CSR, cells row by row), so that a row finds every centre whose
+/// window covers it in the grid rows next to its own.
 struct Buckets {
     start: Vec<usize>,
     items: Vec<u32>,
@@ -237,52 +239,51 @@ impl Buckets {
         }
         Buckets { start, items }
     }
-
-    fn cell(&self, b: usize) -> &[u32] {
-        &self.items[self.start[b]..self.start[b + 1]]
-    }
 }
 
-fn assign_row(
-    img: &LabImage,
-    g: &Grid,
-    centres: &[Centre],
-    buckets: &Buckets,
+/// What every row's assignment reads.
+struct Assign<'a> {
+    img: &'a LabImage,
+    grid: &'a Grid,
+    centres: &'a [Centre],
+    buckets: &'a Buckets,
     spatial_weight: f64,
-    y: usize,
-    row: &mut [u32],
-) {
+}
+
+/// Assigns one row: the centres whose window covers the row, in increasing index, each sweep
+/// their ±sx span of the row keeping the strictly smaller distance — the reference's
+/// per-centre window loop restricted to one row, so rows are independent and ties still go to
+/// the lower index.
+fn assign_row(a: &Assign, y: usize, row: &mut [u32], scratch: &mut (Vec<f64>, Vec<u32>)) {
+    let Assign { img, grid: g, centres, buckets, spatial_weight } = *a;
     let w = img.dims[0];
     let yf = y as f64;
     let (_, cj) = g.cell(0.0, yf);
-    let (j0, j1) = (cj.saturating_sub(1), (cj + 1).min(g.ny - 1));
-    for (x, label) in row.iter_mut().enumerate() {
-        let xf = x as f64;
-        let (ci, _) = g.cell(xf, 0.0);
-        let (i0, i1) = (ci.saturating_sub(1), (ci + 1).min(g.nx - 1));
-        let [l, a, b] = img.lab[y * w + x];
-        let mut best = (f64::INFINITY, u32::MAX);
-        for j in j0..=j1 {
-            for i in i0..=i1 {
-                for &k in buckets.cell(j * g.nx + i) {
-                    let c = &centres[k as usize];
-                    let (dx, dy) = (xf - c[3], yf - c[4]);
-                    // the centre's ±sx × ±sy window (2S×2S)
-                    if dx.abs() >= g.sx || dy.abs() >= g.sy {
-                        continue;
-                    }
-                    let d = (l - c[0]).powi(2)
-                        + (a - c[1]).powi(2)
-                        + (b - c[2]).powi(2)
-                        + (dx * dx + dy * dy) * spatial_weight;
-                    if d < best.0 || (d == best.0 && k < best.1) {
-                        best = (d, k);
-                    }
-                }
+    let (dist, cand) = scratch;
+    cand.clear();
+    for j in cj.saturating_sub(1)..=(cj + 1).min(g.ny - 1) {
+        let cells = buckets.start[j * g.nx]..buckets.start[(j + 1) * g.nx];
+        cand.extend(buckets.items[cells].iter().filter(|&&k| (yf - centres[k as usize][4]).abs() < g.sy));
+    }
+    cand.sort_unstable();
+    dist.clear();
+    dist.resize(w, f64::INFINITY);
+    let lab = &img.lab[y * w..(y + 1) * w];
+    for &k in cand.iter() {
+        let c = &centres[k as usize];
+        let dy = yf - c[4];
+        let dy2 = dy * dy;
+        // integer x with |x − cx| < sx
+        let lo = ((c[3] - g.sx).floor() + 1.0).max(0.0) as usize;
+        let hi = (((c[3] + g.sx).ceil() - 1.0) as usize).min(w - 1);
+        for x in lo..=hi {
+            let dx = x as f64 - c[3];
+            let p = lab[x];
+            let d = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2) + (dx * dx + dy2) * spatial_weight;
+            if d < dist[x] {
+                dist[x] = d;
+                row[x] = k;
             }
-        }
-        if best.1 != u32::MAX {
-            *label = best.1;
         }
     }
 }
@@ -293,14 +294,16 @@ fn assign_row(
 fn update(img: &LabImage, labels: &[u32], centres: &mut [Centre]) -> f64 {
     let w = img.dims[0];
     let mut sums = vec![[0.0f64; 6]; centres.len()];
-    for (i, (&k, lab)) in labels.iter().zip(&img.lab).enumerate() {
-        let s = &mut sums[k as usize];
-        s[0] += lab[0];
-        s[1] += lab[1];
-        s[2] += lab[2];
-        s[3] += (i % w) as f64;
-        s[4] += (i / w) as f64;
-        s[5] += 1.0;
+    for (y, (row, lab_row)) in labels.chunks(w).zip(img.lab.chunks(w)).enumerate() {
+        for (x, (&k, lab)) in row.iter().zip(lab_row).enumerate() {
+            let s = &mut sums[k as usize];
+            s[0] += lab[0];
+            s[1] += lab[1];
+            s[2] += lab[2];
+            s[3] += x as f64;
+            s[4] += y as f64;
+            s[5] += 1.0;
+        }
     }
     let mut moved = 0.0;
     for (c, s) in centres.iter_mut().zip(&sums) {
