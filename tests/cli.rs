@@ -229,9 +229,13 @@ fn eval_superpixels_of_a_bsds_truth_against_itself_is_perfect() {
     let Some(fx) = fixtures() else { return };
     let dir = tempfile::tempdir().expect("temp dir");
     let bsds = fx.join("images/bsds");
-    let gt: Vec<String> = (0..5).map(|k| bsds.join(format!("14037-gt{k}.png")).to_str().expect("utf-8").to_string()).collect();
+    let gt: Vec<String> =
+        (0..5).map(|k| bsds.join(format!("14037-gt{k}.png")).to_str().expect("utf-8").to_string()).collect();
     let r = report(&["eval-superpixels", &gt[0], "--truth", &gt[0]], dir.path());
-    assert_eq!((r["ue"].as_f64(), r["ue_np"].as_f64(), r["asa"].as_f64(), r["br"].as_f64()), (Some(0.0), Some(0.0), Some(1.0), Some(1.0)));
+    assert_eq!(
+        (r["ue"].as_f64(), r["ue_np"].as_f64(), r["asa"].as_f64(), r["br"].as_f64()),
+        (Some(0.0), Some(0.0), Some(1.0), Some(1.0))
+    );
     // against all five: the other annotators disagree a little
     let mut args = vec!["eval-superpixels", gt[0].as_str(), "--truth"];
     args.extend(gt.iter().map(String::as_str));

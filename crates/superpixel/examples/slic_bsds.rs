@@ -44,8 +44,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("count accuracy (produced / K, per image), m = {compactness}");
     for k in [50, 100, 200, 400, 800, 1200, 2000] {
         let p = SlicParams { count: k, compactness, ..Default::default() };
-        let counts: Vec<usize> = data.iter().map(|(_, img, _)| slic(img, &p).map(|o| o.superpixels)).collect::<Result<_, _>>()?;
-        let worst = counts.iter().map(|&c| c as f64 / k as f64 - 1.0).fold(0.0, |a: f64, e| if e.abs() > a.abs() { e } else { a });
+        let counts: Vec<usize> =
+            data.iter().map(|(_, img, _)| slic(img, &p).map(|o| o.superpixels)).collect::<Result<_, _>>()?;
+        let worst = counts
+            .iter()
+            .map(|&c| c as f64 / k as f64 - 1.0)
+            .fold(0.0, |a: f64, e| if e.abs() > a.abs() { e } else { a });
         println!("  K = {k:4}: {counts:?}  worst {:+.1}%", 100.0 * worst);
     }
 

@@ -84,8 +84,7 @@ pub fn evaluate_many(
         return Err(invalid("truths", "no truth segmentation given"));
     }
     let sp = Superpixels::new(labels, dims)?;
-    let per: Vec<SuperpixelMetrics> =
-        truths.par_iter().map(|t| sp.against(t, tolerance)).collect::<Result<_, _>>()?;
+    let per: Vec<SuperpixelMetrics> = truths.par_iter().map(|t| sp.against(t, tolerance)).collect::<Result<_, _>>()?;
     let k = per.len() as f64;
     let mean = |f: fn(&SuperpixelMetrics) -> f64| per.iter().map(f).sum::<f64>() / k;
     let m = SuperpixelMetrics {
@@ -326,13 +325,8 @@ mod tests {
     fn label_values_do_not_matter() {
         let relabel = |v: &[u32], f: fn(u32) -> u32| v.iter().map(|&x| f(x)).collect::<Vec<_>>();
         let a = evaluate(&LABELS, &TRUTH, [4, 4], 1).expect("valid");
-        let b = evaluate(
-            &relabel(&LABELS, |x| u32::MAX - 7 * x),
-            &relabel(&TRUTH, |x| 1_000_000 + x),
-            [4, 4],
-            1,
-        )
-        .expect("valid");
+        let b = evaluate(&relabel(&LABELS, |x| u32::MAX - 7 * x), &relabel(&TRUTH, |x| 1_000_000 + x), [4, 4], 1)
+            .expect("valid");
         assert_eq!(a, b);
     }
 

@@ -279,7 +279,10 @@ fn assign_row(a: &Assign, y: usize, row: &mut [u32], scratch: &mut (Vec<f64>, Ve
         for x in lo..=hi {
             let dx = x as f64 - c[3];
             let p = lab[x];
-            let d = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2) + (dx * dx + dy2) * spatial_weight;
+            let d = (p[0] - c[0]).powi(2)
+                + (p[1] - c[1]).powi(2)
+                + (p[2] - c[2]).powi(2)
+                + (dx * dx + dy2) * spatial_weight;
             if d < dist[x] {
                 dist[x] = d;
                 row[x] = k;

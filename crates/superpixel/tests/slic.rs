@@ -52,7 +52,9 @@ fn check_partition(labels: &[u32], dims: [usize; 2], n: usize) {
         while let Some(p) = stack.pop() {
             reached += 1;
             let (x, y) = (p % w, p / w);
-            for (ok, q) in [(x > 0, p.wrapping_sub(1)), (x + 1 < w, p + 1), (y > 0, p.wrapping_sub(w)), (y + 1 < h, p + w)] {
+            for (ok, q) in
+                [(x > 0, p.wrapping_sub(1)), (x + 1 < w, p + 1), (y > 0, p.wrapping_sub(w)), (y + 1 < h, p + w)]
+            {
                 if ok && !seen[q] && labels[q] as usize == l {
                     seen[q] = true;
                     stack.push(q);
@@ -82,7 +84,9 @@ fn counts_within_ten_percent_and_partitions() {
     }
     // Small K on small or thin images: a label cut by the mosaic's strong edges into two large
     // pieces is one extra superpixel, which at K = 10 is already 10%; allow 3 there.
-    for (w, h, ks) in [(100, 60, vec![10, 30, 60, 100, 300]), (321, 481, vec![400]), (37, 5, vec![5]), (200, 3, vec![20])] {
+    for (w, h, ks) in
+        [(100, 60, vec![10, 30, 60, 100, 300]), (321, 481, vec![400]), (37, 5, vec![5]), (200, 3, vec![20])]
+    {
         let img = mosaic(w, h, 2);
         for k in ks {
             let out = run(&img, k);
