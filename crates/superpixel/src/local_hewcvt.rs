@@ -15,7 +15,7 @@
 //!    connected to (a non-touching one has ñ ≈ |N| and would rarely win anyway). The sweep is
 //!    in place over the colour classes (x mod (ω+1), y mod (ω+1)): two pixels of one class are
 //!    further apart than ω, so their decisions are independent and run in parallel. A boundary
-//!    moves about one pixel per sweep; `sweeps` (default 2) sweeps run per centre update.
+//!    moves about one pixel per sweep; `sweeps` (default 3) sweeps run per centre update.
 //! 2. **update** (3.11) — every pixel i weighs into the centres of NC(i) = its superpixel and
 //!    the superpixels adjacent to it, with the harmonic memberships
 //!    u_ik = (Σ_{l∈NC(i)} D_ik/D_il)^{-2}: Lab as Σu x/Σu, xy as Σuρ x/Σuρ. The edge counts
@@ -57,7 +57,7 @@ pub struct LocalParams {
 
 impl Default for LocalParams {
     fn default() -> Self {
-        LocalParams { lambda: 0.01, omega: 4, nc: 10.0, epsilon: 1e-4, max_iterations: 10, sweeps: 2 }
+        LocalParams { lambda: 0.01, omega: 4, nc: 10.0, epsilon: 1e-4, max_iterations: 6, sweeps: 3 }
     }
 }
 
@@ -91,6 +91,8 @@ struct Problem<'a> {
     two_lambda: f64,
     /// Disk rows: (dy, half-width in x).
     runs: Vec<(isize, isize)>,
+    /// Pixels of a whole disk without its centre (the most |N(i)| can be).
+    disk: usize,
 }
 
 /// A pixel's features, gathered once per pixel rather than per candidate.
@@ -188,7 +190,8 @@ pub fn local_hewcvt(img: &LabImage, rho: &[f64], labels: Vec<u32>, k: usize, p: 
     let [w, h] = img.dims;
     let n = w * h;
     let r = p.omega as isize;
-    let runs = (-r..=r).map(|dy| (dy, ((r * r - dy * dy) as f64).sqrt().floor() as isize)).collect();
+    let runs: Vec<(isize, isize)> = (-r..=r).map(|dy| (dy, ((r * r - dy * dy) as f64).sqrt().floor() as isize)).collect();
+    let disk = runs.iter().map(|&(_, half)| 2 * half as usize + 1).sum::<usize>() - 1;
     let prob = Problem {
         img,
         rho,
@@ -197,6 +200,7 @@ pub fn local_hewcvt(img: &LabImage, rho: &[f64], labels: Vec<u32>, k: usize, p: 
         inv_ns2: k as f64 / n as f64,
         two_lambda: 2.0 * p.lambda,
         runs,
+        disk,
     };
     let mut labels = labels;
     let mut centres = plain_means(img, &labels, k);
@@ -249,21 +253,35 @@ pub(crate) fn plain_means(img: &LabImage, labels: &[u32], k: usize) -> Vec<[f64;
 fn assign(prob: &Problem, labels: &mut [u32], centres: &[[f64; 5]], omega: usize) -> usize {
     let [w, h] = prob.img.dims;
     let m = omega + 1;
+    // Boundary pixels at the start of the sweep (a pixel that becomes one during the sweep
+    // waits for the next); rows in parallel, so the scan costs little next to the decisions.
+    let mut boundary = vec![false; w * h];
+    boundary.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let r = &labels[y * w..(y + 1) * w];
+        for x in 0..w {
+            let l = r[x];
+            row[x] = (x > 0 && r[x - 1] != l)
+                || (x + 1 < w && r[x + 1] != l)
+                || (y > 0 && labels[(y - 1) * w + x] != l)
+                || (y + 1 < h && labels[(y + 1) * w + x] != l);
+        }
+    });
     let mut changed = 0;
     let mut decisions: Vec<(u32, u32)> = Vec::new();
-    // A class is the sublattice (cx + m·i, cy + m·j); a pixel is a boundary pixel if it is one
-    // when its class comes up, so boundaries can advance more than one pixel per sweep.
+    let rows_of = |cy: usize| (cy..h).step_by(m).collect::<Vec<_>>();
     for cy in 0..m.min(h) {
+        let rows = rows_of(cy);
         for cx in 0..m.min(w) {
             let current: &[u32] = labels;
-            let rows: Vec<Vec<(u32, u32)>> = (cy..h)
-                .step_by(m)
-                .collect::<Vec<_>>()
-                .into_par_iter()
-                .map(|y| {
+            let found: Vec<Vec<(u32, u32)>> = rows
+                .par_iter()
+                .map(|&y| {
                     let mut out = Vec::new();
                     for x in (cx..w).step_by(m) {
                         let i = y * w + x;
+                        if !boundary[i] {
+                            continue;
+                        }
                         let best = best_touching(prob, current, centres, i);
                         if best != current[i] {
                             out.push((i as u32, best));
@@ -273,7 +291,7 @@ fn assign(prob: &Problem, labels: &mut [u32], centres: &[[f64; 5]], omega: usize
                 })
                 .collect();
             decisions.clear();
-            decisions.extend(rows.into_iter().flatten());
+            decisions.extend(found.into_iter().flatten());
             changed += decisions.len();
             for &(i, l) in &decisions {
                 labels[i as usize] = l;
@@ -301,7 +319,19 @@ fn best_touching(prob: &Problem, labels: &[u32], centres: &[[f64; 5]], i: usize)
             }
         }
     }
-    if nc == 1 || !simple(labels, [w, h], x, y, own) {
+    if nc == 1 {
+        return own;
+    }
+    // Colour and space first: the edge term can shift D by at most 2λ·|N(i)| in a rival's
+    // favour, so a rival that is further than that in colour and space cannot win and the walk
+    // of the disk is skipped (the result is the same).
+    let q = prob.pixel(i);
+    let mut base = [0.0f64; 5];
+    for c in 0..nc {
+        base[c] = prob.dist(&q, &centres[cand[c] as usize], 0.0);
+    }
+    let reach = prob.two_lambda * prob.disk as f64;
+    if (1..nc).all(|c| base[c] - base[0] >= reach) || !simple(labels, [w, h], x, y, own) {
         return own;
     }
     let mut inside = [0u32; 5];
@@ -312,21 +342,28 @@ fn best_touching(prob: &Problem, labels: &[u32], centres: &[[f64; 5]], i: usize)
             continue;
         }
         let row = b as usize * w;
-        for a in (x - half).max(0)..=(x + half).min(w as isize - 1) {
-            if dy == 0 && a == x {
-                continue;
+        let (lo, hi) = ((x - half).max(0) as usize, (x + half).min(w as isize - 1) as usize);
+        let run = &labels[row + lo..=row + hi];
+        total += run.len() as u32;
+        if nc == 2 {
+            for &l in run {
+                inside[0] += u32::from(l == cand[0]);
+                inside[1] += u32::from(l == cand[1]);
             }
-            total += 1;
-            let l = labels[row + a as usize];
-            for c in 0..5 {
-                inside[c] += u32::from(cand[c] == l);
+        } else {
+            for &l in run {
+                for c in 0..5 {
+                    inside[c] += u32::from(cand[c] == l);
+                }
             }
         }
     }
+    // The run through the centre counted i itself, in its own superpixel.
+    total -= 1;
+    inside[0] -= 1;
     let mut best = (own, f64::INFINITY);
-    let q = prob.pixel(i);
     for c in 0..nc {
-        let d = prob.dist(&q, &centres[cand[c] as usize], (total - inside[c]) as f64);
+        let d = base[c] + prob.two_lambda * (total - inside[c]) as f64;
         // Strictly better only: the own superpixel (first) wins ties, then the first neighbour.
         if d < best.1 {
             best = (cand[c], d);
@@ -512,6 +549,7 @@ mod tests {
             inv_ns2: k as f64 / img.len() as f64,
             two_lambda: 2.0 * p.lambda,
             runs: (-r..=r).map(|dy| (dy, ((r * r - dy * dy) as f64).sqrt().floor() as isize)).collect(),
+            disk: 0,
         };
         let centres = plain_means(&img, &labels, k);
         let (e, _) = update(&prob, &labels, &centres);
