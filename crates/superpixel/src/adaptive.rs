@@ -102,8 +102,10 @@ pub struct Superpixels {
     pub energy: Vec<f64>,
     /// Pixels reassigned per local HEWCVT iteration.
     pub moved: Vec<usize>,
-    /// Whether the local HEWCVT met ε before its iteration cap.
+    /// Whether the local HEWCVT stopped before its iteration cap.
     pub converged: bool,
+    /// Whether it stopped at an iteration that would have raised its energy (undone).
+    pub stopped_on_rise: bool,
     /// Wall-clock seconds of the stages: seeds, density, plane CVT, local HEWCVT, connectivity
     /// (diagnostics; speed is judged by the benches).
     pub stage_seconds: [f64; 5],
@@ -171,6 +173,7 @@ pub fn superpixels(img: &LabImage, p: &AdaptiveParams, keep_stages: bool) -> Res
         energy: local.energy,
         moved: local.moved,
         converged: local.converged,
+        stopped_on_rise: local.stopped_on_rise,
         stage_seconds: [t_seeds, t_density, t_plane, t_local, t_conn],
         stages: keep_stages.then_some(Stages { cells, rho, initial, plane }),
     })

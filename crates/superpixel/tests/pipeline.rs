@@ -98,6 +98,20 @@ fn plane_cvt_energy_never_increases() {
 }
 
 #[test]
+fn local_hewcvt_energy_falls() {
+    // A rising iteration would be undone and end the run, so the test asks for more: the
+    // energy falls over several accepted iterations, each one no higher than the last.
+    let img = test_image(160, 107, 6);
+    for mode in [Mode::Adaptive, Mode::Uniform] {
+        let out = superpixels(&img, &AdaptiveParams { mode, count: Some(120), ..Default::default() }, false).unwrap();
+        let e = &out.energy;
+        assert!(e.windows(2).all(|w| w[1] <= w[0]), "{mode:?}: {e:?}");
+        assert!(out.iterations >= 3, "{mode:?}: stopped after {} iterations ({e:?})", out.iterations);
+        assert!(e[e.len() - 1] < 0.99 * e[0], "{mode:?}: energy barely fell: {e:?}");
+    }
+}
+
+#[test]
 fn adaptive_superpixels_are_smaller_where_the_image_has_detail() {
     // Left half flat, right half a fine sinusoidal texture: the quadtree puts more seeds on the right.
     let (w, h) = (128, 96);
