@@ -62,7 +62,8 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         steps.push(Step { name, output, info });
     }
     let segmentations = segment_demo(a, ctx)?;
-    super::to_report(&serde_json::json!({ "steps": steps, "segmentations": segmentations }))
+    let superpixels = superpixel_demo(a, ctx)?;
+    super::to_report(&serde_json::json!({ "steps": steps, "segmentations": segmentations, "superpixels": superpixels }))
 }
 
 #[derive(Serialize)]
@@ -131,6 +132,40 @@ fn segment_demo(a: &Args, ctx: &super::Ctx) -> Result<Vec<SegStep>> {
         out.push(SegStep { name, method: p.method, sa: m.sa, dice: m.dice, iterations: seg.iterations, output, mesh });
     }
     Ok(out)
+}
+
+#[derive(Serialize)]
+struct SuperpixelStep {
+    superpixels: usize,
+    br: f64,
+    ue: f64,
+    co: f64,
+    output: Option<String>,
+}
+
+/// Adaptive superpixels (thesis 3.3) of the noisy two-class image, against its truth.
+fn superpixel_demo(a: &Args, ctx: &super::Ctx) -> Result<SuperpixelStep> {
+    let (img, truth) = geometry::generate::two_class_image(20261215);
+    let rgb: Vec<[f64; 3]> = img.data.iter().map(|&v| [v as f64 / 255.0; 3]).collect();
+    let lab = superpixel::LabImage::from_srgb(img.dims, &rgb)?;
+    let mut p = superpixel::AdaptiveParams { count: Some(150), ..Default::default() };
+    // σ = 30 noise: the thesis' λ for its noisy brain image (Table 3.4) rather than 0.01.
+    p.local.lambda = 0.1;
+    let sp = superpixel::superpixels(&lab, &p, false)?;
+    let truth: Vec<u32> = truth.data.iter().map(|&v| v as u32).collect();
+    let m = superpixel::evaluate(&sp.labels, &truth, img.dims, 2)?;
+    ctx.say(format!("two-class image: {} adaptive superpixels, BR@2 {:.4}, UE {:.4}, CO {:.3}", sp.superpixels, m.br, m.ue, m.co));
+    let output = match &a.out {
+        Some(dir) => {
+            let base = img.map(|&v| [v; 3]);
+            let path = dir.join("two_class_superpixels.png");
+            io::image::write_png_rgb8(&path, &superpixel::render::boundary_overlay(&base, &sp.labels))?;
+            ctx.say(format!("  wrote {}", path.display()));
+            Some(path.display().to_string())
+        }
+        None => None,
+    };
+    Ok(SuperpixelStep { superpixels: sp.superpixels, br: m.br, ue: m.ue, co: m.co, output })
 }
 
 #[derive(Serialize)]
