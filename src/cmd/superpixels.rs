@@ -50,6 +50,9 @@ pub struct Args {
     /// Local HEWCVT iteration cap (SLIC: its fixed iteration count, default 10).
     #[arg(long)]
     pub iterations: Option<usize>,
+    /// Local HEWCVT assignment sweeps per centre update.
+    #[arg(long, default_value_t = 3)]
+    pub sweeps: usize,
     /// SLIC compactness m.
     #[arg(long, default_value_t = 10.0)]
     pub compactness: f64,
@@ -160,6 +163,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             p.local.lambda = a.lambda;
             p.local.omega = a.omega;
             p.local.nc = a.nc;
+            p.local.sweeps = a.sweeps;
             if let Some(n) = a.iterations {
                 p.local.max_iterations = n;
             }

@@ -5,7 +5,17 @@
 
 /// sRGB (components in [0, 1], gamma-encoded) → CIELAB (D65 white, L in [0, 100]).
 pub fn srgb_to_lab(rgb: [f64; 3]) -> [f64; 3] {
-    let lin = rgb.map(|c| if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) });
+    linear_to_lab(rgb.map(srgb_to_linear))
+}
+
+/// The sRGB transfer function inverted: a gamma-encoded component in [0, 1] → linear light.
+pub fn srgb_to_linear(c: f64) -> f64 {
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+}
+
+/// Linear-light sRGB → CIELAB (D65 white, L in [0, 100]). With [`srgb_to_linear`] tabulated
+/// for 8-bit input this is the whole conversion at the cost of three cube roots.
+pub fn linear_to_lab(lin: [f64; 3]) -> [f64; 3] {
     // IEC 61966-2-1 matrix, then normalised by the D65 white point.
     let x = (0.412_456_4 * lin[0] + 0.357_576_1 * lin[1] + 0.180_437_5 * lin[2]) / 0.950_47;
     let y = 0.212_672_9 * lin[0] + 0.715_152_2 * lin[1] + 0.072_175_0 * lin[2];

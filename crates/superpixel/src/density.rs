@@ -12,6 +12,7 @@
 //! diameter ∝ ρ^(-1/4), so ρ spanning [1, 1 + max g/ḡ] shrinks cells on strong edges by a
 //! factor of a few, not by orders. Mean ρ = 1 keeps N_s of (3.9) meaning what it says.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{SuperpixelError, invalid};
@@ -48,29 +49,33 @@ pub fn density(img: &LabImage, p: &DensityParams) -> Result<Vec<f64>, Superpixel
     Ok(rho)
 }
 
-/// √Σ_c Sobel² of the (blurred) Lab channels, per pixel.
+/// √Σ_c Sobel² of the (blurred) Lab channels, per pixel (rows in parallel).
 pub fn gradient_magnitude(img: &LabImage, sigma: f64) -> Vec<f64> {
     let [w, h] = img.dims;
+    let chans: Vec<Vec<f64>> = (0..3)
+        .map(|c| {
+            let ch: Vec<f64> = img.lab.iter().map(|p| p[c]).collect();
+            if sigma > 0.0 { blur(&ch, img.dims, sigma) } else { ch }
+        })
+        .collect();
     let mut g = vec![0.0; w * h];
-    for c in 0..3 {
-        let mut ch: Vec<f64> = img.lab.iter().map(|p| p[c]).collect();
-        if sigma > 0.0 {
-            ch = blur(&ch, img.dims, sigma);
-        }
-        let at = |x: isize, y: isize| ch[y.clamp(0, h as isize - 1) as usize * w + x.clamp(0, w as isize - 1) as usize];
-        for y in 0..h as isize {
-            for x in 0..w as isize {
+    g.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let y = y as isize;
+        for ch in &chans {
+            let at = |x: isize, y: isize| ch[y.clamp(0, h as isize - 1) as usize * w + x.clamp(0, w as isize - 1) as usize];
+            for (x, out) in row.iter_mut().enumerate() {
+                let x = x as isize;
                 let gx = (at(x + 1, y - 1) + 2.0 * at(x + 1, y) + at(x + 1, y + 1)) - (at(x - 1, y - 1) + 2.0 * at(x - 1, y) + at(x - 1, y + 1));
                 let gy = (at(x - 1, y + 1) + 2.0 * at(x, y + 1) + at(x + 1, y + 1)) - (at(x - 1, y - 1) + 2.0 * at(x, y - 1) + at(x + 1, y - 1));
-                g[y as usize * w + x as usize] += (gx * gx + gy * gy) / 64.0;
+                *out += (gx * gx + gy * gy) / 64.0;
             }
         }
-    }
-    g.iter_mut().for_each(|v| *v = v.sqrt());
+        row.iter_mut().for_each(|v| *v = v.sqrt());
+    });
     g
 }
 
-/// Separable Gaussian blur with replicated borders, kernel truncated at 3σ.
+/// Separable Gaussian blur with replicated borders, kernel truncated at 3σ; rows in parallel.
 fn blur(v: &[f64], dims: [usize; 2], sigma: f64) -> Vec<f64> {
     let [w, h] = dims;
     let r = (3.0 * sigma).ceil() as isize;
@@ -78,17 +83,17 @@ fn blur(v: &[f64], dims: [usize; 2], sigma: f64) -> Vec<f64> {
     let ks: f64 = k.iter().sum();
     let k: Vec<f64> = k.iter().map(|x| x / ks).collect();
     let mut tmp = vec![0.0; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            tmp[y * w + x] = (-r..=r).map(|i| k[(i + r) as usize] * v[y * w + (x as isize + i).clamp(0, w as isize - 1) as usize]).sum();
+    tmp.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, out) in row.iter_mut().enumerate() {
+            *out = (-r..=r).map(|i| k[(i + r) as usize] * v[y * w + (x as isize + i).clamp(0, w as isize - 1) as usize]).sum();
         }
-    }
+    });
     let mut out = vec![0.0; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            out[y * w + x] = (-r..=r).map(|i| k[(i + r) as usize] * tmp[(y as isize + i).clamp(0, h as isize - 1) as usize * w + x]).sum();
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, o) in row.iter_mut().enumerate() {
+            *o = (-r..=r).map(|i| k[(i + r) as usize] * tmp[(y as isize + i).clamp(0, h as isize - 1) as usize * w + x]).sum();
         }
-    }
+    });
     out
 }
 

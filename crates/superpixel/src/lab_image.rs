@@ -4,7 +4,8 @@
 //! superpixel methods work in plain Lab units: the quadtree tolerance ε of the thesis (5–10,
 //! Table 3.4), N_c (10–15) and SLIC's compactness m (10) are all stated in them.
 
-use geometry::colour::srgb_to_lab;
+use geometry::colour::{linear_to_lab, srgb_to_lab, srgb_to_linear};
+use rayon::prelude::*;
 use geometry::io::Raster;
 
 use crate::error::{SuperpixelError, invalid};
@@ -54,19 +55,29 @@ impl LabImage {
                 return Err(SuperpixelError::NonFinite { index });
             }
         }
-        let max = match r.bit_depth {
-            8 => 255.0,
-            16 => 65535.0,
-            _ => r.channels.iter().flat_map(|c| c.data.iter()).fold(0.0f64, |a, &b| a.max(b)).max(1e-300),
-        };
         let n = first.len();
-        let rgb: Vec<[f64; 3]> = match r.channels.len() {
-            1 => first.data.iter().map(|&g| [g / max; 3]).collect(),
-            3 => (0..n).map(|i| [0, 1, 2].map(|c| r.channels[c].data[i] / max)).collect(),
-            k => return Err(invalid("image", format!("{k} channels (expected grey or RGB)"))),
+        let lab: Vec<[f64; 3]> = if r.bit_depth == 8 {
+            // 8-bit: the transfer function tabulated once; pixels in parallel.
+            let table: Vec<f64> = (0..256).map(|v| srgb_to_linear(v as f64 / 255.0)).collect();
+            let lin = |c: usize, i: usize| table[r.channels[c].data[i].clamp(0.0, 255.0) as usize];
+            match r.channels.len() {
+                1 => (0..n).into_par_iter().map(|i| linear_to_lab([lin(0, i); 3])).collect(),
+                3 => (0..n).into_par_iter().map(|i| linear_to_lab([lin(0, i), lin(1, i), lin(2, i)])).collect(),
+                k => return Err(invalid("image", format!("{k} channels (expected grey or RGB)"))),
+            }
+        } else {
+            let max = match r.bit_depth {
+                16 => 65535.0,
+                _ => r.channels.iter().flat_map(|c| c.data.iter()).fold(0.0f64, |a, &b| a.max(b)).max(1e-300),
+            };
+            let get = |c: usize, i: usize| (r.channels[c].data[i] / max).clamp(0.0, 1.0);
+            match r.channels.len() {
+                1 => (0..n).into_par_iter().map(|i| srgb_to_lab([get(0, i); 3])).collect(),
+                3 => (0..n).into_par_iter().map(|i| srgb_to_lab([get(0, i), get(1, i), get(2, i)])).collect(),
+                k => return Err(invalid("image", format!("{k} channels (expected grey or RGB)"))),
+            }
         };
-        let rgb: Vec<[f64; 3]> = rgb.into_iter().map(|c| c.map(|v| v.clamp(0.0, 1.0))).collect();
-        LabImage::from_srgb(dims, &rgb)
+        LabImage::new(dims, lab)
     }
 
     /// Width.
@@ -87,5 +98,28 @@ impl LabImage {
     /// Always false for a constructed image (kept for clippy's `len` rule).
     pub fn is_empty(&self) -> bool {
         self.lab.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use geometry::Grid2;
+
+    #[test]
+    fn tabulated_8bit_conversion_matches_the_formula() {
+        let vals: Vec<f64> = (0..256).map(|v| v as f64).collect();
+        let grid = |d: Vec<f64>| Grid2 { dims: [256, 1], spacing: [1.0; 2], origin: [0.0; 2], data: d };
+        let rev: Vec<f64> = vals.iter().rev().copied().collect();
+        let r = Raster { channels: vec![grid(vals.clone()), grid(rev.clone()), grid(vals.clone())], bit_depth: 8 };
+        let img = LabImage::from_raster(&r).unwrap();
+        for i in 0..256 {
+            let want = srgb_to_lab([vals[i] / 255.0, rev[i] / 255.0, vals[i] / 255.0]);
+            for c in 0..3 {
+                assert!((img.lab[i][c] - want[c]).abs() < 1e-9, "value {i}");
+            }
+        }
+        let grey = LabImage::from_raster(&Raster { channels: vec![grid(vals)], bit_depth: 8 }).unwrap();
+        assert!(grey.lab.iter().all(|p| p[1].abs() < 1e-3 && p[2].abs() < 1e-3), "grey has no chroma");
     }
 }

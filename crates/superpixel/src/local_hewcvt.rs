@@ -13,9 +13,10 @@
 //!    offers "all centroids of NC(P(i))", the superpixels adjacent to the pixel's own; we take
 //!    the subset that touches the pixel, so a pixel never jumps to a superpixel it is not
 //!    connected to (a non-touching one has ñ ≈ |N| and would rarely win anyway). The sweep is
-//!    in place over the colour classes (x mod (ω+1), y mod (ω+1)): two pixels of one class are
-//!    further apart than ω, so their decisions are independent and run in parallel. A boundary
-//!    moves about one pixel per sweep; `sweeps` (default 3) sweeps run per centre update.
+//!    in place (Gauss–Seidel) in raster order within 32×32 blocks; the blocks go in four
+//!    phases of a 2×2 colouring, so blocks of one phase are more than ω apart, their decisions
+//!    are independent and run in parallel, and the result does not depend on the thread
+//!    count. `sweeps` (default 3) sweeps run per centre update.
 //! 2. **update** (3.11) — every pixel i weighs into the centres of NC(i) = its superpixel and
 //!    the superpixels adjacent to it, with the harmonic memberships
 //!    u_ik = (Σ_{l∈NC(i)} D_ik/D_il)^{-2}: Lab as Σu x/Σu, xy as Σuρ x/Σuρ. The edge counts
@@ -112,10 +113,12 @@ struct Pixel {
 }
 
 impl Problem<'_> {
+    /// Pixel (x, y) of the image (given by coordinates: an index division costs more than
+    /// the distance).
     #[inline]
-    fn pixel(&self, i: usize) -> Pixel {
-        let w = self.img.dims[0];
-        Pixel { lab: self.img.lab[i], x: (i % w) as f64, y: (i / w) as f64, rho: self.rho[i] }
+    fn pixel(&self, x: usize, y: usize) -> Pixel {
+        let i = y * self.img.dims[0] + x;
+        Pixel { lab: self.img.lab[i], x: x as f64, y: y as f64, rho: self.rho[i] }
     }
 
     #[inline]
@@ -268,63 +271,69 @@ pub(crate) fn plain_means(img: &LabImage, labels: &[u32], k: usize) -> Vec<[f64;
 }
 
 /// Step 1: the boundary pixels move to their best touching superpixel, class by class.
+/// Side of the blocks of the assignment sweep (at least ω + 1).
+const SWEEP_BLOCK: usize = 32;
+
 fn assign(prob: &Problem, labels: &mut [u32], centres: &[[f64; 5]], omega: usize) -> usize {
     let [w, h] = prob.img.dims;
-    let m = omega + 1;
-    // Boundary pixels at the start of the sweep (a pixel that becomes one during the sweep
-    // waits for the next); rows in parallel, so the scan costs little next to the decisions.
-    let mut boundary = vec![false; w * h];
-    boundary.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let r = &labels[y * w..(y + 1) * w];
-        for x in 0..w {
-            let l = r[x];
-            row[x] = (x > 0 && r[x - 1] != l)
-                || (x + 1 < w && r[x + 1] != l)
-                || (y > 0 && labels[(y - 1) * w + x] != l)
-                || (y + 1 < h && labels[(y + 1) * w + x] != l);
-        }
-    });
+    let b = SWEEP_BLOCK.max(omega + 1);
+    let (nbx, nby) = (w.div_ceil(b), h.div_ceil(b));
     let mut changed = 0;
-    let mut decisions: Vec<(u32, u32)> = Vec::new();
-    let rows_of = |cy: usize| (cy..h).step_by(m).collect::<Vec<_>>();
-    for cy in 0..m.min(h) {
-        let rows = rows_of(cy);
-        for cx in 0..m.min(w) {
-            let current: &[u32] = labels;
-            let found: Vec<Vec<(u32, u32)>> = rows
-                .par_iter()
-                .map(|&y| {
-                    let mut out = Vec::new();
-                    for x in (cx..w).step_by(m) {
-                        let i = y * w + x;
-                        if !boundary[i] {
-                            continue;
-                        }
-                        let best = best_touching(prob, current, centres, i);
-                        if best != current[i] {
-                            out.push((i as u32, best));
+    // Four phases of a 2×2 colouring of the blocks: blocks of one phase are a whole block (more
+    // than ω) apart, so none reads what another writes. Each block is swept in raster order on
+    // a copy of itself and its ω-margin, in place (Gauss–Seidel), and its moves are applied
+    // after the phase. One parallel region per phase, not one per pixel class.
+    for phase in 0..4 {
+        let (px, py) = (phase % 2, phase / 2);
+        let blocks: Vec<[usize; 2]> =
+            (0..nby).filter(|j| j % 2 == py).flat_map(|j| (0..nbx).filter(move |i| i % 2 == px).map(move |i| [i, j])).collect();
+        let current: &[u32] = labels;
+        let moves: Vec<Vec<(u32, u32)>> = blocks
+            .par_iter()
+            .map(|&[bi, bj]| {
+                let (x0, y0, x1, y1) = (bi * b, bj * b, ((bi + 1) * b).min(w), ((bj + 1) * b).min(h));
+                let (hx0, hy0) = (x0.saturating_sub(omega), y0.saturating_sub(omega));
+                let (hx1, hy1) = ((x1 + omega).min(w), (y1 + omega).min(h));
+                let vw = hx1 - hx0;
+                let mut view: Vec<u32> = (hy0..hy1).flat_map(|y| current[y * w + hx0..y * w + hx1].iter().copied()).collect();
+                let vdims = [vw, hy1 - hy0];
+                let mut out = Vec::new();
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        let at = [x - hx0, y - hy0];
+                        let best = best_touching(prob, &view, vdims, at, [x, y], centres);
+                        let v = &mut view[at[1] * vw + at[0]];
+                        if best != *v {
+                            *v = best;
+                            out.push(((y * w + x) as u32, best));
                         }
                     }
-                    out
-                })
-                .collect();
-            decisions.clear();
-            decisions.extend(found.into_iter().flatten());
-            changed += decisions.len();
-            for &(i, l) in &decisions {
-                labels[i as usize] = l;
-            }
+                }
+                out
+            })
+            .collect();
+        for (i, l) in moves.into_iter().flatten() {
+            labels[i as usize] = l;
+            changed += 1;
         }
     }
     changed
 }
 
-/// The candidate of least D among the pixel's superpixel and its 4-neighbours'; ties keep the
+/// The candidate of least D for image pixel `pixel` = (x, y), found at `at` in the label
+/// window `labels` of size `dims`, among its superpixel and its 4-neighbours'; ties keep the
 /// current superpixel, then the neighbour met first (left, right, up, down).
-fn best_touching(prob: &Problem, labels: &[u32], centres: &[[f64; 5]], i: usize) -> u32 {
-    let [w, h] = prob.img.dims;
-    let (x, y) = ((i % w) as isize, (i / w) as isize);
-    let own = labels[i];
+fn best_touching(prob: &Problem, labels: &[u32], dims: [usize; 2], at: [usize; 2], pixel: [usize; 2], centres: &[[f64; 5]]) -> u32 {
+    let [w, h] = dims;
+    let (x, y) = (at[0] as isize, at[1] as isize);
+    let own = labels[at[1] * w + at[0]];
+    // Most pixels are inside their superpixel: four equal neighbours end it at once.
+    if at[0] > 0 && at[1] > 0 && at[0] + 1 < w && at[1] + 1 < h {
+        let j = at[1] * w + at[0];
+        if labels[j - 1] == own && labels[j + 1] == own && labels[j - w] == own && labels[j + w] == own {
+            return own;
+        }
+    }
     let mut cand = [own; 5];
     let mut nc = 1;
     for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
@@ -343,7 +352,7 @@ fn best_touching(prob: &Problem, labels: &[u32], centres: &[[f64; 5]], i: usize)
     // Colour and space first: the edge term can shift D by at most 2λ·|N(i)| in a rival's
     // favour, so a rival that is further than that in colour and space cannot win and the walk
     // of the disk is skipped (the result is the same).
-    let q = prob.pixel(i);
+    let q = prob.pixel(pixel[0], pixel[1]);
     let mut base = [0.0f64; 5];
     for c in 0..nc {
         base[c] = prob.dist(&q, &centres[cand[c] as usize], 0.0);
@@ -421,6 +430,16 @@ fn simple(labels: &[u32], dims: [usize; 2], x: isize, y: isize, own: u32) -> boo
     runs <= 1
 }
 
+/// Adds a run's sums into the block's per-superpixel sums.
+fn flush(acc: &mut [[f64; 7]], nb: &[u32], run: &[[f64; 7]]) {
+    for (&l, r) in nb.iter().zip(run) {
+        let a = &mut acc[l as usize];
+        for c in 0..7 {
+            a[c] += r[c];
+        }
+    }
+}
+
 /// Step 2: the energy (3.10) of `labels` with `centres`, and the harmonic centres (3.11)
 /// (None for a superpixel no pixel weighs into).
 fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Option<[f64; 5]>>) {
@@ -435,6 +454,10 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
             let mut d = Vec::new();
             let mut u = Vec::new();
             let mut e = 0.0;
+            let mut run_own = usize::MAX;
+            let mut run_nb: Vec<u32> = Vec::new();
+            let mut run_c: Vec<[f64; 5]> = Vec::new();
+            let mut run_acc: Vec<[f64; 7]> = Vec::new();
             let mut valid: Vec<(usize, usize)> = Vec::with_capacity(prob.runs.len());
             for y in b * BLOCK_ROWS..((b + 1) * BLOCK_ROWS).min(h) {
                 // The disk rows inside the image: (start of the image row, half-width).
@@ -468,14 +491,25 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
                     }
                     let i = y * w + x;
                     let own = labels[i] as usize;
+                    if own != run_own {
+                        // A new run of one superpixel along the row: flush the last one's sums
+                        // and gather this one's candidates and centres contiguously.
+                        flush(&mut acc, &run_nb, &run_acc);
+                        run_own = own;
+                        run_nb.clear();
+                        run_nb.extend_from_slice(&items[start[own] as usize..start[own + 1] as usize]);
+                        run_c.clear();
+                        run_c.extend(run_nb.iter().map(|&l| centres[l as usize]));
+                        run_acc.clear();
+                        run_acc.resize(run_nb.len(), [0.0; 7]);
+                    }
                     // The window holds i itself.
                     let size = (total - 1) as f64;
-                    let nb = &items[start[own] as usize..start[own + 1] as usize];
                     d.clear();
                     let q = Pixel { lab: prob.img.lab[i], x: x as f64, y: y as f64, rho: prob.rho[i] };
-                    for &l in nb {
+                    for (&l, c) in run_nb.iter().zip(&run_c) {
                         let inside = counts[l as usize] - u32::from(l as usize == own);
-                        d.push(prob.dist(&q, &centres[l as usize], size - inside as f64));
+                        d.push(prob.dist(&q, c, size - inside as f64));
                     }
                     u.resize(d.len(), 0.0);
                     let s = harmonic_terms(&d, &mut u);
@@ -483,17 +517,20 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
                         e += k as f64 / s;
                     }
                     let (p, xf, yf, rho) = (q.lab, q.x, q.y, q.rho);
-                    for (&l, &ul) in nb.iter().zip(&u) {
-                        let a = &mut acc[l as usize];
+                    for (a, &ul) in run_acc.iter_mut().zip(&u) {
+                        let ur = ul * rho;
                         a[0] += ul * p[0];
                         a[1] += ul * p[1];
                         a[2] += ul * p[2];
                         a[3] += ul;
-                        a[4] += ul * rho * xf;
-                        a[5] += ul * rho * yf;
-                        a[6] += ul * rho;
+                        a[4] += ur * xf;
+                        a[5] += ur * yf;
+                        a[6] += ur;
                     }
                 }
+                flush(&mut acc, &run_nb, &run_acc);
+                run_acc.iter_mut().for_each(|a| *a = [0.0; 7]);
+                run_own = usize::MAX;
                 // Empty the counters for the next row.
                 for &(row, half) in &valid {
                     for &l in &labels[row + w - 1 - half.min(w - 1)..row + w] {
@@ -590,10 +627,10 @@ mod tests {
                             }
                         }
                     }
-                    prob.dist(&prob.pixel(i), &centres[l as usize], out as f64)
+                    prob.dist(&prob.pixel(i % img.dims[0], i / img.dims[0]), &centres[l as usize], out as f64)
                 })
                 .collect();
-            direct += d.len() as f64 / d.iter().map(|v| 1.0 / v).sum::<f64>();
+            direct += k as f64 / d.iter().map(|v| 1.0 / v).sum::<f64>();
         }
         assert!((e - direct).abs() < 1e-9 * direct, "{e} vs {direct}");
     }
