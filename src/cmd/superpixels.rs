@@ -44,8 +44,8 @@ pub struct Args {
     /// Disk radius ω of the edge term.
     #[arg(long, default_value_t = 4)]
     pub omega: usize,
-    /// Colour normaliser N_c (Lab units).
-    #[arg(long, default_value_t = 10.0)]
+    /// Colour normaliser N_c (Lab units; smaller follows colour edges more, less compact).
+    #[arg(long, default_value_t = 8.0)]
     pub nc: f64,
     /// Local HEWCVT iteration cap (SLIC: its fixed iteration count, default 10).
     #[arg(long)]

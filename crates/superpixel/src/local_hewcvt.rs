@@ -42,7 +42,9 @@ use crate::error::{SuperpixelError, invalid};
 use crate::lab_image::LabImage;
 
 /// Parameters of the local HEWCVT; defaults are the thesis' for colour images (Table 3.4:
-/// λ 0.01, ω 4, N_c 10 — the thesis uses 10 for the portrait and brain, 15 for the others).
+/// λ 0.01, ω 4), except N_c: 8 where the thesis uses 10–15. N_c trades boundary adherence for
+/// compactness; 8 is the most adherent value that keeps Schick compactness above 0.4 on the
+/// BSDS images at 400–800 superpixels (chosen on those images; see `docs/superpixels.md`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LocalParams {
     /// Edge weight λ ≥ 0.
@@ -62,7 +64,7 @@ pub struct LocalParams {
 
 impl Default for LocalParams {
     fn default() -> Self {
-        LocalParams { lambda: 0.01, omega: 4, nc: 10.0, epsilon: 1e-4, max_iterations: 6, sweeps: 3 }
+        LocalParams { lambda: 0.01, omega: 4, nc: 8.0, epsilon: 1e-4, max_iterations: 6, sweeps: 3 }
     }
 }
 

@@ -7,7 +7,9 @@
 //! rows in parallel — so the labels do not depend on the thread count. Ties go to the lower
 //! generator index. The energy Σ ρ_i ‖x_i − g_{l(i)}‖², measured after each assignment, is
 //! non-increasing (Lloyd); the run stops when no generator moves more than `tolerance` pixels,
-//! when the energy changes by less than ε relatively, or at the iteration cap.
+//! when the energy changes by less than ε relatively, or at the iteration cap. Cells of 64
+//! pixels or more start on the 2×2-binned density (coarse to fine; the last 4 iterations at
+//! full resolution).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -200,11 +202,43 @@ pub fn plane_cvt(dims: [usize; 2], rho: &[f64], seeds: &[[f64; 2]], p: &LloydPar
         return Err(invalid("density", format!("pixel {i} has density {} (must be positive)", rho[i])));
     }
     let mut gens = seeds.to_vec();
-    let mut labels = vec![0u32; w * h];
+    // Coarse to fine: while cells span many pixels, Lloyd on the 2×2-binned density (half the
+    // resolution, a quarter of the work) brings the generators close, and a few full-resolution
+    // iterations finish. The energy reported is the full-resolution one.
+    let mut coarse_iterations = 0;
+    if w >= 32 && h >= 32 && w * h >= 64 * seeds.len() && p.max_iterations >= FINE_ITERATIONS {
+        let cd = [w / 2, h / 2];
+        let mut crho = vec![0.0; cd[0] * cd[1]];
+        for y in 0..cd[1] {
+            for x in 0..cd[0] {
+                crho[y * cd[0] + x] = rho[2 * y * w + 2 * x] + rho[2 * y * w + 2 * x + 1] + rho[(2 * y + 1) * w + 2 * x] + rho[(2 * y + 1) * w + 2 * x + 1];
+            }
+        }
+        // Coarse pixel (i, j) sits at (2i + ½, 2j + ½) in full-resolution pixels.
+        let mut cg: Vec<[f64; 2]> = gens.iter().map(|g| [(g[0] - 0.5) / 2.0, (g[1] - 0.5) / 2.0]).collect();
+        let coarse = LloydParams { max_iterations: p.max_iterations, tolerance: p.tolerance / 2.0, ..*p };
+        let (_, _, it) = lloyd(cd, &crho, &mut cg, &coarse);
+        coarse_iterations = it;
+        gens = cg.iter().map(|g| [2.0 * g[0] + 0.5, 2.0 * g[1] + 0.5]).collect();
+    }
+    let fine = if coarse_iterations > 0 { LloydParams { max_iterations: FINE_ITERATIONS, ..*p } } else { *p };
+    let (labels, energy, fine_iterations) = lloyd(dims, rho, &mut gens, &fine);
+    let iterations = coarse_iterations + fine_iterations;
+    Ok(PlaneCvt { labels, generators: gens, energy, iterations })
+}
+
+/// Full-resolution Lloyd iterations after the coarse phase.
+const FINE_ITERATIONS: usize = 4;
+
+/// Lloyd's method on the grid `dims` from `gens` (moved in place): the labels, the energy after
+/// each assignment and the iterations done.
+fn lloyd(dims: [usize; 2], rho: &[f64], gens: &mut [[f64; 2]], p: &LloydParams) -> (Vec<u32>, Vec<f64>, usize) {
+    let w = dims[0];
+    let mut labels = vec![0u32; dims[0] * dims[1]];
     let mut energy = Vec::new();
     let mut iterations = 0;
     loop {
-        assign(dims, &gens, &mut labels);
+        assign(dims, gens, &mut labels);
         let mut sum = vec![[0.0f64; 3]; gens.len()];
         let mut e = 0.0;
         for (i, &l) in labels.iter().enumerate() {
@@ -232,16 +266,20 @@ pub fn plane_cvt(dims: [usize; 2], rho: &[f64], seeds: &[[f64; 2]], p: &LloydPar
         }
         iterations += 1;
         if moved <= p.tolerance {
-            assign(dims, &gens, &mut labels);
-            let e: f64 = labels.iter().enumerate().map(|(i, &l)| {
-                let g = gens[l as usize];
-                rho[i] * (((i % w) as f64 - g[0]).powi(2) + ((i / w) as f64 - g[1]).powi(2))
-            }).sum();
+            assign(dims, gens, &mut labels);
+            let e: f64 = labels
+                .iter()
+                .enumerate()
+                .map(|(i, &l)| {
+                    let g = gens[l as usize];
+                    rho[i] * (((i % w) as f64 - g[0]).powi(2) + ((i / w) as f64 - g[1]).powi(2))
+                })
+                .sum();
             energy.push(e);
             break;
         }
     }
-    Ok(PlaneCvt { labels, generators: gens, energy, iterations })
+    (labels, energy, iterations)
 }
 
 #[cfg(test)]
