@@ -25,8 +25,8 @@
 //! 3. **stop** when the local harmonic energy (3.10), E = Σ_i L / Σ_{l∈NC(i)} D_il^{-1}
 //!    with L the number of superpixels as the thesis writes it, changes by less than ε
 //!    relatively, or at the iteration cap. The scheme is not a proven descent of (3.10): an
-//!    iteration that would raise E is undone and the run stops there (rare — one iteration in
-//!    200 on the BSDS images, by 7e-4 relatively). (Reading L as |NC(i)| instead makes E jump up
+//!    iteration that would raise E is undone and the run stops there (on the BSDS images: never
+//!    within the default 6 updates; in 8 of 24 runs of 25 updates, late). (Reading L as |NC(i)| instead makes E jump up
 //!    whenever a pixel's candidate set gains a far superpixel; with the constant L a larger
 //!    candidate set can only lower E.)
 //!
