@@ -4,9 +4,9 @@
 //!   the whole command adds).
 //! - `superpixels_adaptive`: each stage of the adaptive method at K = 400 and the whole
 //!   pipeline (adaptive and uniform), against `baseline_slic_k400` measured in the same run.
-//! - `superpixels_metrics`: `evaluate_many`
-//! against the five truths, against `baseline_label_scan` (one pass over the labels counting
-//! label changes to the right and below, the least any boundary metric must do).
+//! - `superpixels_metrics`: `evaluate_many` against the five truths, against
+//!   `baseline_label_scan` (one pass over the labels counting label changes to the right and
+//!   below, the least any boundary metric must do).
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -97,12 +97,18 @@ fn adaptive_stages(c: &mut Criterion, img: &LabImage, slic_p: &SlicParams) {
     g.bench_function("baseline_slic_k400", |b| b.iter(|| black_box(slic(img, slic_p).map(|o| o.superpixels))));
     g.bench_function("quadtree_for_count_k400", |b| b.iter(|| black_box(for_count(img, &qp, 400).map(|c| c.0.len()))));
     g.bench_function("density", |b| b.iter(|| black_box(density(img, &DensityParams::default()).map(|r| r.len()))));
-    g.bench_function("plane_cvt_k400", |b| b.iter(|| black_box(plane_cvt(img.dims, &rho, &seeds, &lloyd).map(|o| o.iterations))));
+    g.bench_function("plane_cvt_k400", |b| {
+        b.iter(|| black_box(plane_cvt(img.dims, &rho, &seeds, &lloyd).map(|o| o.iterations)))
+    });
     g.bench_function("local_hewcvt_k400", |b| {
         b.iter(|| black_box(local_hewcvt(img, &rho, plane.labels.clone(), seeds.len(), &local).map(|o| o.iterations)))
     });
-    g.bench_function("adaptive_k400", |b| b.iter(|| black_box(superpixels(img, &adaptive, false).map(|o| o.superpixels))));
-    g.bench_function("uniform_k400", |b| b.iter(|| black_box(superpixels(img, &uniform, false).map(|o| o.superpixels))));
+    g.bench_function("adaptive_k400", |b| {
+        b.iter(|| black_box(superpixels(img, &adaptive, false).map(|o| o.superpixels)))
+    });
+    g.bench_function("uniform_k400", |b| {
+        b.iter(|| black_box(superpixels(img, &uniform, false).map(|o| o.superpixels)))
+    });
     g.finish();
     let out = superpixels(img, &adaptive, false).expect("adaptive");
     assert!(out.superpixels.abs_diff(400) <= 40, "{} superpixels for K = 400", out.superpixels);

@@ -154,7 +154,10 @@ fn superpixel_demo(a: &Args, ctx: &super::Ctx) -> Result<SuperpixelStep> {
     let sp = superpixel::superpixels(&lab, &p, false)?;
     let truth: Vec<u32> = truth.data.iter().map(|&v| v as u32).collect();
     let m = superpixel::evaluate(&sp.labels, &truth, img.dims, 2)?;
-    ctx.say(format!("two-class image: {} adaptive superpixels, BR@2 {:.4}, UE {:.4}, CO {:.3}", sp.superpixels, m.br, m.ue, m.co));
+    ctx.say(format!(
+        "two-class image: {} adaptive superpixels, BR@2 {:.4}, UE {:.4}, CO {:.3}",
+        sp.superpixels, m.br, m.ue, m.co
+    ));
     let output = match &a.out {
         Some(dir) => {
             let base = img.map(|&v| [v; 3]);

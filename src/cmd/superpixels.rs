@@ -7,11 +7,11 @@ use anyhow::{Context, Result};
 use geometry::Grid2;
 use geometry::io::{self, Raster};
 use serde::Serialize;
+use superpixel::LabImage;
 use superpixel::adaptive::{AdaptiveParams, Mode, superpixels};
 use superpixel::quadtree::Criterion;
 use superpixel::render;
 use superpixel::slic::{SlicParams, slic};
-use superpixel::LabImage;
 
 use super::labels_io::write_labels;
 use crate::outcome::input;
@@ -113,7 +113,9 @@ fn rgb8(r: &Raster) -> Grid2<[u8; 3]> {
     };
     let data = (0..d[0] * d[1])
         .map(|i| {
-            let c = |k: usize| (r.channels[k.min(r.channels.len() - 1)].data[i] / max * 255.0).round().clamp(0.0, 255.0) as u8;
+            let c = |k: usize| {
+                (r.channels[k.min(r.channels.len() - 1)].data[i] / max * 255.0).round().clamp(0.0, 255.0) as u8
+            };
             [c(0), c(1), c(2)]
         })
         .collect();
@@ -167,7 +169,8 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             if let Some(n) = a.iterations {
                 p.local.max_iterations = n;
             }
-            let mut out = superpixels(&img, &p, a.stages.is_some()).with_context(|| format!("superpixels of {name}"))?;
+            let mut out =
+                superpixels(&img, &p, a.stages.is_some()).with_context(|| format!("superpixels of {name}"))?;
             if let (Some(dir), Some(st)) = (&a.stages, out.stages.take()) {
                 std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
                 let base = rgb8(&raster);
@@ -175,7 +178,10 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
                 write_png(&dir.join("b_quadtree.png"), &render::cells_picture(&base, &st.cells))?;
                 write_png(&dir.join("c_density.png"), &render::density_picture(&st.rho, img.dims))?;
                 write_png(&dir.join("d_initial_voronoi.png"), &render::cvt_picture(&base, &st.initial, &seeds))?;
-                write_png(&dir.join("e_plane_cvt.png"), &render::cvt_picture(&base, &st.plane.labels, &st.plane.generators))?;
+                write_png(
+                    &dir.join("e_plane_cvt.png"),
+                    &render::cvt_picture(&base, &st.plane.labels, &st.plane.generators),
+                )?;
             }
             let labels = std::mem::take(&mut out.labels);
             (labels, out.superpixels, out.iterations, out.energy.clone(), Some(out), super::to_report(&p)?)

@@ -50,8 +50,13 @@ pub fn run(root: &Path) -> Result<()> {
     io::write_volume(&dir.join("label_300.nii.gz"), &io::Volume { grid: big, scalar: io::ScalarType::U16 })?;
     // Superpixel inputs of unusual shape: one pixel, and RGBA (alpha must be dropped, not
     // misread as a fourth colour).
-    io::image::write_png_rgb8(&dir.join("one_pixel.png"), &Grid2 { dims: [1, 1], spacing: [1.0; 2], origin: [0.0; 2], data: vec![[200, 40, 40]] })?;
-    let rgba = image::RgbaImage::from_fn(64, 48, |x, y| image::Rgba([(x * 4) as u8, (y * 5) as u8, if x > 32 { 200 } else { 30 }, (x + y) as u8]));
+    io::image::write_png_rgb8(
+        &dir.join("one_pixel.png"),
+        &Grid2 { dims: [1, 1], spacing: [1.0; 2], origin: [0.0; 2], data: vec![[200, 40, 40]] },
+    )?;
+    let rgba = image::RgbaImage::from_fn(64, 48, |x, y| {
+        image::Rgba([(x * 4) as u8, (y * 5) as u8, if x > 32 { 200 } else { 30 }, (x + y) as u8])
+    });
     rgba.save(dir.join("rgba_gradient.png")).context("writing rgba_gradient.png")?;
     for p in &written {
         println!("wrote {}", p.display());

@@ -72,31 +72,56 @@ pub fn run(root: &Path) -> Result<()> {
             for id in IMAGES {
                 let img = bsds.join(format!("{id}.jpg"));
                 let ks = k.to_string();
-                cvtmesh(&bin, &[
-                    "superpixels",
-                    &img.to_string_lossy(),
-                    "--method",
-                    method,
-                    "-k",
-                    &ks,
-                    "-o",
-                    &labels.to_string_lossy(),
-                    "--report",
-                    &run_json.to_string_lossy(),
-                ])?;
+                cvtmesh(
+                    &bin,
+                    &[
+                        "superpixels",
+                        &img.to_string_lossy(),
+                        "--method",
+                        method,
+                        "-k",
+                        &ks,
+                        "-o",
+                        &labels.to_string_lossy(),
+                        "--report",
+                        &run_json.to_string_lossy(),
+                    ],
+                )?;
                 let truths: Vec<PathBuf> = (0..5).map(|t| bsds.join(format!("{id}-gt{t}.png"))).collect();
-                let mut args = vec!["eval-superpixels".to_string(), labels.to_string_lossy().into_owned(), "--truth".into()];
+                let mut args =
+                    vec!["eval-superpixels".to_string(), labels.to_string_lossy().into_owned(), "--truth".into()];
                 args.extend(truths.iter().map(|t| t.to_string_lossy().into_owned()));
                 args.extend(["--report".into(), eval_json.to_string_lossy().into_owned()]);
                 cvtmesh(&bin, &args.iter().map(String::as_str).collect::<Vec<_>>())?;
                 let (r, e) = (read_json(&run_json)?, read_json(&eval_json)?);
-                let vals = [num(&r, "superpixels")?, num(&e, "ue")?, num(&e, "ue_np")?, num(&e, "br")?, num(&e, "asa")?, num(&e, "co")?, num(&r, "seconds")?];
+                let vals = [
+                    num(&r, "superpixels")?,
+                    num(&e, "ue")?,
+                    num(&e, "ue_np")?,
+                    num(&e, "br")?,
+                    num(&e, "asa")?,
+                    num(&e, "co")?,
+                    num(&r, "seconds")?,
+                ];
                 for (a, v) in acc.iter_mut().zip(vals) {
                     *a += v / IMAGES.len() as f64;
                 }
             }
-            println!("K {k:5} {method:9} count {:7.1} UE {:.4} UE_NP {:.4} BR {:.4} ASA {:.4} CO {:.3} {:.3}s", acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6]);
-            rows.push(Row { method, requested: k, count: acc[0], ue: acc[1], ue_np: acc[2], br: acc[3], asa: acc[4], co: acc[5], seconds: acc[6] });
+            println!(
+                "K {k:5} {method:9} count {:7.1} UE {:.4} UE_NP {:.4} BR {:.4} ASA {:.4} CO {:.3} {:.3}s",
+                acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6]
+            );
+            rows.push(Row {
+                method,
+                requested: k,
+                count: acc[0],
+                ue: acc[1],
+                ue_np: acc[2],
+                br: acc[3],
+                asa: acc[4],
+                co: acc[5],
+                seconds: acc[6],
+            });
         }
     }
     let mut md = String::from(
@@ -126,7 +151,8 @@ fn plot(rows: &[Row], path: &Path) -> Result<()> {
     use plotters::prelude::*;
     let font = FONTS.iter().find_map(|f| std::fs::read(f).ok()).context("no DejaVuSans.ttf for the plot's text")?;
     let font: &'static [u8] = Box::leak(font.into_boxed_slice());
-    plotters::style::register_font("sans-serif", FontStyle::Normal, font).map_err(|_| anyhow::anyhow!("unreadable font"))?;
+    plotters::style::register_font("sans-serif", FontStyle::Normal, font)
+        .map_err(|_| anyhow::anyhow!("unreadable font"))?;
     let (w, h) = (1100u32, 450u32);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
@@ -152,14 +178,17 @@ fn plot(rows: &[Row], path: &Path) -> Result<()> {
                 .draw()
                 .map_err(|e| anyhow::anyhow!("{e}"))?;
             for (m, &method) in METHODS.iter().enumerate() {
-                let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.method == method).map(|r| (r.count, get(r))).collect();
+                let pts: Vec<(f64, f64)> =
+                    rows.iter().filter(|r| r.method == method).map(|r| (r.count, get(r))).collect();
                 let c = colours[m];
                 chart
                     .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
                     .map_err(|e| anyhow::anyhow!("{e}"))?
                     .label(method)
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(|e| anyhow::anyhow!("{e}"))?;
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
             }
             chart
                 .configure_series_labels()

@@ -17,7 +17,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let img = LabImage::from_raster(&raster)?;
             let rgb = raster.channels[0].map(|_| [0u8; 3]);
             let rgb = geometry::Grid2 {
-                data: (0..img.len()).map(|i| [0, 1, 2].map(|c| raster.channels[c.min(raster.channels.len() - 1)].data[i].round().clamp(0.0, 255.0) as u8)).collect(),
+                data: (0..img.len())
+                    .map(|i| {
+                        [0, 1, 2].map(|c| {
+                            raster.channels[c.min(raster.channels.len() - 1)].data[i].round().clamp(0.0, 255.0) as u8
+                        })
+                    })
+                    .collect(),
                 ..rgb
             };
             (img, rgb)
@@ -51,10 +57,19 @@ fn generated() -> (LabImage, geometry::Grid2<[u8; 3]>) {
     let rgb: Vec<[f64; 3]> = (0..w * h)
         .map(|i| {
             let (x, y) = ((i % w) as f64, (i / w) as f64);
-            if x < 120.0 { [0.3 + 0.2 * y / 160.0, 0.5, 0.6] } else { [0.5 + 0.4 * (x / 5.0).sin() * (y / 7.0).cos(), 0.3, 0.2 + 0.1 * (y / 20.0).sin()] }
+            if x < 120.0 {
+                [0.3 + 0.2 * y / 160.0, 0.5, 0.6]
+            } else {
+                [0.5 + 0.4 * (x / 5.0).sin() * (y / 7.0).cos(), 0.3, 0.2 + 0.1 * (y / 20.0).sin()]
+            }
         })
         .collect();
     let img = LabImage::from_srgb([w, h], &rgb).expect("finite");
-    let grid = geometry::Grid2 { dims: [w, h], spacing: [1.0; 2], origin: [0.0; 2], data: rgb.iter().map(|c| c.map(|v| (v * 255.0).round() as u8)).collect() };
+    let grid = geometry::Grid2 {
+        dims: [w, h],
+        spacing: [1.0; 2],
+        origin: [0.0; 2],
+        data: rgb.iter().map(|c| c.map(|v| (v * 255.0).round() as u8)).collect(),
+    };
     (img, grid)
 }

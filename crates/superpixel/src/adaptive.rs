@@ -115,10 +115,10 @@ pub struct Superpixels {
 }
 
 fn check(img: &LabImage, p: &AdaptiveParams) -> Result<(), SuperpixelError> {
-    if let Some(k) = p.count {
-        if k == 0 || k > img.len() {
-            return Err(invalid("count", format!("{k} superpixels for {} pixels (must be 1..={})", img.len(), img.len())));
-        }
+    if let Some(k) = p.count
+        && (k == 0 || k > img.len())
+    {
+        return Err(invalid("count", format!("{k} superpixels for {} pixels (must be 1..={})", img.len(), img.len())));
     }
     if !(p.min_size_factor >= 0.0) || !p.min_size_factor.is_finite() {
         return Err(invalid("min-size-factor", format!("{} (must be ≥ 0)", p.min_size_factor)));

@@ -43,7 +43,8 @@ pub fn density(img: &LabImage, p: &DensityParams) -> Result<Vec<f64>, Superpixel
     }
     let g = gradient_magnitude(img, p.sigma);
     let mean = g.iter().sum::<f64>() / g.len() as f64;
-    let mut rho: Vec<f64> = if mean > 0.0 { g.iter().map(|v| p.floor + v / mean).collect() } else { vec![1.0; g.len()] };
+    let mut rho: Vec<f64> =
+        if mean > 0.0 { g.iter().map(|v| p.floor + v / mean).collect() } else { vec![1.0; g.len()] };
     let m = rho.iter().sum::<f64>() / rho.len() as f64;
     rho.iter_mut().for_each(|r| *r /= m);
     Ok(rho)
@@ -62,11 +63,14 @@ pub fn gradient_magnitude(img: &LabImage, sigma: f64) -> Vec<f64> {
     g.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         let y = y as isize;
         for ch in &chans {
-            let at = |x: isize, y: isize| ch[y.clamp(0, h as isize - 1) as usize * w + x.clamp(0, w as isize - 1) as usize];
+            let at =
+                |x: isize, y: isize| ch[y.clamp(0, h as isize - 1) as usize * w + x.clamp(0, w as isize - 1) as usize];
             for (x, out) in row.iter_mut().enumerate() {
                 let x = x as isize;
-                let gx = (at(x + 1, y - 1) + 2.0 * at(x + 1, y) + at(x + 1, y + 1)) - (at(x - 1, y - 1) + 2.0 * at(x - 1, y) + at(x - 1, y + 1));
-                let gy = (at(x - 1, y + 1) + 2.0 * at(x, y + 1) + at(x + 1, y + 1)) - (at(x - 1, y - 1) + 2.0 * at(x, y - 1) + at(x + 1, y - 1));
+                let gx = (at(x + 1, y - 1) + 2.0 * at(x + 1, y) + at(x + 1, y + 1))
+                    - (at(x - 1, y - 1) + 2.0 * at(x - 1, y) + at(x - 1, y + 1));
+                let gy = (at(x - 1, y + 1) + 2.0 * at(x, y + 1) + at(x + 1, y + 1))
+                    - (at(x - 1, y - 1) + 2.0 * at(x, y - 1) + at(x + 1, y - 1));
                 *out += (gx * gx + gy * gy) / 64.0;
             }
         }
@@ -85,13 +89,17 @@ fn blur(v: &[f64], dims: [usize; 2], sigma: f64) -> Vec<f64> {
     let mut tmp = vec![0.0; w * h];
     tmp.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (x, out) in row.iter_mut().enumerate() {
-            *out = (-r..=r).map(|i| k[(i + r) as usize] * v[y * w + (x as isize + i).clamp(0, w as isize - 1) as usize]).sum();
+            *out = (-r..=r)
+                .map(|i| k[(i + r) as usize] * v[y * w + (x as isize + i).clamp(0, w as isize - 1) as usize])
+                .sum();
         }
     });
     let mut out = vec![0.0; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (x, o) in row.iter_mut().enumerate() {
-            *o = (-r..=r).map(|i| k[(i + r) as usize] * tmp[(y as isize + i).clamp(0, h as isize - 1) as usize * w + x]).sum();
+            *o = (-r..=r)
+                .map(|i| k[(i + r) as usize] * tmp[(y as isize + i).clamp(0, h as isize - 1) as usize * w + x])
+                .sum();
         }
     });
     out
@@ -113,7 +121,11 @@ mod tests {
     #[test]
     fn density_is_highest_on_the_edge_and_has_mean_one() {
         let (w, h) = (30, 12);
-        let img = LabImage::new([w, h], (0..w * h).map(|i| if i % w < 15 { [10.0, 0.0, 0.0] } else { [90.0, 0.0, 0.0] }).collect()).unwrap();
+        let img = LabImage::new(
+            [w, h],
+            (0..w * h).map(|i| if i % w < 15 { [10.0, 0.0, 0.0] } else { [90.0, 0.0, 0.0] }).collect(),
+        )
+        .unwrap();
         let rho = density(&img, &DensityParams::default()).unwrap();
         let mean = rho.iter().sum::<f64>() / rho.len() as f64;
         assert!((mean - 1.0).abs() < 1e-12);

@@ -5,8 +5,8 @@
 //! Table 3.4), N_c (10–15) and SLIC's compactness m (10) are all stated in them.
 
 use geometry::colour::{linear_to_lab, srgb_to_lab, srgb_to_linear};
-use rayon::prelude::*;
 use geometry::io::Raster;
+use rayon::prelude::*;
 
 use crate::error::{SuperpixelError, invalid};
 

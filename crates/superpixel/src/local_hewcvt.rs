@@ -176,7 +176,11 @@ fn check(img: &LabImage, rho: &[f64], labels: &[u32], k: usize, p: &LocalParams)
         return Err(SuperpixelError::SizeMismatch { what: "density", expected: img.dims, got: [rho.len(), 1] });
     }
     if labels.len() != img.len() {
-        return Err(SuperpixelError::SizeMismatch { what: "initial labels", expected: img.dims, got: [labels.len(), 1] });
+        return Err(SuperpixelError::SizeMismatch {
+            what: "initial labels",
+            expected: img.dims,
+            got: [labels.len(), 1],
+        });
     }
     if k == 0 || labels.iter().any(|&l| l as usize >= k) {
         return Err(invalid("labels", format!("initial labels must lie in 0..{k}")));
@@ -197,12 +201,19 @@ fn check(img: &LabImage, rho: &[f64], labels: &[u32], k: usize, p: &LocalParams)
 }
 
 /// Refines the partition `labels` (values in 0..k) of `img` with density `rho`.
-pub fn local_hewcvt(img: &LabImage, rho: &[f64], labels: Vec<u32>, k: usize, p: &LocalParams) -> Result<LocalOutput, SuperpixelError> {
+pub fn local_hewcvt(
+    img: &LabImage,
+    rho: &[f64],
+    labels: Vec<u32>,
+    k: usize,
+    p: &LocalParams,
+) -> Result<LocalOutput, SuperpixelError> {
     check(img, rho, &labels, k, p)?;
     let [w, h] = img.dims;
     let n = w * h;
     let r = p.omega as isize;
-    let runs: Vec<(isize, isize)> = (-r..=r).map(|dy| (dy, ((r * r - dy * dy) as f64).sqrt().floor() as isize)).collect();
+    let runs: Vec<(isize, isize)> =
+        (-r..=r).map(|dy| (dy, ((r * r - dy * dy) as f64).sqrt().floor() as isize)).collect();
     let disk = runs.iter().map(|&(_, half)| 2 * half as usize + 1).sum::<usize>() - 1;
     let prob = Problem {
         img,
@@ -287,8 +298,10 @@ fn assign(prob: &Problem, labels: &mut [u32], centres: &[[f64; 5]], omega: usize
     // after the phase. One parallel region per phase, not one per pixel class.
     for phase in 0..4 {
         let (px, py) = (phase % 2, phase / 2);
-        let blocks: Vec<[usize; 2]> =
-            (0..nby).filter(|j| j % 2 == py).flat_map(|j| (0..nbx).filter(move |i| i % 2 == px).map(move |i| [i, j])).collect();
+        let blocks: Vec<[usize; 2]> = (0..nby)
+            .filter(|j| j % 2 == py)
+            .flat_map(|j| (0..nbx).filter(move |i| i % 2 == px).map(move |i| [i, j]))
+            .collect();
         let current: &[u32] = labels;
         let moves: Vec<Vec<(u32, u32)>> = blocks
             .par_iter()
@@ -297,7 +310,8 @@ fn assign(prob: &Problem, labels: &mut [u32], centres: &[[f64; 5]], omega: usize
                 let (hx0, hy0) = (x0.saturating_sub(omega), y0.saturating_sub(omega));
                 let (hx1, hy1) = ((x1 + omega).min(w), (y1 + omega).min(h));
                 let vw = hx1 - hx0;
-                let mut view: Vec<u32> = (hy0..hy1).flat_map(|y| current[y * w + hx0..y * w + hx1].iter().copied()).collect();
+                let mut view: Vec<u32> =
+                    (hy0..hy1).flat_map(|y| current[y * w + hx0..y * w + hx1].iter().copied()).collect();
                 let vdims = [vw, hy1 - hy0];
                 let mut out = Vec::new();
                 for y in y0..y1 {
@@ -325,7 +339,14 @@ fn assign(prob: &Problem, labels: &mut [u32], centres: &[[f64; 5]], omega: usize
 /// The candidate of least D for image pixel `pixel` = (x, y), found at `at` in the label
 /// window `labels` of size `dims`, among its superpixel and its 4-neighbours'; ties keep the
 /// current superpixel, then the neighbour met first (left, right, up, down).
-fn best_touching(prob: &Problem, labels: &[u32], dims: [usize; 2], at: [usize; 2], pixel: [usize; 2], centres: &[[f64; 5]]) -> u32 {
+fn best_touching(
+    prob: &Problem,
+    labels: &[u32],
+    dims: [usize; 2],
+    at: [usize; 2],
+    pixel: [usize; 2],
+    centres: &[[f64; 5]],
+) -> u32 {
     let [w, h] = dims;
     let (x, y) = (at[0] as isize, at[1] as isize);
     let own = labels[at[1] * w + at[0]];
@@ -411,7 +432,8 @@ fn simple(labels: &[u32], dims: [usize; 2], x: isize, y: isize, own: u32) -> boo
     let mut inside = [false; 8];
     for (r, &(dx, dy)) in RING.iter().enumerate() {
         let (a, b) = (x + dx, y + dy);
-        inside[r] = a >= 0 && b >= 0 && (a as usize) < w && (b as usize) < h && labels[b as usize * w + a as usize] == own;
+        inside[r] =
+            a >= 0 && b >= 0 && (a as usize) < w && (b as usize) < h && labels[b as usize * w + a as usize] == own;
     }
     // Runs of `own` around the ring that touch an edge neighbour (even positions).
     let mut runs = 0;
@@ -553,7 +575,10 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
             }
         }
     }
-    let next = acc.iter().map(|a| (a[3] > 0.0 && a[6] > 0.0).then(|| [a[0] / a[3], a[1] / a[3], a[2] / a[3], a[4] / a[6], a[5] / a[6]])).collect();
+    let next = acc
+        .iter()
+        .map(|a| (a[3] > 0.0 && a[6] > 0.0).then(|| [a[0] / a[3], a[1] / a[3], a[2] / a[3], a[4] / a[6], a[5] / a[6]]))
+        .collect();
     (e, next)
 }
 
@@ -564,10 +589,15 @@ mod tests {
     /// Two colour halves split at x = 20, and a partition into vertical strips that ignores it.
     fn edge_image() -> (LabImage, Vec<u32>) {
         let (w, h) = (40, 24);
-        let img = LabImage::new([w, h], (0..w * h).map(|i| if i % w < 20 { [30.0, 5.0, 5.0] } else { [70.0, -5.0, 10.0] }).collect()).unwrap();
+        let img = LabImage::new(
+            [w, h],
+            (0..w * h).map(|i| if i % w < 20 { [30.0, 5.0, 5.0] } else { [70.0, -5.0, 10.0] }).collect(),
+        )
+        .unwrap();
         // Four strips of width 10 with a boundary at x = 17 instead of 20.
         let cut = [0, 10, 17, 30, 40];
-        let labels = (0..w * h).map(|i| (0..4).find(|&s| i % w >= cut[s] && i % w < cut[s + 1]).unwrap() as u32).collect();
+        let labels =
+            (0..w * h).map(|i| (0..4).find(|&s| i % w >= cut[s] && i % w < cut[s + 1]).unwrap() as u32).collect();
         (img, labels)
     }
 
@@ -575,7 +605,8 @@ mod tests {
     fn boundaries_move_onto_the_colour_edge() {
         let (img, labels) = edge_image();
         let rho = vec![1.0; img.len()];
-        let out = local_hewcvt(&img, &rho, labels, 4, &LocalParams { lambda: 0.001, omega: 2, ..Default::default() }).unwrap();
+        let out = local_hewcvt(&img, &rho, labels, 4, &LocalParams { lambda: 0.001, omega: 2, ..Default::default() })
+            .unwrap();
         let w = 40;
         for y in 0..24 {
             for x in 0..40 {
@@ -624,7 +655,14 @@ mod tests {
                     for dy in -r..=r {
                         for dx in -r..=r {
                             let (a, b) = (x + dx, y + dy);
-                            if (dx, dy) != (0, 0) && dx * dx + dy * dy <= r * r && a >= 0 && b >= 0 && a < w && b < h && labels[(b * w + a) as usize] != l {
+                            if (dx, dy) != (0, 0)
+                                && dx * dx + dy * dy <= r * r
+                                && a >= 0
+                                && b >= 0
+                                && a < w
+                                && b < h
+                                && labels[(b * w + a) as usize] != l
+                            {
                                 out += 1;
                             }
                         }
@@ -642,7 +680,11 @@ mod tests {
         let (img, labels) = edge_image();
         let rho = vec![1.0; img.len()];
         let run = |t: usize| {
-            rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap().install(|| local_hewcvt(&img, &rho, labels.clone(), 4, &LocalParams::default()).unwrap())
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap()
+                .install(|| local_hewcvt(&img, &rho, labels.clone(), 4, &LocalParams::default()).unwrap())
         };
         let (a, b) = (run(1), run(4));
         assert_eq!(a.labels, b.labels);

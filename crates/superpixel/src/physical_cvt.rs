@@ -187,7 +187,12 @@ pub(crate) fn assign(dims: [usize; 2], gens: &[[f64; 2]], labels: &mut [u32]) {
 }
 
 /// Lloyd's method with density `rho` from `seeds`.
-pub fn plane_cvt(dims: [usize; 2], rho: &[f64], seeds: &[[f64; 2]], p: &LloydParams) -> Result<PlaneCvt, SuperpixelError> {
+pub fn plane_cvt(
+    dims: [usize; 2],
+    rho: &[f64],
+    seeds: &[[f64; 2]],
+    p: &LloydParams,
+) -> Result<PlaneCvt, SuperpixelError> {
     let [w, h] = dims;
     if w * h == 0 {
         return Err(SuperpixelError::Empty);
@@ -211,7 +216,10 @@ pub fn plane_cvt(dims: [usize; 2], rho: &[f64], seeds: &[[f64; 2]], p: &LloydPar
         let mut crho = vec![0.0; cd[0] * cd[1]];
         for y in 0..cd[1] {
             for x in 0..cd[0] {
-                crho[y * cd[0] + x] = rho[2 * y * w + 2 * x] + rho[2 * y * w + 2 * x + 1] + rho[(2 * y + 1) * w + 2 * x] + rho[(2 * y + 1) * w + 2 * x + 1];
+                crho[y * cd[0] + x] = rho[2 * y * w + 2 * x]
+                    + rho[2 * y * w + 2 * x + 1]
+                    + rho[(2 * y + 1) * w + 2 * x]
+                    + rho[(2 * y + 1) * w + 2 * x + 1];
             }
         }
         // Coarse pixel (i, j) sits at (2i + ½, 2j + ½) in full-resolution pixels.
@@ -312,7 +320,9 @@ mod tests {
     fn tiled_assignment_is_exact() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         for (dims, k) in [([57, 31], 40), ([200, 90], 300), ([13, 7], 3)] {
-            let gens: Vec<[f64; 2]> = (0..k).map(|_| [rng.random_range(0.0..dims[0] as f64), rng.random_range(0.0..dims[1] as f64)]).collect();
+            let gens: Vec<[f64; 2]> = (0..k)
+                .map(|_| [rng.random_range(0.0..dims[0] as f64), rng.random_range(0.0..dims[1] as f64)])
+                .collect();
             let mut labels = vec![0; dims[0] * dims[1]];
             assign(dims, &gens, &mut labels);
             let b = Buckets::new(dims, &gens);
@@ -328,8 +338,10 @@ mod tests {
         let dims = [64, 48];
         let rho: Vec<f64> = (0..64 * 48).map(|i| if i % 64 > 40 { 8.0 } else { 1.0 }).collect();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        let seeds: Vec<[f64; 2]> = (0..30).map(|_| [rng.random_range(0.0..64.0), rng.random_range(0.0..48.0)]).collect();
-        let out = plane_cvt(dims, &rho, &seeds, &LloydParams { max_iterations: 60, tolerance: 0.01, epsilon: 0.0 }).unwrap();
+        let seeds: Vec<[f64; 2]> =
+            (0..30).map(|_| [rng.random_range(0.0..64.0), rng.random_range(0.0..48.0)]).collect();
+        let out =
+            plane_cvt(dims, &rho, &seeds, &LloydParams { max_iterations: 60, tolerance: 0.01, epsilon: 0.0 }).unwrap();
         for w in out.energy.windows(2) {
             assert!(w[1] <= w[0] * (1.0 + 1e-12), "energy rose: {:?}", out.energy);
         }

@@ -227,7 +227,10 @@ pub(crate) fn grid_shape(dims: [usize; 2], count: usize) -> (usize, usize) {
 pub fn for_count(img: &LabImage, p: &QuadtreeParams, count: usize) -> Result<(Vec<Cell>, f64), SuperpixelError> {
     check(p)?;
     if count == 0 || count > img.len() {
-        return Err(invalid("count", format!("{count} superpixels for {} pixels (must be 1..={})", img.len(), img.len())));
+        return Err(invalid(
+            "count",
+            format!("{count} superpixels for {} pixels (must be 1..={})", img.len(), img.len()),
+        ));
     }
     let integral = Integral::new(img);
     // MinL forces 4^MinL leaves; a smaller request lowers it rather than being overshot.
@@ -267,14 +270,20 @@ mod tests {
     use super::*;
 
     fn two_halves(w: usize, h: usize) -> LabImage {
-        LabImage::new([w, h], (0..w * h).map(|i| if i % w < w / 3 { [20.0, 0.0, 0.0] } else { [80.0, 10.0, -5.0] }).collect()).unwrap()
+        LabImage::new(
+            [w, h],
+            (0..w * h).map(|i| if i % w < w / 3 { [20.0, 0.0, 0.0] } else { [80.0, 10.0, -5.0] }).collect(),
+        )
+        .unwrap()
     }
 
     #[test]
     fn leaves_tile_the_image() {
         let img = two_halves(37, 23);
         for eps in [0.0, 1.0, 100.0] {
-            let cells = quadtree(&img, &QuadtreeParams { epsilon: eps, min_level: 1, max_level: 4, ..Default::default() }).unwrap();
+            let cells =
+                quadtree(&img, &QuadtreeParams { epsilon: eps, min_level: 1, max_level: 4, ..Default::default() })
+                    .unwrap();
             let mut cover = vec![0u8; 37 * 23];
             for c in &cells {
                 for y in c.y0..c.y1 {
@@ -290,7 +299,8 @@ mod tests {
     #[test]
     fn splits_only_where_colour_varies() {
         let img = two_halves(64, 64);
-        let cells = quadtree(&img, &QuadtreeParams { epsilon: 1.0, min_level: 1, max_level: 5, ..Default::default() }).unwrap();
+        let cells =
+            quadtree(&img, &QuadtreeParams { epsilon: 1.0, min_level: 1, max_level: 5, ..Default::default() }).unwrap();
         // Cells away from the edge at x = 21 stay at the minimum level; those on it go deepest.
         for c in &cells {
             let crosses = c.x0 < 21 && c.x1 > 21;
@@ -319,9 +329,16 @@ mod tests {
     fn count_search_lands_near_the_request() {
         let w = 120;
         let h = 80;
-        let img = LabImage::new([w, h], (0..w * h).map(|i| [((i % w) as f64 * 0.37).sin() * 40.0 + 50.0, ((i / w) as f64 * 0.11).cos() * 20.0, 0.0]).collect()).unwrap();
+        let img = LabImage::new(
+            [w, h],
+            (0..w * h)
+                .map(|i| [((i % w) as f64 * 0.37).sin() * 40.0 + 50.0, ((i / w) as f64 * 0.11).cos() * 20.0, 0.0])
+                .collect(),
+        )
+        .unwrap();
         for target in [50, 200, 600] {
-            let (cells, _) = for_count(&img, &QuadtreeParams { min_level: 2, max_level: 6, ..Default::default() }, target).unwrap();
+            let (cells, _) =
+                for_count(&img, &QuadtreeParams { min_level: 2, max_level: 6, ..Default::default() }, target).unwrap();
             let err = cells.len().abs_diff(target) as f64 / target as f64;
             assert!(err < 0.1, "{} leaves for {target}", cells.len());
         }

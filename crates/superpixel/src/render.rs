@@ -43,7 +43,8 @@ pub fn mean_colour(base: &Grid2<[u8; 3]>, labels: &[u32]) -> Grid2<[u8; 3]> {
         s[2] += p[2] as u64;
         s[3] += 1;
     }
-    let mean: Vec<[u8; 3]> = sum.iter().map(|s| [0, 1, 2].map(|c| if s[3] > 0 { ((s[c] + s[3] / 2) / s[3]) as u8 } else { 0 })).collect();
+    let mean: Vec<[u8; 3]> =
+        sum.iter().map(|s| [0, 1, 2].map(|c| (s[c] + s[3] / 2).checked_div(s[3]).unwrap_or(0) as u8)).collect();
     Grid2 { data: labels.iter().map(|&l| mean[l as usize]).collect(), ..base.clone() }
 }
 

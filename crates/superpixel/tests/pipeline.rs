@@ -22,7 +22,7 @@ fn test_image(w: usize, h: usize, seed: u64) -> LabImage {
             ]
         })
         .collect();
-    LabImage::new([w, h], lab).unwrap()
+    LabImage::new([w, h], lab).expect("finite Lab values")
 }
 
 fn connected(labels: &[u32], dims: [usize; 2], n: usize) -> bool {
@@ -73,7 +73,10 @@ fn every_pixel_labelled_and_every_superpixel_connected() {
             let out = superpixels(&img, &AdaptiveParams { mode, count: Some(k), ..Default::default() }, false).unwrap();
             assert_eq!(out.labels.len(), img.len());
             assert!(out.labels.iter().all(|&l| (l as usize) < out.superpixels), "{mode:?} {k}: label out of range");
-            assert!(connected(&out.labels, img.dims, out.superpixels), "{mode:?} {k}: a superpixel is not one 4-connected region");
+            assert!(
+                connected(&out.labels, img.dims, out.superpixels),
+                "{mode:?} {k}: a superpixel is not one 4-connected region"
+            );
         }
     }
 }
@@ -82,7 +85,9 @@ fn every_pixel_labelled_and_every_superpixel_connected() {
 fn uniform_count_is_within_ten_percent() {
     for (w, h, k) in [(160, 107, 40), (160, 107, 300), (97, 211, 120), (64, 64, 16)] {
         let img = test_image(w, h, 2);
-        let out = superpixels(&img, &AdaptiveParams { mode: Mode::Uniform, count: Some(k), ..Default::default() }, false).unwrap();
+        let out =
+            superpixels(&img, &AdaptiveParams { mode: Mode::Uniform, count: Some(k), ..Default::default() }, false)
+                .unwrap();
         let err = out.superpixels.abs_diff(k) as f64 / k as f64;
         assert!(err <= 0.1, "{w}×{h}, K = {k}: {} superpixels", out.superpixels);
     }
@@ -118,7 +123,11 @@ fn adaptive_superpixels_are_smaller_where_the_image_has_detail() {
     let lab = (0..w * h)
         .map(|i| {
             let (x, y) = (i % w, i / w);
-            if x < w / 2 { [50.0, 0.0, 0.0] } else { [50.0 + 30.0 * (x as f64 / 4.0).sin() * (y as f64 / 4.0).sin(), 10.0, 0.0] }
+            if x < w / 2 {
+                [50.0, 0.0, 0.0]
+            } else {
+                [50.0 + 30.0 * (x as f64 / 4.0).sin() * (y as f64 / 4.0).sin(), 10.0, 0.0]
+            }
         })
         .collect();
     let img = LabImage::new([w, h], lab).unwrap();
@@ -142,7 +151,13 @@ fn adaptive_superpixels_are_smaller_where_the_image_has_detail() {
 fn same_result_on_one_and_three_threads() {
     let img = test_image(150, 100, 4);
     let p = AdaptiveParams { count: Some(100), ..Default::default() };
-    let run = |t: usize| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap().install(|| superpixels(&img, &p, false).unwrap());
+    let run = |t: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .unwrap()
+            .install(|| superpixels(&img, &p, false).unwrap())
+    };
     let (a, b) = (run(1), run(3));
     assert_eq!(a.labels, b.labels);
     assert_eq!(a.energy, b.energy);
