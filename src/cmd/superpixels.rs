@@ -47,7 +47,8 @@ pub struct Args {
     /// Colour normaliser N_c (Lab units; smaller follows colour edges more, less compact).
     #[arg(long, default_value_t = 8.0)]
     pub nc: f64,
-    /// Local HEWCVT iteration cap (SLIC: its fixed iteration count, default 10).
+    /// Local HEWCVT iteration cap (default: enough for a boundary to cross half a superpixel,
+    /// 4–12); SLIC: its fixed iteration count (default 10).
     #[arg(long)]
     pub iterations: Option<usize>,
     /// Local HEWCVT assignment sweeps per centre update.
@@ -167,7 +168,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             p.local.nc = a.nc;
             p.local.sweeps = a.sweeps;
             if let Some(n) = a.iterations {
-                p.local.max_iterations = n;
+                p.local.max_iterations = Some(n);
             }
             let mut out =
                 superpixels(&img, &p, a.stages.is_some()).with_context(|| format!("superpixels of {name}"))?;

@@ -38,7 +38,8 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
     let cases = doc.get("case").and_then(|c| c.as_array()).cloned().unwrap_or_default();
 
     let generated = root.join("fixtures/generated");
-    if !generated.join("label_300.nii.gz").is_file() {
+    // The newest generated fixtures: an older directory lacking them is regenerated.
+    if !["label_300.nii.gz", "rgba_gradient.png", "one_pixel.png"].iter().all(|f| generated.join(f).is_file()) {
         println!("generating fixtures first (cargo xtask fixtures)");
         crate::fixtures::run(root)?;
     }

@@ -55,8 +55,9 @@ pub struct LocalParams {
     pub nc: f64,
     /// Stop when the relative energy change is below ε.
     pub epsilon: f64,
-    /// Iteration cap.
-    pub max_iterations: usize,
+    /// Iteration cap (centre updates). None: enough for a boundary to cross a typical
+    /// superpixel — ⌈r/sweeps⌉ + 1 with r = ½√(pixels/K), between 4 and 12.
+    pub max_iterations: Option<usize>,
     /// Assignment sweeps per centre update. A sweep moves a boundary by about one pixel, so
     /// more than one lets boundaries travel further per (costlier) update.
     pub sweeps: usize,
@@ -64,7 +65,7 @@ pub struct LocalParams {
 
 impl Default for LocalParams {
     fn default() -> Self {
-        LocalParams { lambda: 0.01, omega: 4, nc: 8.0, epsilon: 1e-4, max_iterations: 6, sweeps: 3 }
+        LocalParams { lambda: 0.01, omega: 4, nc: 8.0, epsilon: 1e-4, max_iterations: None, sweeps: 3 }
     }
 }
 
@@ -234,7 +235,8 @@ pub fn local_hewcvt(
     let mut iterations = 0;
     let mut stopped_on_rise = false;
     let mut previous = labels.clone();
-    while iterations < p.max_iterations {
+    let cap = p.max_iterations.unwrap_or_else(|| auto_iterations(n, k, p.sweeps));
+    while iterations < cap {
         previous.copy_from_slice(&labels);
         let mut changed = 0;
         for _ in 0..p.sweeps.max(1) {
@@ -264,6 +266,13 @@ pub fn local_hewcvt(
         }
     }
     Ok(LocalOutput { labels, centres, energy, moved, iterations, converged, stopped_on_rise })
+}
+
+/// The default iteration cap: a boundary moves about a pixel per sweep and may have to cross
+/// half a superpixel (r = ½√(pixels/K)).
+pub fn auto_iterations(pixels: usize, k: usize, sweeps: usize) -> usize {
+    let r = 0.5 * (pixels as f64 / k.max(1) as f64).sqrt();
+    ((r / sweeps.max(1) as f64).ceil() as usize + 1).clamp(4, 12)
 }
 
 /// Mean (L, a, b, x, y) of each superpixel; an empty one gets the origin (it is never used).
