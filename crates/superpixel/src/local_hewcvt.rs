@@ -24,9 +24,9 @@
 //!    step, counted in a per-block array of K counters), never a walk of the disk per cluster.
 //! 3. **stop** when the local harmonic energy (3.10), E = Σ_i L / Σ_{l∈NC(i)} D_il^{-1}
 //!    with L the number of superpixels as the thesis writes it, changes by less than ε
-//!    relatively, or at the iteration cap. The scheme is not a proven descent of (3.10): an
+//!    relatively, or at the iteration cap ([`auto_iterations`] by default). The scheme is not a proven descent of (3.10): an
 //!    iteration that would raise E is undone and the run stops there (on the BSDS images: never
-//!    within the default 6 updates; in 8 of 24 runs of 25 updates, late). (Reading L as |NC(i)| instead makes E jump up
+//!    within 6 updates; in 8 of 24 runs of 25 updates, late). (Reading L as |NC(i)| instead makes E jump up
 //!    whenever a pixel's candidate set gains a far superpixel; with the constant L a larger
 //!    candidate set can only lower E.)
 //!
