@@ -3,6 +3,9 @@
 use superpixel::LabImage;
 use superpixel::adaptive::{AdaptiveParams, Mode, superpixels};
 
+mod common;
+use common::regions_connected;
+
 /// Smooth colour blobs with sharp-edged discs, and seeded noise.
 fn test_image(w: usize, h: usize, seed: u64) -> LabImage {
     let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -25,44 +28,11 @@ fn test_image(w: usize, h: usize, seed: u64) -> LabImage {
     LabImage::new([w, h], lab).expect("finite Lab values")
 }
 
+/// Every label of 0..n is used and each is one 4-connected region.
 fn connected(labels: &[u32], dims: [usize; 2], n: usize) -> bool {
-    let [w, h] = dims;
-    let mut seen = vec![false; w * h];
-    let mut found = vec![false; n];
-    for s in 0..w * h {
-        if seen[s] {
-            continue;
-        }
-        let l = labels[s] as usize;
-        if found[l] {
-            return false; // a second component of the same label
-        }
-        found[l] = true;
-        let mut stack = vec![s];
-        seen[s] = true;
-        while let Some(p) = stack.pop() {
-            let (x, y) = (p % w, p / w);
-            let mut push = |q: usize| {
-                if !seen[q] && labels[q] as usize == l {
-                    seen[q] = true;
-                    stack.push(q);
-                }
-            };
-            if x > 0 {
-                push(p - 1);
-            }
-            if x + 1 < w {
-                push(p + 1);
-            }
-            if y > 0 {
-                push(p - w);
-            }
-            if y + 1 < h {
-                push(p + w);
-            }
-        }
-    }
-    found.iter().all(|&f| f)
+    let mut used = vec![false; n];
+    labels.iter().for_each(|&l| used[l as usize] = true);
+    used.iter().all(|&u| u) && regions_connected(labels, dims, n).iter().all(|&c| c)
 }
 
 #[test]
