@@ -9,14 +9,14 @@
 //! 1. **assign** — every boundary pixel (one with a 4-neighbour in another superpixel) goes to
 //!    the candidate of least D: its own superpixel or one of its 4-neighbours' — unless
 //!    leaving would split its superpixel (a pixel that is not simple in digital-topology terms
-//!    stays), so superpixels stay 4-connected throughout. The thesis
-//!    offers "all centroids of NC(P(i))", the superpixels adjacent to the pixel's own; we take
-//!    the subset that touches the pixel, so a pixel never jumps to a superpixel it is not
-//!    connected to (a non-touching one has ñ ≈ |N| and would rarely win anyway). The sweep is
-//!    in place (Gauss–Seidel) in raster order within 32×32 blocks; the blocks go in four
-//!    phases of a 2×2 colouring, so blocks of one phase are more than ω apart, their decisions
-//!    are independent and run in parallel, and the result does not depend on the thread
-//!    count. `sweeps` (default 3) sweeps run per centre update.
+//!    stays), so superpixels stay 4-connected throughout. The thesis offers "all centroids of
+//!    NC(P(i))", the superpixels adjacent to the pixel's own; we take the subset that touches
+//!    the pixel, so a pixel never jumps to a superpixel it is not connected to (a non-touching
+//!    one has ñ ≈ |N| and would rarely win anyway). The sweep is in place (Gauss–Seidel) in
+//!    raster order within 32×32 blocks; the blocks go in four phases of a 2×2 colouring, so
+//!    blocks of one phase are more than ω apart, their decisions are independent and run in
+//!    parallel, and the result does not depend on the thread count. `sweeps` (default 3)
+//!    sweeps run per centre update.
 //! 2. **update** (3.11) — every pixel i weighs into the centres of NC(i) = its superpixel and
 //!    the superpixels adjacent to it, with the harmonic memberships
 //!    u_ik = (Σ_{l∈NC(i)} D_ik/D_il)^{-2}: Lab as Σu x/Σu, xy as Σuρ x/Σuρ. The edge counts
@@ -24,11 +24,11 @@
 //!    step, counted in a per-block array of K counters), never a walk of the disk per cluster.
 //! 3. **stop** when the local harmonic energy (3.10), E = Σ_i L / Σ_{l∈NC(i)} D_il^{-1}
 //!    with L the number of superpixels as the thesis writes it, changes by less than ε
-//!    relatively, or at the iteration cap ([`auto_iterations`] by default). The scheme is not a proven descent of (3.10): an
-//!    iteration that would raise E is undone and the run stops there (on the BSDS images: never
-//!    within 6 updates; in 8 of 24 runs of 25 updates, late). (Reading L as |NC(i)| instead makes E jump up
-//!    whenever a pixel's candidate set gains a far superpixel; with the constant L a larger
-//!    candidate set can only lower E.)
+//!    relatively, or at the iteration cap ([`auto_iterations`] by default). Reading L as
+//!    |NC(i)| instead makes E jump up whenever a pixel's candidate set gains a far superpixel;
+//!    with the constant L a larger candidate set can only lower E. The scheme is still not a
+//!    proven descent of (3.10): an iteration that would raise E is undone and the run stops
+//!    there (on the BSDS images: never within 6 updates; in 8 of 24 runs of 25 updates, late).
 //!
 //! Sums over pixels are formed per fixed block of rows and added in block order, so results do
 //! not depend on the thread count.
