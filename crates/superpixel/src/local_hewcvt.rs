@@ -136,28 +136,38 @@ impl Problem<'_> {
 /// Superpixel adjacency (4-neighbour contacts), each row starting with the superpixel itself.
 fn adjacency(labels: &[u32], dims: [usize; 2], k: usize) -> (Vec<u32>, Vec<u32>) {
     let [w, h] = dims;
-    let mut pairs: Vec<(u32, u32)> = Vec::new();
-    for y in 0..h {
-        for x in 0..w {
-            let a = labels[y * w + x];
-            if x + 1 < w {
-                let b = labels[y * w + x + 1];
-                if a != b {
-                    pairs.push((a, b));
-                    pairs.push((b, a));
+    // Contacts as (a << 32 | b), both ways, deduplicated per band of rows (a boundary repeats
+    // the same pair along its length) and then overall: the same sorted set for any threads.
+    let bands: Vec<Vec<u64>> = (0..h.div_ceil(BLOCK_ROWS))
+        .into_par_iter()
+        .map(|band| {
+            let mut pairs = Vec::new();
+            for y in band * BLOCK_ROWS..((band + 1) * BLOCK_ROWS).min(h) {
+                for x in 0..w {
+                    let a = labels[y * w + x];
+                    let mut touch = |b: u32| {
+                        if a != b {
+                            pairs.push((u64::from(a) << 32) | u64::from(b));
+                            pairs.push((u64::from(b) << 32) | u64::from(a));
+                        }
+                    };
+                    if x + 1 < w {
+                        touch(labels[y * w + x + 1]);
+                    }
+                    if y + 1 < h {
+                        touch(labels[(y + 1) * w + x]);
+                    }
                 }
             }
-            if y + 1 < h {
-                let b = labels[(y + 1) * w + x];
-                if a != b {
-                    pairs.push((a, b));
-                    pairs.push((b, a));
-                }
-            }
-        }
-    }
+            pairs.sort_unstable();
+            pairs.dedup();
+            pairs
+        })
+        .collect();
+    let mut pairs: Vec<u64> = bands.concat();
     pairs.par_sort_unstable();
     pairs.dedup();
+    let pairs: Vec<(u32, u32)> = pairs.iter().map(|&p| ((p >> 32) as u32, p as u32)).collect();
     let mut start = vec![0u32; k + 1];
     let mut items = Vec::with_capacity(pairs.len() + k);
     let mut p = 0;
