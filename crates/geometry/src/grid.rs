@@ -136,3 +136,48 @@ impl<T> Grid3<T> {
         Grid3 { dims: self.dims, spacing: self.spacing, origin: self.origin, data: self.data.iter().map(f).collect() }
     }
 }
+
+/// Calls `f` with the index of every face neighbour of point `i` on a grid of `dims`
+/// (x fastest; 4 neighbours in 2D with `dims[2] = 1`, 6 in 3D), those inside the grid only.
+#[inline]
+pub fn for_each_face_neighbour(dims: [usize; 3], i: usize, mut f: impl FnMut(usize)) {
+    let [nx, ny, nz] = dims;
+    let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
+    if x > 0 {
+        f(i - 1);
+    }
+    if x + 1 < nx {
+        f(i + 1);
+    }
+    if y > 0 {
+        f(i - nx);
+    }
+    if y + 1 < ny {
+        f(i + nx);
+    }
+    if z > 0 {
+        f(i - nx * ny);
+    }
+    if z + 1 < nz {
+        f(i + nx * ny);
+    }
+}
+
+#[cfg(test)]
+mod face_neighbour_tests {
+    use super::for_each_face_neighbour;
+
+    #[test]
+    fn corners_edges_and_interior() {
+        let collect = |dims, i| {
+            let mut v = Vec::new();
+            for_each_face_neighbour(dims, i, |j| v.push(j));
+            v.sort_unstable();
+            v
+        };
+        assert_eq!(collect([3, 2, 1], 0), vec![1, 3]);
+        assert_eq!(collect([3, 2, 1], 4), vec![1, 3, 5]);
+        assert_eq!(collect([3, 3, 3], 13), vec![4, 10, 12, 14, 16, 22]);
+        assert_eq!(collect([1, 1, 1], 0), Vec::<usize>::new());
+    }
+}

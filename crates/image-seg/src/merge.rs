@@ -1,6 +1,8 @@
 //! Thesis 7.1, step 4: merge small isolated segments into the neighbouring cluster with the
 //! longest shared boundary.
 
+use geometry::grid::for_each_face_neighbour;
+
 /// Face-connected (4-connected in 2D, 6 in 3D) components of equal label smaller than
 /// `min_size` take the label that shares most faces with them. Repeated until no component is
 /// small or nothing changes (a small component surrounded only by small ones merges once its
@@ -27,7 +29,7 @@ pub fn merge_small_segments(labels: &mut [u32], dims: [usize; 3], min_size: usiz
             while head < members.len() {
                 let i = members[head] as usize;
                 head += 1;
-                for_each_face_neighbour(i, nx, ny, nz, |j| {
+                for_each_face_neighbour([nx, ny, nz], i, |j| {
                     if comp[j] == u32::MAX && labels[j] == lab {
                         comp[j] = id;
                         members.push(j as u32);
@@ -40,7 +42,7 @@ pub fn merge_small_segments(labels: &mut [u32], dims: [usize; 3], min_size: usiz
             // Shared boundary per neighbouring label.
             let mut shared: Vec<(u32, usize)> = Vec::new();
             for &i in &members {
-                for_each_face_neighbour(i as usize, nx, ny, nz, |j| {
+                for_each_face_neighbour([nx, ny, nz], i as usize, |j| {
                     let l = labels[j];
                     if l != lab {
                         match shared.iter_mut().find(|(k, _)| *k == l) {
@@ -63,27 +65,4 @@ pub fn merge_small_segments(labels: &mut [u32], dims: [usize; 3], min_size: usiz
         }
     }
     merged
-}
-
-#[inline]
-fn for_each_face_neighbour(i: usize, nx: usize, ny: usize, nz: usize, mut f: impl FnMut(usize)) {
-    let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
-    if x > 0 {
-        f(i - 1);
-    }
-    if x + 1 < nx {
-        f(i + 1);
-    }
-    if y > 0 {
-        f(i - nx);
-    }
-    if y + 1 < ny {
-        f(i + nx);
-    }
-    if z > 0 {
-        f(i - nx * ny);
-    }
-    if z + 1 < nz {
-        f(i + nx * ny);
-    }
 }

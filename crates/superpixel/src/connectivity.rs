@@ -22,6 +22,8 @@
 //! Hence after the step every superpixel has at least `min_size` pixels unless the image holds
 //! a single superpixel (e.g. the whole image is smaller than `min_size`).
 
+use geometry::grid::for_each_face_neighbour;
+
 use crate::error::{SuperpixelError, invalid};
 
 const NONE: u32 = u32::MAX;
@@ -169,21 +171,8 @@ impl Components {
     }
 }
 
-fn neighbours4(dims: [usize; 2], p: usize, mut f: impl FnMut(usize)) {
-    let [w, h] = dims;
-    let (x, y) = (p % w, p / w);
-    if x > 0 {
-        f(p - 1);
-    }
-    if x + 1 < w {
-        f(p + 1);
-    }
-    if y > 0 {
-        f(p - w);
-    }
-    if y + 1 < h {
-        f(p + w);
-    }
+fn neighbours4(dims: [usize; 2], p: usize, f: impl FnMut(usize)) {
+    for_each_face_neighbour([dims[0], dims[1], 1], p, f)
 }
 
 /// Boundary counts per candidate with O(touched) reset, so each fragment costs its perimeter.

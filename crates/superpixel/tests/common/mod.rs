@@ -18,25 +18,12 @@ pub fn regions_connected(labels: &[u32], dims: [usize; 2], n: usize) -> Vec<bool
         let mut stack = vec![s];
         seen[s] = true;
         while let Some(p) = stack.pop() {
-            let (x, y) = (p % w, p / w);
-            let mut push = |q: usize| {
+            geometry::grid::for_each_face_neighbour([w, h, 1], p, |q| {
                 if !seen[q] && labels[q] == labels[p] {
                     seen[q] = true;
                     stack.push(q);
                 }
-            };
-            if x > 0 {
-                push(p - 1);
-            }
-            if x + 1 < w {
-                push(p + 1);
-            }
-            if y > 0 {
-                push(p - w);
-            }
-            if y + 1 < h {
-                push(p + w);
-            }
+            });
         }
     }
     connected
