@@ -4,6 +4,9 @@
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal failure. Errors are one line on
 //! stderr; a panic is caught and reported as an internal error in one line.
 
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 mod cmd;
 mod outcome;
 

@@ -54,6 +54,7 @@ pub fn density(img: &LabImage, p: &DensityParams) -> Result<Vec<f64>, Superpixel
 pub fn gradient_magnitude(img: &LabImage, sigma: f64) -> Vec<f64> {
     let [w, h] = img.dims;
     let chans: Vec<Vec<f64>> = (0..3)
+        .into_par_iter()
         .map(|c| {
             let ch: Vec<f64> = img.lab.iter().map(|p| p[c]).collect();
             if sigma > 0.0 { blur(&ch, img.dims, sigma) } else { ch }
@@ -61,16 +62,22 @@ pub fn gradient_magnitude(img: &LabImage, sigma: f64) -> Vec<f64> {
         .collect();
     let mut g = vec![0.0; w * h];
     g.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let y = y as isize;
+        // Rows above and below clamped at the border; each row padded by one replicated pixel
+        // on either side so that the inner loop has no branches.
+        let (ym, yp) = (y.saturating_sub(1), (y + 1).min(h - 1));
+        let mut pad = [vec![0.0; w + 2], vec![0.0; w + 2], vec![0.0; w + 2]];
         for ch in &chans {
-            let at =
-                |x: isize, y: isize| ch[y.clamp(0, h as isize - 1) as usize * w + x.clamp(0, w as isize - 1) as usize];
+            for (p, yy) in pad.iter_mut().zip([ym, y, yp]) {
+                let src = &ch[yy * w..(yy + 1) * w];
+                p[1..=w].copy_from_slice(src);
+                p[0] = src[0];
+                p[w + 1] = src[w - 1];
+            }
+            let [a, b, c] = &pad;
             for (x, out) in row.iter_mut().enumerate() {
-                let x = x as isize;
-                let gx = (at(x + 1, y - 1) + 2.0 * at(x + 1, y) + at(x + 1, y + 1))
-                    - (at(x - 1, y - 1) + 2.0 * at(x - 1, y) + at(x - 1, y + 1));
-                let gy = (at(x - 1, y + 1) + 2.0 * at(x, y + 1) + at(x + 1, y + 1))
-                    - (at(x - 1, y - 1) + 2.0 * at(x, y - 1) + at(x + 1, y - 1));
+                // Columns x, x+1, x+2 of the padded rows are x-1, x, x+1 of the image.
+                let gx = (a[x + 2] + 2.0 * b[x + 2] + c[x + 2]) - (a[x] + 2.0 * b[x] + c[x]);
+                let gy = (c[x] + 2.0 * c[x + 1] + c[x + 2]) - (a[x] + 2.0 * a[x + 1] + a[x + 2]);
                 *out += (gx * gx + gy * gy) / 64.0;
             }
         }
@@ -82,24 +89,29 @@ pub fn gradient_magnitude(img: &LabImage, sigma: f64) -> Vec<f64> {
 /// Separable Gaussian blur with replicated borders, kernel truncated at 3σ; rows in parallel.
 fn blur(v: &[f64], dims: [usize; 2], sigma: f64) -> Vec<f64> {
     let [w, h] = dims;
-    let r = (3.0 * sigma).ceil() as isize;
-    let k: Vec<f64> = (-r..=r).map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp()).collect();
+    let r = (3.0 * sigma).ceil() as usize;
+    let k: Vec<f64> = (0..=2 * r).map(|i| (-((i as f64 - r as f64).powi(2)) / (2.0 * sigma * sigma)).exp()).collect();
     let ks: f64 = k.iter().sum();
     let k: Vec<f64> = k.iter().map(|x| x / ks).collect();
     let mut tmp = vec![0.0; w * h];
     tmp.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, out) in row.iter_mut().enumerate() {
-            *out = (-r..=r)
-                .map(|i| k[(i + r) as usize] * v[y * w + (x as isize + i).clamp(0, w as isize - 1) as usize])
-                .sum();
+        let src = &v[y * w..(y + 1) * w];
+        let mut pad = vec![src[0]; w + 2 * r];
+        pad[r..r + w].copy_from_slice(src);
+        pad[r + w..].fill(src[w - 1]);
+        for (i, &ki) in k.iter().enumerate() {
+            for (o, &p) in row.iter_mut().zip(&pad[i..i + w]) {
+                *o += ki * p;
+            }
         }
     });
     let mut out = vec![0.0; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, o) in row.iter_mut().enumerate() {
-            *o = (-r..=r)
-                .map(|i| k[(i + r) as usize] * tmp[(y as isize + i).clamp(0, h as isize - 1) as usize * w + x])
-                .sum();
+        for (i, &ki) in k.iter().enumerate() {
+            let yy = (y + i).saturating_sub(r).min(h - 1);
+            for (o, &t) in row.iter_mut().zip(&tmp[yy * w..(yy + 1) * w]) {
+                *o += ki * t;
+            }
         }
     });
     out
@@ -141,5 +153,29 @@ mod tests {
         let rho = density(&img, &DensityParams::default()).unwrap();
         assert!(rho.iter().all(|&r| (r - 1.0).abs() < 1e-12));
         assert!(density(&img, &DensityParams { sigma: -1.0, ..Default::default() }).is_err());
+    }
+
+    /// The padded loops against the definition: a 2D Gaussian sum with clamped coordinates.
+    #[test]
+    fn blur_matches_the_clamped_definition_at_the_borders() {
+        let (w, h, sigma) = (9usize, 5usize, 1.3);
+        let v: Vec<f64> = (0..w * h).map(|i| ((i * 37) % 11) as f64).collect();
+        let got = blur(&v, [w, h], sigma);
+        let r = (3.0 * sigma).ceil() as isize;
+        let wt = |i: isize| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp();
+        let norm: f64 = (-r..=r).map(wt).sum();
+        for y in 0..h as isize {
+            for x in 0..w as isize {
+                let mut want = 0.0;
+                for j in -r..=r {
+                    for i in -r..=r {
+                        let (xx, yy) = ((x + i).clamp(0, w as isize - 1), (y + j).clamp(0, h as isize - 1));
+                        want += wt(i) * wt(j) / (norm * norm) * v[yy as usize * w + xx as usize];
+                    }
+                }
+                let at = y as usize * w + x as usize;
+                assert!((got[at] - want).abs() < 1e-12, "({x}, {y}): {} vs {want}", got[at]);
+            }
+        }
     }
 }

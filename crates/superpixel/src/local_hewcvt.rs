@@ -473,13 +473,93 @@ fn simple(labels: &[u32], dims: [usize; 2], x: isize, y: isize, own: u32) -> boo
     runs <= 1
 }
 
-/// Adds a run's sums into the block's per-superpixel sums.
-fn flush(acc: &mut [[f64; 7]], nb: &[u32], run: &[[f64; 7]]) {
-    for (&l, r) in nb.iter().zip(run) {
-        let a = &mut acc[l as usize];
-        for c in 0..7 {
-            a[c] += r[c];
+/// The widest half-width among the disk rows.
+fn p_omega(valid: &[(usize, usize)]) -> usize {
+    valid.iter().map(|&(_, half)| half).max().unwrap_or(0)
+}
+
+/// One run of pixels of one superpixel along a row: its candidates NC (the superpixel and its
+/// neighbours), their centres and the run's weighted sums, field by field (structure of arrays,
+/// so that the loops over candidates vectorise).
+#[derive(Default)]
+struct Run {
+    own: Option<usize>,
+    nb: Vec<u32>,
+    /// Centre components (L, a, b, x, y), each over the candidates.
+    c: [Vec<f64>; 5],
+    /// Σu L, Σu a, Σu b, Σu, Σuρ x, Σuρ y, Σuρ, each over the candidates.
+    acc: [Vec<f64>; 7],
+    d: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl Run {
+    /// Starts a run of superpixel `own` with candidates `nb`.
+    fn start(&mut self, own: usize, nb: &[u32], centres: &[[f64; 5]]) {
+        self.own = Some(own);
+        self.nb.clear();
+        self.nb.extend_from_slice(nb);
+        for (f, c) in self.c.iter_mut().enumerate() {
+            c.clear();
+            c.extend(nb.iter().map(|&l| centres[l as usize][f]));
         }
+        for a in &mut self.acc {
+            a.clear();
+            a.resize(nb.len(), 0.0);
+        }
+        self.d.resize(nb.len(), 0.0);
+        self.u.resize(nb.len(), 0.0);
+    }
+
+    /// Adds the run's sums into the block's per-superpixel sums and ends the run.
+    fn flush(&mut self, acc: &mut [[f64; 7]]) {
+        if self.own.take().is_some() {
+            for (j, &l) in self.nb.iter().enumerate() {
+                let a = &mut acc[l as usize];
+                for (f, s) in self.acc.iter().enumerate() {
+                    a[f] += s[j];
+                }
+            }
+        }
+    }
+
+    /// Pixel q with `size` disk pixels and `counts` of each superpixel in its disk: adds its
+    /// harmonic memberships to the sums and returns S = Σ 1/D (infinite on a centre).
+    #[inline]
+    fn add(&mut self, prob: &Problem, q: &Pixel, size: f64, counts: &[u32]) -> f64 {
+        let m = self.nb.len();
+        let own = self.own.unwrap_or(usize::MAX);
+        let d = &mut self.d[..m];
+        // The edge term first (a gather), then the distances with no indexing.
+        for (dj, &l) in d.iter_mut().zip(&self.nb) {
+            let inside = counts[l as usize] - u32::from(l as usize == own);
+            *dj = prob.two_lambda * (size - inside as f64);
+        }
+        let [cl, ca, cb, cx, cy] = &self.c;
+        let (cl, ca, cb, cx, cy) = (&cl[..m], &ca[..m], &cb[..m], &cx[..m], &cy[..m]);
+        let p = q.lab;
+        for j in 0..m {
+            let dc = (p[0] - cl[j]).powi(2) + (p[1] - ca[j]).powi(2) + (p[2] - cb[j]).powi(2);
+            let ds = (q.x - cx[j]).powi(2) + (q.y - cy[j]).powi(2);
+            d[j] = dc * prob.inv_nc2 + q.rho * ds * prob.inv_ns2 + d[j];
+        }
+        let u = &mut self.u[..m];
+        let s = harmonic_terms(d, u);
+        let [a0, a1, a2, a3, a4, a5, a6] = &mut self.acc;
+        let (a0, a1, a2, a3) = (&mut a0[..m], &mut a1[..m], &mut a2[..m], &mut a3[..m]);
+        let (a4, a5, a6) = (&mut a4[..m], &mut a5[..m], &mut a6[..m]);
+        for j in 0..m {
+            let ul = u[j];
+            let ur = ul * q.rho;
+            a0[j] += ul * p[0];
+            a1[j] += ul * p[1];
+            a2[j] += ul * p[2];
+            a3[j] += ul;
+            a4[j] += ur * q.x;
+            a5[j] += ur * q.y;
+            a6[j] += ur;
+        }
+        s
     }
 }
 
@@ -494,13 +574,8 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
         .map(|b| {
             let mut acc = vec![[0.0f64; 7]; k];
             let mut counts = vec![0u32; k];
-            let mut d = Vec::new();
-            let mut u = Vec::new();
             let mut e = 0.0;
-            let mut run_own = usize::MAX;
-            let mut run_nb: Vec<u32> = Vec::new();
-            let mut run_c: Vec<[f64; 5]> = Vec::new();
-            let mut run_acc: Vec<[f64; 7]> = Vec::new();
+            let mut run = Run::default();
             let mut valid: Vec<(usize, usize)> = Vec::with_capacity(prob.runs.len());
             for y in b * BLOCK_ROWS..((b + 1) * BLOCK_ROWS).min(h) {
                 // The disk rows inside the image: (start of the image row, half-width).
@@ -519,8 +594,16 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
                         total += 1;
                     }
                 }
+                // Away from the left and right borders every disk row drops one pixel and gains
+                // one, so `total` stays and no bound needs testing.
+                let reach = p_omega(&valid);
                 for x in 0..w {
-                    if x > 0 {
+                    if x > reach && x + reach < w {
+                        for &(row, half) in &valid {
+                            counts[labels[row + x - 1 - half] as usize] -= 1;
+                            counts[labels[row + x + half] as usize] += 1;
+                        }
+                    } else if x > 0 {
                         for &(row, half) in &valid {
                             if x > half {
                                 counts[labels[row + x - 1 - half] as usize] -= 1;
@@ -534,46 +617,20 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
                     }
                     let i = y * w + x;
                     let own = labels[i] as usize;
-                    if own != run_own {
+                    if run.own != Some(own) {
                         // A new run of one superpixel along the row: flush the last one's sums
                         // and gather this one's candidates and centres contiguously.
-                        flush(&mut acc, &run_nb, &run_acc);
-                        run_own = own;
-                        run_nb.clear();
-                        run_nb.extend_from_slice(&items[start[own] as usize..start[own + 1] as usize]);
-                        run_c.clear();
-                        run_c.extend(run_nb.iter().map(|&l| centres[l as usize]));
-                        run_acc.clear();
-                        run_acc.resize(run_nb.len(), [0.0; 7]);
+                        run.flush(&mut acc);
+                        run.start(own, &items[start[own] as usize..start[own + 1] as usize], centres);
                     }
                     // The window holds i itself.
-                    let size = (total - 1) as f64;
-                    d.clear();
                     let q = Pixel { lab: prob.img.lab[i], x: x as f64, y: y as f64, rho: prob.rho[i] };
-                    for (&l, c) in run_nb.iter().zip(&run_c) {
-                        let inside = counts[l as usize] - u32::from(l as usize == own);
-                        d.push(prob.dist(&q, c, size - inside as f64));
-                    }
-                    u.resize(d.len(), 0.0);
-                    let s = harmonic_terms(&d, &mut u);
+                    let s = run.add(prob, &q, (total - 1) as f64, &counts);
                     if s.is_finite() {
                         e += k as f64 / s;
                     }
-                    let (p, xf, yf, rho) = (q.lab, q.x, q.y, q.rho);
-                    for (a, &ul) in run_acc.iter_mut().zip(&u) {
-                        let ur = ul * rho;
-                        a[0] += ul * p[0];
-                        a[1] += ul * p[1];
-                        a[2] += ul * p[2];
-                        a[3] += ul;
-                        a[4] += ur * xf;
-                        a[5] += ur * yf;
-                        a[6] += ur;
-                    }
                 }
-                flush(&mut acc, &run_nb, &run_acc);
-                run_acc.iter_mut().for_each(|a| *a = [0.0; 7]);
-                run_own = usize::MAX;
+                run.flush(&mut acc);
                 // Empty the counters for the next row.
                 for &(row, half) in &valid {
                     for &l in &labels[row + w - 1 - half.min(w - 1)..row + w] {

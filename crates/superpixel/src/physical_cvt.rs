@@ -241,23 +241,12 @@ const FINE_ITERATIONS: usize = 4;
 /// Lloyd's method on the grid `dims` from `gens` (moved in place): the labels, the energy after
 /// each assignment and the iterations done.
 fn lloyd(dims: [usize; 2], rho: &[f64], gens: &mut [[f64; 2]], p: &LloydParams) -> (Vec<u32>, Vec<f64>, usize) {
-    let w = dims[0];
     let mut labels = vec![0u32; dims[0] * dims[1]];
     let mut energy = Vec::new();
     let mut iterations = 0;
     loop {
         assign(dims, gens, &mut labels);
-        let mut sum = vec![[0.0f64; 3]; gens.len()];
-        let mut e = 0.0;
-        for (i, &l) in labels.iter().enumerate() {
-            let (x, y) = ((i % w) as f64, (i / w) as f64);
-            let g = gens[l as usize];
-            e += rho[i] * ((x - g[0]).powi(2) + (y - g[1]).powi(2));
-            let s = &mut sum[l as usize];
-            s[0] += rho[i] * x;
-            s[1] += rho[i] * y;
-            s[2] += rho[i];
-        }
+        let (e, sum) = moments(dims, rho, gens, &labels);
         let converged_energy = energy.last().is_some_and(|&last: &f64| (last - e).abs() <= p.epsilon * last);
         energy.push(e);
         if iterations >= p.max_iterations || converged_energy {
@@ -275,19 +264,54 @@ fn lloyd(dims: [usize; 2], rho: &[f64], gens: &mut [[f64; 2]], p: &LloydParams) 
         iterations += 1;
         if moved <= p.tolerance {
             assign(dims, gens, &mut labels);
-            let e: f64 = labels
-                .iter()
-                .enumerate()
-                .map(|(i, &l)| {
-                    let g = gens[l as usize];
-                    rho[i] * (((i % w) as f64 - g[0]).powi(2) + ((i / w) as f64 - g[1]).powi(2))
-                })
-                .sum();
+            let (e, _) = moments(dims, rho, gens, &labels);
             energy.push(e);
             break;
         }
     }
     (labels, energy, iterations)
+}
+
+/// Rows per band of the parallel sums.
+const BAND_ROWS: usize = 16;
+
+/// The energy Σ ρ‖x − g‖² of `labels` and each generator's (Σρx, Σρy, Σρ): per band of rows in
+/// parallel, the bands added in order so that the sums do not depend on the thread count.
+fn moments(dims: [usize; 2], rho: &[f64], gens: &[[f64; 2]], labels: &[u32]) -> (f64, Vec<[f64; 3]>) {
+    let w = dims[0];
+    let bands: Vec<(f64, Vec<[f64; 3]>)> = labels
+        .par_chunks(w * BAND_ROWS)
+        .zip(rho.par_chunks(w * BAND_ROWS))
+        .enumerate()
+        .map(|(b, (lab, rh))| {
+            let mut sum = vec![[0.0f64; 3]; gens.len()];
+            let mut e = 0.0;
+            for (r, (lrow, rrow)) in lab.chunks(w).zip(rh.chunks(w)).enumerate() {
+                let y = (b * BAND_ROWS + r) as f64;
+                for (x, (&l, &p)) in lrow.iter().zip(rrow).enumerate() {
+                    let x = x as f64;
+                    let g = gens[l as usize];
+                    e += p * ((x - g[0]).powi(2) + (y - g[1]).powi(2));
+                    let s = &mut sum[l as usize];
+                    s[0] += p * x;
+                    s[1] += p * y;
+                    s[2] += p;
+                }
+            }
+            (e, sum)
+        })
+        .collect();
+    let mut e = 0.0;
+    let mut sum = vec![[0.0f64; 3]; gens.len()];
+    for (be, bs) in bands {
+        e += be;
+        for (a, b) in sum.iter_mut().zip(bs) {
+            for c in 0..3 {
+                a[c] += b[c];
+            }
+        }
+    }
+    (e, sum)
 }
 
 #[cfg(test)]
