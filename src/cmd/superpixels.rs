@@ -48,7 +48,7 @@ pub struct Args {
     #[arg(long, default_value_t = 8.0)]
     pub nc: f64,
     /// Local HEWCVT iteration cap (default: enough for a boundary to cross half a superpixel,
-    /// 4–12); SLIC: its fixed iteration count (default 10).
+    /// 3–11); SLIC: its fixed iteration count (default 10).
     #[arg(long)]
     pub iterations: Option<usize>,
     /// Local HEWCVT assignment sweeps per centre update.

@@ -5,7 +5,8 @@
 //! distance, N_s = √(HW/K) and ñ_k(i) the pixels of the disk of radius ω around i (i itself
 //! excluded, clipped to the image) that are not in superpixel k.
 //!
-//! Each iteration:
+//! The centres start as the harmonic centres (3.11) of the initial partition (the update that
+//! measures its energy yields them). Each iteration:
 //! 1. **assign** — every boundary pixel (one with a 4-neighbour in another superpixel) goes to
 //!    the candidate of least D: its own superpixel or one of its 4-neighbours' — unless
 //!    leaving would split its superpixel (a pixel that is not simple in digital-topology terms
@@ -55,8 +56,9 @@ pub struct LocalParams {
     pub nc: f64,
     /// Stop when the relative energy change is below ε.
     pub epsilon: f64,
-    /// Iteration cap (centre updates). None: enough for a boundary to cross a typical
-    /// superpixel — ⌈r/sweeps⌉ + 1 with r = ½√(pixels/K), between 4 and 12.
+    /// Iteration cap (rounds of sweeps, each followed by a centre update). None: enough for a
+    /// boundary to cross half a typical superpixel — ⌈r/sweeps⌉ with r = ½√(pixels/K),
+    /// between 3 and 11.
     pub max_iterations: Option<usize>,
     /// Assignment sweeps per centre update. A sweep moves a boundary by about one pixel, so
     /// more than one lets boundaries travel further per (costlier) update.
@@ -238,7 +240,12 @@ pub fn local_hewcvt(
     };
     let mut labels = labels;
     let mut centres = plain_means(img, &labels, k);
-    let (e0, _) = update(&prob, &labels, &centres);
+    let (e0, first) = update(&prob, &labels, &centres);
+    for (c, nc) in centres.iter_mut().zip(first) {
+        if let Some(nc) = nc {
+            *c = nc;
+        }
+    }
     let mut energy = vec![e0];
     let mut moved = Vec::new();
     let mut converged = false;
@@ -279,10 +286,10 @@ pub fn local_hewcvt(
 }
 
 /// The default iteration cap: a boundary moves about a pixel per sweep and may have to cross
-/// half a superpixel (r = ½√(pixels/K)).
+/// half a superpixel (r = ½√(pixels/K)); ⌈r/sweeps⌉ rounds of sweeps, between 3 and 11.
 pub fn auto_iterations(pixels: usize, k: usize, sweeps: usize) -> usize {
     let r = 0.5 * (pixels as f64 / k.max(1) as f64).sqrt();
-    ((r / sweeps.max(1) as f64).ceil() as usize + 1).clamp(4, 12)
+    ((r / sweeps.max(1) as f64).ceil() as usize).clamp(3, 11)
 }
 
 /// Mean (L, a, b, x, y) of each superpixel; an empty one gets the origin (it is never used).
@@ -600,8 +607,14 @@ fn update(prob: &Problem, labels: &[u32], centres: &[[f64; 5]]) -> (f64, Vec<Opt
                 for x in 0..w {
                     if x > reach && x + reach < w {
                         for &(row, half) in &valid {
-                            counts[labels[row + x - 1 - half] as usize] -= 1;
-                            counts[labels[row + x + half] as usize] += 1;
+                            // Inside a superpixel the pixel leaving and the one entering
+                            // carry the same label; skipping them also keeps the counter
+                            // updates from chaining through memory.
+                            let (out, inn) = (labels[row + x - 1 - half], labels[row + x + half]);
+                            if out != inn {
+                                counts[out as usize] -= 1;
+                                counts[inn as usize] += 1;
+                            }
                         }
                     } else if x > 0 {
                         for &(row, half) in &valid {
