@@ -15,6 +15,7 @@ pub fn srgb_to_linear(c: f64) -> f64 {
 
 /// Linear-light sRGB → CIELAB (D65 white, L in [0, 100]). With [`srgb_to_linear`] tabulated
 /// for 8-bit input this is the whole conversion at the cost of three cube roots.
+#[inline]
 pub fn linear_to_lab(lin: [f64; 3]) -> [f64; 3] {
     // IEC 61966-2-1 matrix, then normalised by the D65 white point.
     let x = (0.412_456_4 * lin[0] + 0.357_576_1 * lin[1] + 0.180_437_5 * lin[2]) / 0.950_47;
@@ -28,17 +29,19 @@ pub fn linear_to_lab(lin: [f64; 3]) -> [f64; 3] {
     [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
 }
 
-/// Cube root of a positive normal number, within 2 ulp of `f64::cbrt`.
+/// Cube root of a positive normal number, relative error below 1e-14 (libm's to 2e-16).
 ///
-/// libm's cube root costs about three times this (22 ns against 6.5 ns here), and three of
-/// them per pixel were most of the colour conversion of an 8-bit image. A guess from the
-/// exponent bits (the exponent divided by three; relative error below 4 %) is refined by three
-/// Halley steps, each cubing the error.
+/// libm's cube root costs several times this, and three of them per pixel were most of the
+/// colour conversion of an 8-bit image. A guess from the exponent bits (the exponent divided
+/// by three; relative error below 3.3 %) is refined by two Halley steps, each cubing the error
+/// (2e-5, then 6e-15 measured over [0.008, 2]): Lab values to 1e-12, far below any colour
+/// difference the methods resolve.
+#[inline]
 fn cbrt(x: f64) -> f64 {
     debug_assert!(x.is_normal() && x > 0.0);
     // 0x2a9f… = (1 - 1/3) × the bits of 1.0 with the mantissa shift tuned for the best guess.
     let mut y = f64::from_bits(x.to_bits() / 3 + 0x2a9f_7893_782d_a1ce);
-    for _ in 0..3 {
+    for _ in 0..2 {
         let t = y * y * y;
         y *= (t + 2.0 * x) / (2.0 * t + x);
     }
@@ -50,12 +53,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fast_cube_root_is_within_two_ulp_of_libm() {
+    fn fast_cube_root_agrees_with_libm_to_1e_14() {
         // The range linear_to_lab uses, (6/29)³ to a little over 1, and well beyond it.
         let mut x = 0.008_856;
         while x < 1e6 {
             let (got, want) = (cbrt(x), x.cbrt());
-            assert!((got - want).abs() <= 2.0 * f64::EPSILON * want, "cbrt({x}) = {got}, libm {want}");
+            assert!((got - want).abs() <= 1e-14 * want, "cbrt({x}) = {got}, libm {want}");
             x *= 1.000_37;
         }
     }
