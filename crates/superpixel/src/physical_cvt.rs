@@ -145,14 +145,15 @@ impl Buckets {
 
 /// Labels every pixel with its nearest generator (ties to the lower index).
 ///
-/// Per bucket-sized tile of pixels the candidates are gathered once: with c the tile centre,
+/// Per tile of pixels (half a bucket wide: fewer candidates per pixel, measured fastest against
+/// whole and third buckets) the candidates are gathered once: with c the tile centre,
 /// h its half-diagonal and D = min_g ‖c − g‖ + h (every pixel of the tile has a generator
 /// within D), only generators with ‖c − g‖ ≤ D + h can be nearest to any of its pixels. Each
 /// pixel then scans that short list — exact, and without per-pixel ring bookkeeping.
 pub(crate) fn assign(dims: [usize; 2], gens: &[[f64; 2]], labels: &mut [u32]) {
     let b = Buckets::new(dims, gens);
     let [w, h] = dims;
-    let tile = b.size.floor().max(1.0) as usize;
+    let tile = (b.size / 2.0).floor().max(1.0) as usize;
     let rows: Vec<(usize, &mut [u32])> = labels.chunks_mut(w * tile).enumerate().collect();
     rows.into_par_iter().for_each(|(ty, band)| {
         let y0 = ty * tile;
