@@ -85,8 +85,12 @@ impl Buckets {
         Buckets { size, nx, ny, start: count, items }
     }
 
-    /// Every generator within `reach` of `c` (with its position), in index order.
+    /// Every generator within `reach` of `c` (with its position; a few just beyond it may come
+    /// too), in bucket order.
     pub(crate) fn within(&self, gens: &[[f64; 2]], c: [f64; 2], reach: f64, out: &mut Vec<(u32, [f64; 2])>) {
+        // Squared distances against a slightly widened reach: no square root, and rounding
+        // cannot drop a generator at the edge (an extra one only costs a comparison).
+        let r2 = reach * reach * (1.0 + 1e-9);
         let lo = |v: f64, n: usize| (((v - reach) / self.size).floor().max(0.0) as usize).min(n - 1);
         let hi = |v: f64, n: usize| (((v + reach) / self.size).floor().max(0.0) as usize).min(n - 1);
         for j in lo(c[1], self.ny)..=hi(c[1], self.ny) {
@@ -94,13 +98,12 @@ impl Buckets {
                 let b = j * self.nx + i;
                 for &k in &self.items[self.start[b] as usize..self.start[b + 1] as usize] {
                     let g = gens[k as usize];
-                    if (g[0] - c[0]).hypot(g[1] - c[1]) <= reach {
+                    if (g[0] - c[0]).powi(2) + (g[1] - c[1]).powi(2) <= r2 {
                         out.push((k, g));
                     }
                 }
             }
         }
-        out.sort_unstable_by_key(|e| e.0);
     }
 
     /// The nearest generator to (x, y); ties to the lower index.
@@ -145,15 +148,14 @@ impl Buckets {
 
 /// Labels every pixel with its nearest generator (ties to the lower index).
 ///
-/// Per tile of pixels (half a bucket wide: fewer candidates per pixel, measured fastest against
-/// whole and third buckets) the candidates are gathered once: with c the tile centre,
+/// Per bucket-sized tile of pixels the candidates are gathered once: with c the tile centre,
 /// h its half-diagonal and D = min_g ‖c − g‖ + h (every pixel of the tile has a generator
 /// within D), only generators with ‖c − g‖ ≤ D + h can be nearest to any of its pixels. Each
 /// pixel then scans that short list — exact, and without per-pixel ring bookkeeping.
 pub(crate) fn assign(dims: [usize; 2], gens: &[[f64; 2]], labels: &mut [u32]) {
     let b = Buckets::new(dims, gens);
     let [w, h] = dims;
-    let tile = (b.size / 2.0).floor().max(1.0) as usize;
+    let tile = (b.size / 2.0).max(b.size.min(6.0)).floor().max(1.0) as usize;
     let rows: Vec<(usize, &mut [u32])> = labels.chunks_mut(w * tile).enumerate().collect();
     rows.into_par_iter().for_each(|(ty, band)| {
         let y0 = ty * tile;
