@@ -548,7 +548,7 @@ impl Run {
         for j in 0..m {
             let dc = (p[0] - cl[j]).powi(2) + (p[1] - ca[j]).powi(2) + (p[2] - cb[j]).powi(2);
             let ds = (q.x - cx[j]).powi(2) + (q.y - cy[j]).powi(2);
-            d[j] = dc * prob.inv_nc2 + q.rho * ds * prob.inv_ns2 + d[j];
+            d[j] += dc * prob.inv_nc2 + q.rho * ds * prob.inv_ns2;
         }
         let u = &mut self.u[..m];
         let s = harmonic_terms(d, u);
