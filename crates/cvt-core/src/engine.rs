@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use crate::counts::LabelCounts;
 use crate::error::{CvtError, invalid};
+use crate::exclusion::{Exclusion, NO_PARTNER, union_colouring};
 use crate::init::initial_generators;
 use crate::neighbourhood::Neighbourhood;
 use crate::params::{CvtParams, HarmonicSum, Metric, Model};
@@ -134,6 +135,11 @@ struct State<'a> {
     counts: Option<LabelCounts>,
     /// Unweighted 1-D L2 (grey images): the distance without slices or weight lookups.
     scalar: bool,
+    /// Clusters that may not touch, with the current partner of each cluster; `excluding` is
+    /// off for the unconstrained initial assignment.
+    exclusion: Option<&'a Exclusion>,
+    partner: Vec<u32>,
+    excluding: bool,
 }
 
 impl State<'_> {
@@ -182,6 +188,9 @@ impl State<'_> {
         let cur = self.labels[i] as usize;
         let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
         self.distances(i, two_lambda, buf);
+        if let Some(ex) = self.exclusion.filter(|_| self.excluding) {
+            return self.best_excluding(i, ex, buf);
+        }
         let mut best = cur;
         let mut best_v = buf[cur];
         for (k, &v) in buf.iter().enumerate() {
@@ -193,11 +202,44 @@ impl State<'_> {
         best as u32
     }
 
+    /// [`State::best`] under the exclusion rule (see [`crate::exclusion`]): the partners of the
+    /// contacts' clusters are no candidates; a point whose own cluster is excluded moves to the
+    /// nearest candidate among its contacts' clusters, else to the nearest candidate.
+    fn best_excluding(&self, i: usize, ex: &Exclusion, buf: &mut [f64]) -> u32 {
+        let cur = self.labels[i] as usize;
+        let contacts = ex.contacts.row(i);
+        for &j in contacts {
+            let q = self.partner[self.labels[j as usize] as usize];
+            if q != NO_PARTNER {
+                buf[q as usize] = f64::INFINITY;
+            }
+        }
+        let argmin = |ks: &mut dyn Iterator<Item = usize>| {
+            ks.filter(|&k| buf[k].is_finite()).fold(None, |b: Option<(usize, f64)>, k| match b {
+                Some((_, v)) if v <= buf[k] => b,
+                _ => Some((k, buf[k])),
+            })
+        };
+        if buf[cur].is_finite() {
+            // Allowed to stay: the usual choice among the candidates, ties to the current.
+            let (mut best, mut best_v) = (cur, buf[cur]);
+            for (k, &v) in buf.iter().enumerate() {
+                if v < best_v {
+                    best_v = v;
+                    best = k;
+                }
+            }
+            return best as u32;
+        }
+        let mut held = contacts.iter().map(|&j| self.labels[j as usize] as usize);
+        argmin(&mut held).or_else(|| argmin(&mut (0..self.l))).map_or(cur, |(k, _)| k) as u32
+    }
+
     /// One assignment sweep. Without an edge term every point is independent. With one, the
     /// colour classes are swept in order: decisions within a class read only counts that no
     /// other member changes, and the class's changes are applied afterwards.
     fn assign(&mut self, classes: &[Vec<u32>]) -> usize {
-        if self.counts.is_none() {
+        if self.counts.is_none() && !(self.excluding && self.exclusion.is_some()) {
             let new: Vec<u32> = (0..self.labels.len())
                 .into_par_iter()
                 .map_init(|| vec![0.0; self.l], |buf, i| self.best(i, buf))
@@ -396,6 +438,28 @@ pub fn run(
     p: &CvtParams,
     observer: &dyn Observer,
 ) -> Result<CvtOutput, CvtError> {
+    run_inner(points, nbhd, p, None, observer)
+}
+
+/// [`run`] with clusters that may not touch ([`Exclusion`]: the polycube rule of thesis
+/// 4.1–4.2). Every assignment after the first (plain nearest-generator) one respects it.
+pub fn run_excluding(
+    points: &Points,
+    nbhd: &Neighbourhood,
+    p: &CvtParams,
+    exclusion: &Exclusion,
+    observer: &dyn Observer,
+) -> Result<CvtOutput, CvtError> {
+    run_inner(points, nbhd, p, Some(exclusion), observer)
+}
+
+fn run_inner(
+    points: &Points,
+    nbhd: &Neighbourhood,
+    p: &CvtParams,
+    exclusion: Option<&Exclusion>,
+    observer: &dyn Observer,
+) -> Result<CvtOutput, CvtError> {
     let n = points.len();
     let l = p.clusters;
     if l == 0 {
@@ -419,10 +483,26 @@ pub fn run(
     if let Some(m) = nbhd.num_points().filter(|&m| m != n) {
         return Err(CvtError::SizeMismatch { what: "neighbourhood points", expected: n, got: m });
     }
+    if let Some(ex) = exclusion {
+        ex.check(n, l)?;
+    }
     let dim = points.dim();
     let gens = initial_generators(points, l, &p.init)?;
     let scalar = dim == 1 && points.dim_weights().is_none() && p.metric == Metric::L2;
-    let mut st = State { points, nbhd, p, l, dim, labels: vec![0; n], gens, counts: None, scalar };
+    let mut st = State {
+        points,
+        nbhd,
+        p,
+        l,
+        dim,
+        labels: vec![0; n],
+        gens,
+        counts: None,
+        scalar,
+        exclusion,
+        partner: vec![NO_PARTNER; l],
+        excluding: false,
+    };
     // Initial labels: nearest generator in feature space alone; the edge term needs labels.
     let changes0 = st.assign(&[]);
     let edge = p.model != Model::Classic && p.lambda > 0.0 && !matches!(nbhd, Neighbourhood::None);
@@ -452,12 +532,20 @@ pub fn run(
     if edge {
         st.counts = Some(LabelCounts::new(nbhd, &st.labels, l));
     }
-    let classes = if edge { nbhd.colouring(n) } else { Vec::new() };
+    let classes = match exclusion {
+        Some(ex) => union_colouring(nbhd, &ex.contacts, n),
+        None if edge => nbhd.colouring(n),
+        None => Vec::new(),
+    };
+    st.excluding = exclusion.is_some();
     let mut energy = Vec::new();
     let mut changes = Vec::new();
     let mut converged = false;
     for t in 0..p.max_iterations {
-        let c = if t == 0 && !edge { changes0 } else { st.assign(&classes) };
+        if let Some(ex) = exclusion {
+            st.partner = ex.partners_for(&st.gens, dim, l);
+        }
+        let c = if t == 0 && !edge && exclusion.is_none() { changes0 } else { st.assign(&classes) };
         let harmonic = p.model == Model::Harmonic;
         let (e, sums, mass) = st.measure(harmonic);
         st.update(&sums, &mass, harmonic);

@@ -52,6 +52,7 @@
 pub mod counts;
 pub mod engine;
 pub mod error;
+pub mod exclusion;
 pub mod init;
 pub mod multistart;
 pub mod neighbourhood;
@@ -59,7 +60,8 @@ pub mod params;
 pub mod points;
 pub mod powell;
 
-pub use engine::{CvtOutput, Observer, Silent, harmonic_terms, run};
+pub use engine::{CvtOutput, Observer, Silent, harmonic_terms, run, run_excluding};
+pub use exclusion::{Exclusion, NO_PARTNER, Partners, opposite_pairs};
 pub use error::CvtError;
 pub use multistart::{run_seeds, scv};
 pub use neighbourhood::{CsrNeighbourhood, GridStencil, Neighbourhood, StencilShape};

@@ -345,3 +345,44 @@ fn bad_input_is_named() {
     let p = CvtParams { clusters: 2, ..Default::default() };
     assert!(matches!(run(&pts, &nb, &p, &Silent), Err(CvtError::SizeMismatch { .. })));
 }
+
+/// A chain of 40 points, the first half at 0 and the second at 1, with clusters 0 and 1 paired:
+/// the plain CVT puts them side by side; the exclusion moves one junction point to the nearest
+/// other cluster, and no contact pair is left in partner clusters.
+#[test]
+fn exclusion_keeps_partner_clusters_apart() {
+    use cvt_core::{CsrNeighbourhood, Exclusion, NO_PARTNER, Partners, run_excluding};
+    let n = 40;
+    let v: Vec<f64> = (0..n).map(|i| if i < 20 { 0.0 } else { 1.0 }).collect();
+    let pts = Points::new(&v, 1).unwrap();
+    let mut off = vec![0u32];
+    let mut idx = Vec::new();
+    for i in 0..n {
+        if i > 0 {
+            idx.push(i as u32 - 1);
+        }
+        if i + 1 < n {
+            idx.push(i as u32 + 1);
+        }
+        off.push(idx.len() as u32);
+    }
+    let contacts = CsrNeighbourhood::new(n, &off, &idx).unwrap();
+    let p = CvtParams {
+        clusters: 4,
+        model: Model::Classic,
+        init: Init::Given(vec![0.0, 1.0, 0.4, 5.0]),
+        ..Default::default()
+    };
+    let plain = run(&pts, &Neighbourhood::None, &p, &Silent).unwrap();
+    assert_eq!((plain.labels[19], plain.labels[20]), (0, 1));
+    let ex = Exclusion { contacts, partners: Partners::Fixed(vec![1, 0, NO_PARTNER, NO_PARTNER]) };
+    let out = run_excluding(&pts, &Neighbourhood::None, &p, &ex, &Silent).unwrap();
+    for i in 0..n - 1 {
+        let (a, b) = (out.labels[i], out.labels[i + 1]);
+        assert!(!matches!((a, b), (0, 1) | (1, 0)), "points {i} and {} in clusters {a} and {b}", i + 1);
+    }
+    // One of the two points at the junction (which one is the sweep order's choice) moved.
+    let moved: Vec<usize> = (0..n).filter(|&i| out.labels[i] != plain.labels[i]).collect();
+    assert!(moved == [19] || moved == [20], "{:?}", out.labels);
+    assert_eq!(out.labels[moved[0]], 2);
+}
