@@ -12,6 +12,7 @@
 //!   parameter (thesis 7.3), quad scaled Jacobian, triangle aspect ratio, [`quality::Summary`].
 //! - [`io`]: OBJ, OFF, PLY, STL, VTK, MEDIT, PNG/JPEG/TIFF, NIfTI-1, MetaImage, INRIMAGE-4.
 //! - [`validate`]: checks that name the problem and its location.
+//! - [`sym3`]: eigen-decomposition of symmetric 3×3 matrices (principal axes).
 //!
 //! ```
 //! use geometry::{TriMesh, Topology};
@@ -36,6 +37,7 @@ pub mod info;
 pub mod io;
 pub mod quality;
 pub mod rings;
+pub mod sym3;
 pub mod topology;
 pub mod trimesh;
 pub mod validate;
