@@ -58,8 +58,11 @@ impl Exclusion {
                 }
             }
             Partners::MostOpposite => {
-                if l % 2 != 0 || l > 10 {
-                    return Err(invalid("partners", format!("most-opposite pairing needs an even number of clusters up to 10, got {l}")));
+                if !l.is_multiple_of(2) || l > 10 {
+                    return Err(invalid(
+                        "partners",
+                        format!("most-opposite pairing needs an even number of clusters up to 10, got {l}"),
+                    ));
                 }
             }
         }

@@ -61,8 +61,8 @@ pub mod points;
 pub mod powell;
 
 pub use engine::{CvtOutput, Observer, Silent, harmonic_terms, run, run_excluding};
-pub use exclusion::{Exclusion, NO_PARTNER, Partners, opposite_pairs};
 pub use error::CvtError;
+pub use exclusion::{Exclusion, NO_PARTNER, Partners, opposite_pairs};
 pub use multistart::{run_seeds, scv};
 pub use neighbourhood::{CsrNeighbourhood, GridStencil, Neighbourhood, StencilShape};
 pub use params::{CvtParams, HarmonicSum, Init, Metric, Model};
