@@ -1,0 +1,42 @@
+//! Polycube segmentation of a closed genus-0 surface with CVT and HBECVT.
+//!
+//! `cargo run --release -p polycube --example polycube_segmentation -- [MESH] [λ]` (default: a
+//! generated sphere, λ = 0.1). Prints charts, corners, repairs and failing constraints.
+
+use std::time::Instant;
+
+use mesh_seg::{Method, NormalSegParams};
+use polycube::{PolycubeParams, polycube_segmentation};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let mesh = match args.get(1) {
+        Some(path) => geometry::io::read_mesh(std::path::Path::new(path))?,
+        None => geometry::generate::icosphere(4),
+    };
+    let lambda: f64 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(0.1);
+    for method in [Method::Cvt, Method::Hbecvt] {
+        let t = Instant::now();
+        let p = PolycubeParams {
+            segmentation: NormalSegParams { method, lambda, ..Default::default() },
+            ..Default::default()
+        };
+        let out = polycube_segmentation(&mesh, &p)?;
+        println!(
+            "{method:?}: {} charts, {} corners, {} merges, {} corner repairs, valid {}, {:.3} s",
+            out.charts,
+            out.corners.len(),
+            out.merges,
+            out.corner_repairs,
+            out.valid,
+            t.elapsed().as_secs_f64()
+        );
+        for v in out.violations.iter().take(5) {
+            println!("  {v:?}");
+        }
+        if out.violations.len() > 5 {
+            println!("  … {} violations in all", out.violations.len());
+        }
+    }
+    Ok(())
+}

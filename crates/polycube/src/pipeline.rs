@@ -1,0 +1,77 @@
+//! From a closed genus-0 surface to a checked polycube segmentation: the normal-space
+//! segmentation of `mesh-seg`, then the charts and the constraints repaired and checked.
+
+use geometry::TriMesh;
+use mesh_seg::{NormalSegParams, NormalSegmentation, outward_normals, segment_normals};
+use serde::Serialize;
+
+use crate::charts::Corner;
+use crate::constraints::{Enforced, RepairParams, Violation, enforce};
+use crate::error::PolycubeError;
+
+/// Parameters of the whole construction.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
+pub struct PolycubeParams {
+    /// The normal-space segmentation.
+    pub segmentation: NormalSegParams,
+    /// The constraint repair.
+    pub repair: RepairParams,
+}
+
+/// A polycube segmentation with its diagnostics.
+#[derive(Debug, Clone, Serialize)]
+pub struct PolycubeSegmentation {
+    /// The segmentation before the repairs.
+    pub segmentation: NormalSegmentation,
+    /// Direction per triangle after the repairs (0..6: +X −X +Y −Y +Z −Z).
+    #[serde(skip)]
+    pub labels: Vec<u32>,
+    /// Chart of every triangle.
+    #[serde(skip)]
+    pub chart_of_face: Vec<u32>,
+    /// Direction of every chart.
+    pub chart_directions: Vec<u32>,
+    /// Number of charts.
+    pub charts: usize,
+    /// The corners (polycube vertices, the thesis' singularities).
+    pub corners: Vec<Corner>,
+    /// Charts merged into a neighbour and corners repaired.
+    pub merges: usize,
+    /// Corners repaired.
+    pub corner_repairs: usize,
+    /// True when every constraint holds.
+    pub valid: bool,
+    /// The constraints that fail (empty when valid).
+    pub violations: Vec<Violation>,
+}
+
+/// Segments `mesh` and repairs the segmentation toward a valid polycube structure.
+pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<PolycubeSegmentation, PolycubeError> {
+    let (_, topo) = outward_normals(mesh)?;
+    match topo.genus() {
+        Some(0) => {}
+        Some(genus) => return Err(PolycubeError::Genus { genus }),
+        None => return Err(PolycubeError::InvalidParameter { name: "mesh", message: "the genus is undefined".into() }),
+    }
+    if topo.num_components != 1 {
+        return Err(PolycubeError::InvalidParameter {
+            name: "mesh",
+            message: format!("{} connected components (one closed surface is needed)", topo.num_components),
+        });
+    }
+    let segmentation = segment_normals(mesh, &p.segmentation)?;
+    let Enforced { labels, charts, merges, corner_repairs, violations } =
+        enforce(mesh, &topo, &segmentation.labels, &p.repair);
+    Ok(PolycubeSegmentation {
+        segmentation,
+        labels,
+        chart_of_face: charts.of_face.clone(),
+        chart_directions: charts.direction.clone(),
+        charts: charts.len(),
+        corners: charts.corners.clone(),
+        merges,
+        corner_repairs,
+        valid: violations.is_empty(),
+        violations,
+    })
+}
