@@ -30,6 +30,8 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             || cause.is::<cvt_core::CvtError>()
             || cause.is::<tetmesh::TetError>()
             || cause.is::<superpixel::SuperpixelError>()
+            || cause.is::<mesh_seg::MeshSegError>()
+            || cause.is::<polycube::PolycubeError>()
         {
             return 2;
         }

@@ -7,6 +7,7 @@ mod eval_superpixels;
 mod image_info;
 mod labels_io;
 mod mesh_info;
+mod polycube;
 mod segment;
 mod superpixels;
 mod tetmesh;
@@ -52,6 +53,9 @@ pub enum Command {
     EvalSuperpixels(eval_superpixels::Args),
     /// Conforming multi-material tet mesh of a labelled volume by dual contouring (thesis 7.2).
     Tetmesh(tetmesh::Args),
+    /// Polycube segmentation of a closed genus-0 surface: CVT or HBECVT of its normals into six
+    /// directions, charts checked against the polycube constraints (thesis 4.1–4.2).
+    Polycube(polycube::Args),
     /// Run the main jobs on built-in generated inputs.
     Demo(demo::Args),
 }
@@ -87,6 +91,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Superpixels(a) => superpixels::run(&a, &ctx)?,
         Command::EvalSuperpixels(a) => eval_superpixels::run(&a, &ctx)?,
         Command::Tetmesh(a) => tetmesh::run(&a, &ctx)?,
+        Command::Polycube(a) => polycube::run(&a, &ctx)?,
         Command::Demo(a) => demo::run(&a, &ctx)?,
     };
     if let Some(path) = &cli.report {

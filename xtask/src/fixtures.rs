@@ -26,6 +26,10 @@ pub fn run(root: &Path) -> Result<()> {
     mesh("torus.off", &torus(2.0, 0.6, 64, 32))?;
     mesh("two_torus.off", &two_torus())?;
     mesh("noisy_cube.off", &noisy_cube(SEED))?;
+    // An open surface (a sphere with one triangle missing): polycube construction must refuse it.
+    let mut open = icosphere(2);
+    open.triangles.pop();
+    mesh("open_sphere.off", &open)?;
     let (img, truth) = two_class_image(SEED + 1);
     io::image::write_png_gray8(&dir.join("two_class_noisy.png"), &img)?;
     io::image::write_png_gray8(&dir.join("two_class_truth.png"), &truth)?;

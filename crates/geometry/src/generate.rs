@@ -224,7 +224,15 @@ pub fn gauss(rng: &mut ChaCha8Rng) -> f64 {
 /// of σ = 0.2 × the mean edge length: sharp edges for the smoothing and segmentation tests.
 pub fn noisy_cube(seed: u64) -> TriMesh {
     let mut m = box_mesh([2.0, 2.0, 2.0], 16);
-    let sigma = 0.2 * m.mean_edge_length();
+    add_normal_noise(&mut m, 0.2, seed);
+    m
+}
+
+/// Moves every vertex along its (area-weighted) normal by seeded Gaussian noise of
+/// σ = `fraction` × the mean edge length: the noisy copies of the smoothing and segmentation
+/// experiments.
+pub fn add_normal_noise(m: &mut TriMesh, fraction: f64, seed: u64) {
+    let sigma = fraction * m.mean_edge_length();
     let normals = m.vertex_normals();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     for (p, n) in m.positions.iter_mut().zip(normals) {
@@ -233,7 +241,6 @@ pub fn noisy_cube(seed: u64) -> TriMesh {
             p[k] += d * n[k];
         }
     }
-    m
 }
 
 /// 256×256, the two-class experiment of thesis Fig. 3.2: a star-shaped region (r ≤ 70 + 25·cos 5θ

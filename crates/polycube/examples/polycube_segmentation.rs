@@ -1,7 +1,9 @@
 //! Polycube segmentation of a closed genus-0 surface with CVT and HBECVT.
 //!
-//! `cargo run --release -p polycube --example polycube_segmentation -- [MESH] [λ]` (default: a
-//! generated sphere, λ = 0.1). Prints charts, corners, repairs and failing constraints.
+//! `cargo run --release -p polycube --example polycube_segmentation -- [MESH] [λ] [NOISE]`
+//! (default: a generated sphere, λ = 0.1). Prints charts, corners, repairs and failing
+//! constraints; with NOISE (a fraction of the mean edge length) also for a copy with seeded
+//! Gaussian noise along the vertex normals.
 
 use std::time::Instant;
 
@@ -15,27 +17,37 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => geometry::generate::icosphere(4),
     };
     let lambda: f64 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(0.1);
-    for method in [Method::Cvt, Method::Hbecvt] {
-        let t = Instant::now();
-        let p = PolycubeParams {
-            segmentation: NormalSegParams { method, lambda, ..Default::default() },
-            ..Default::default()
-        };
-        let out = polycube_segmentation(&mesh, &p)?;
-        println!(
-            "{method:?}: {} charts, {} corners, {} merges, {} corner repairs, valid {}, {:.3} s",
-            out.charts,
-            out.corners.len(),
-            out.merges,
-            out.corner_repairs,
-            out.valid,
-            t.elapsed().as_secs_f64()
-        );
-        for v in out.violations.iter().take(5) {
-            println!("  {v:?}");
-        }
-        if out.violations.len() > 5 {
-            println!("  … {} violations in all", out.violations.len());
+    let noise: Option<f64> = args.get(3).map(|s| s.parse()).transpose()?;
+    let mut meshes = vec![("clean", mesh.clone())];
+    if let Some(f) = noise {
+        let mut noisy = mesh;
+        geometry::generate::add_normal_noise(&mut noisy, f, 1);
+        meshes.push(("noisy", noisy));
+    }
+    for (what, mesh) in &meshes {
+        println!("{what}:");
+        for method in [Method::Cvt, Method::Hbecvt] {
+            let t = Instant::now();
+            let p = PolycubeParams {
+                segmentation: NormalSegParams { method, lambda, ..Default::default() },
+                ..Default::default()
+            };
+            let out = polycube_segmentation(mesh, &p)?;
+            println!(
+                "{method:?}: {} charts, {} corners, {} merges, {} corner repairs, valid {}, {:.3} s",
+                out.charts,
+                out.corners.len(),
+                out.merges,
+                out.corner_repairs,
+                out.valid,
+                t.elapsed().as_secs_f64()
+            );
+            for v in out.violations.iter().take(5) {
+                println!("  {v:?}");
+            }
+            if out.violations.len() > 5 {
+                println!("  … {} violations in all", out.violations.len());
+            }
         }
     }
     Ok(())

@@ -1,0 +1,199 @@
+//! `cvtmesh polycube INPUT --method cvt|hbecvt --output-seg SEG.ply`
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use geometry::io::Colours;
+use mesh_seg::{Method, NormalInit, NormalSegParams};
+use polycube::{Corner, PolycubeParams, Violation, polycube_segmentation};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::outcome::input;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MethodArg {
+    /// Classic CVT of the normals (4.1)–(4.3).
+    Cvt,
+    /// Harmonic boundary-enhanced CVT (4.4)–(4.9), started from the CVT.
+    Hbecvt,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum InitArg {
+    /// Principal axes of the normals and their opposites.
+    Pca,
+    /// Normals of six random triangles (--seed).
+    Random,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Closed genus-0 triangle surface (.off .obj .ply .stl).
+    pub input: PathBuf,
+    /// Segmentation method.
+    #[arg(long, value_enum, default_value_t = MethodArg::Hbecvt)]
+    pub method: MethodArg,
+    /// Weight λ of the boundary-enhanced term (4.4) (HBECVT; thesis 0.001–1).
+    #[arg(long, default_value_t = 0.1)]
+    pub lambda: f64,
+    /// Vertex-sharing ring size ω of the boundary-enhanced term.
+    #[arg(long, default_value_t = 2)]
+    pub omega: usize,
+    /// Initial generators.
+    #[arg(long, value_enum, default_value_t = InitArg::Pca)]
+    pub init: InitArg,
+    /// Seed of the random initialisation (the first of --runs).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Also run N random initialisations (seeds --seed … --seed+N−1) and report the spread of
+    /// their corner counts (SCV, thesis (3.14)).
+    #[arg(long, value_name = "N")]
+    pub runs: Option<usize>,
+    /// Count triangles instead of weighing them by area (the thesis' sums).
+    #[arg(long)]
+    pub count_weighted: bool,
+    /// Segmentation out: the surface with faces coloured by direction (.ply, .obj or .off).
+    #[arg(long)]
+    pub output_seg: PathBuf,
+}
+
+#[derive(Serialize)]
+struct Runs {
+    seeds: Vec<u64>,
+    corners: Vec<usize>,
+    charts: Vec<usize>,
+    valid: Vec<bool>,
+    corners_mean: f64,
+    corners_scv: f64,
+}
+
+#[derive(Serialize)]
+struct Report {
+    method: MethodArg,
+    triangles: usize,
+    charts: usize,
+    corners: usize,
+    valid: bool,
+    violations: Vec<Violation>,
+    merges: usize,
+    corner_repairs: usize,
+    chart_directions: Vec<&'static str>,
+    energy: Vec<f64>,
+    iterations: [usize; 2],
+    converged: bool,
+    frame: [[f64; 3]; 3],
+    params: PolycubeParams,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    runs: Option<Runs>,
+    corner_vertices: Vec<Corner>,
+    seconds: f64,
+    output_seg: String,
+}
+
+/// Face colours by direction: ±X red, ±Y green, ±Z blue, the − direction lighter (neighbouring
+/// charts never share a direction, so the colours tell every chart from its neighbours).
+pub fn direction_colours(labels: &[u32]) -> Vec<[u8; 3]> {
+    const C: [[u8; 3]; 6] =
+        [[214, 39, 40], [255, 152, 150], [44, 160, 44], [152, 223, 138], [31, 119, 180], [174, 199, 232]];
+    labels.iter().map(|&l| C[l as usize % 6]).collect()
+}
+
+pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
+    super::require_file(&a.input)?;
+    if !matches!(geometry::io::extension(&a.output_seg).as_str(), "ply" | "obj" | "off") {
+        return Err(input(format!("{}: the segmentation is written as .ply, .obj or .off", a.output_seg.display())));
+    }
+    if a.runs == Some(0) {
+        return Err(input("--runs must be at least 1"));
+    }
+    let start = Instant::now();
+    let name = a.input.display().to_string();
+    let mesh = geometry::io::read_mesh(&a.input).with_context(|| format!("reading {name}"))?;
+    let seg = NormalSegParams {
+        method: match a.method {
+            MethodArg::Cvt => Method::Cvt,
+            MethodArg::Hbecvt => Method::Hbecvt,
+        },
+        lambda: a.lambda,
+        omega: a.omega,
+        init: match a.init {
+            InitArg::Pca => NormalInit::Pca,
+            InitArg::Random => NormalInit::Random { seed: a.seed },
+        },
+        area_weighted: !a.count_weighted,
+        ..Default::default()
+    };
+    let params = PolycubeParams { segmentation: seg, ..Default::default() };
+    let out = polycube_segmentation(&mesh, &params).with_context(|| format!("polycube of {name}"))?;
+    let colours = Colours::PerFace(direction_colours(&out.labels));
+    geometry::io::write_mesh_coloured(&a.output_seg, &mesh, &colours)
+        .with_context(|| format!("writing {}", a.output_seg.display()))?;
+    let runs = match a.runs {
+        None => None,
+        Some(n) => {
+            let seeds: Vec<u64> = (a.seed..a.seed + n as u64).collect();
+            let results: Vec<_> = seeds
+                .par_iter()
+                .map(|&s| {
+                    let mut q = params;
+                    q.segmentation.init = NormalInit::Random { seed: s };
+                    polycube_segmentation(&mesh, &q)
+                })
+                .collect::<Result<_, _>>()
+                .with_context(|| format!("random initialisations of {name}"))?;
+            let corners: Vec<usize> = results.iter().map(|r| r.corners.len()).collect();
+            let c: Vec<f64> = corners.iter().map(|&c| c as f64).collect();
+            Some(Runs {
+                corners_mean: c.iter().sum::<f64>() / c.len() as f64,
+                corners_scv: cvt_core::scv(&c),
+                charts: results.iter().map(|r| r.charts).collect(),
+                valid: results.iter().map(|r| r.valid).collect(),
+                corners,
+                seeds,
+            })
+        }
+    };
+    let seconds = start.elapsed().as_secs_f64();
+    ctx.say(format!(
+        "{name}: {:?}, {} charts, {} corners, {}, {seconds:.3}s",
+        a.method,
+        out.charts,
+        out.corners.len(),
+        if out.valid { "valid".to_string() } else { format!("invalid ({} constraints fail)", out.violations.len()) }
+    ));
+    if let Some(r) = &runs {
+        ctx.say(format!(
+            "  {} random starts: corners mean {:.1}, SCV {:.1} %, {} valid",
+            r.corners.len(),
+            r.corners_mean,
+            r.corners_scv,
+            r.valid.iter().filter(|&&v| v).count()
+        ));
+    }
+    let s = &out.segmentation;
+    let mut energy = s.cvt_energy.clone();
+    energy.extend(&s.hbecvt_energy);
+    super::to_report(&Report {
+        method: a.method,
+        triangles: mesh.num_faces(),
+        charts: out.charts,
+        corners: out.corners.len(),
+        valid: out.valid,
+        violations: out.violations.clone(),
+        merges: out.merges,
+        corner_repairs: out.corner_repairs,
+        chart_directions: out.chart_directions.iter().map(|&d| mesh_seg::DIRECTION_NAMES[d as usize]).collect(),
+        energy,
+        iterations: s.iterations,
+        converged: s.converged,
+        frame: s.frame,
+        params,
+        runs,
+        corner_vertices: out.corners.clone(),
+        seconds,
+        output_seg: a.output_seg.display().to_string(),
+    })
+}
