@@ -84,6 +84,8 @@ pub struct Enforced {
     pub merges: usize,
     /// Corners repaired.
     pub corner_repairs: usize,
+    /// Ear triangles given to the neighbouring chart.
+    pub ears: usize,
     /// What still fails (empty: a valid polycube structure).
     pub violations: Vec<Violation>,
 }
@@ -164,9 +166,42 @@ pub fn enforce(mesh: &TriMesh, topo: &Topology, labels: &[u32], p: &RepairParams
         }
         break;
     }
+    let ears = remove_ears(mesh, topo, &mut labels);
     let charts = charts(mesh, topo, &labels);
     let violations = violations(mesh, topo, &charts, p.min_neighbours);
-    Enforced { labels, charts, merges, corner_repairs, violations }
+    Enforced { labels, charts, merges, corner_repairs, ears, violations }
+}
+
+/// Gives every *ear* — a triangle with two edges on its chart's boundary, both to one other
+/// chart — to that chart, until none is left. An ear's three vertices all lie on one polycube
+/// edge, so the straight-edge boundary map would flatten it to zero area; giving it away also
+/// smooths the boundary. Returns the number of triangles moved.
+fn remove_ears(mesh: &TriMesh, topo: &Topology, labels: &mut [u32]) -> usize {
+    let mut moved = 0;
+    for _ in 0..100 {
+        let mut changed = 0;
+        for f in 0..labels.len() {
+            let across: Vec<usize> = (0..3)
+                .filter_map(|j| {
+                    let e = topo.face_edges[f][j] as usize;
+                    topo.edge_faces.row(e).iter().map(|&g| g as usize).find(|&g| g != f)
+                })
+                .collect();
+            let others: Vec<u32> = across.iter().map(|&g| labels[g]).filter(|&l| l != labels[f]).collect();
+            if others.len() == 2 && others[0] == others[1] {
+                let d = others[0];
+                if !creates_opposite(mesh, topo, labels, &[f], d, |g| g == f) {
+                    labels[f] = d;
+                    changed += 1;
+                }
+            }
+        }
+        moved += changed;
+        if changed == 0 {
+            break;
+        }
+    }
+    moved
 }
 
 /// Three charts of three different axes.

@@ -8,6 +8,8 @@ use serde::Serialize;
 use crate::charts::Corner;
 use crate::constraints::{Enforced, RepairParams, Violation, enforce};
 use crate::error::PolycubeError;
+use crate::mapping::{Mapping, map_to_polycube};
+use crate::structure::{Structure, StructureProblem, structure};
 
 /// Parameters of the whole construction.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
@@ -39,10 +41,18 @@ pub struct PolycubeSegmentation {
     pub merges: usize,
     /// Corners repaired.
     pub corner_repairs: usize,
-    /// True when every constraint holds.
+    /// Ear triangles given to the neighbouring chart.
+    pub ears: usize,
+    /// True when every constraint holds and the structure exists.
     pub valid: bool,
     /// The constraints that fail (empty when valid).
     pub violations: Vec<Violation>,
+    /// Why no structure could be built from charts that met the constraints.
+    pub structure_problem: Option<StructureProblem>,
+    /// The polycube (chart heights, edges, corners), when the charts are valid.
+    pub structure: Option<Structure>,
+    /// The map onto the polycube, when the structure exists.
+    pub mapping: Option<Mapping>,
 }
 
 /// Segments `mesh` and repairs the segmentation toward a valid polycube structure.
@@ -60,8 +70,18 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
         });
     }
     let segmentation = segment_normals(mesh, &p.segmentation)?;
-    let Enforced { labels, charts, merges, corner_repairs, violations } =
+    let Enforced { labels, charts, merges, corner_repairs, ears, violations } =
         enforce(mesh, &topo, &segmentation.labels, &p.repair);
+    let (mut st, mut mapping, mut structure_problem) = (None, None, None);
+    if violations.is_empty() {
+        match structure(mesh, &topo, &charts, &segmentation.frame) {
+            Ok(s) => {
+                mapping = Some(map_to_polycube(mesh, &topo, &charts, &s));
+                st = Some(s);
+            }
+            Err(e) => structure_problem = Some(e),
+        }
+    }
     Ok(PolycubeSegmentation {
         segmentation,
         labels,
@@ -71,7 +91,11 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
         corners: charts.corners.clone(),
         merges,
         corner_repairs,
-        valid: violations.is_empty(),
+        ears,
+        valid: violations.is_empty() && structure_problem.is_none(),
         violations,
+        structure_problem,
+        structure: st,
+        mapping,
     })
 }

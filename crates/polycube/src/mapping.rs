@@ -1,0 +1,251 @@
+//! The parametric map of thesis 4.1.2: every surface vertex to a point of the polycube.
+//!
+//! - **Boundary**: the vertices along each polycube edge go onto the straight edge between its
+//!   corners by chord length (the parameter grows with the length walked along the curve);
+//!   corners go to their corner positions.
+//! - **Interior**: each chart's interior vertices are embedded in the chart's polygon by
+//!   Tutte's barycentric map (every interior vertex at the mean of its neighbours), solved by
+//!   conjugate gradients — bijective onto a convex polygon (Tutte 1963; Floater 2003).
+//! - **Check**: a triangle is flipped when its signed area in the chart's plane, seen from the
+//!   chart's outward direction, is not positive; the count is reported, never hidden. Polygons
+//!   of non-convex charts (L-shapes) can fold under Tutte's map.
+//!
+//! Distortion per triangle from the singular values σ₁ ≥ σ₂ of the map's Jacobian: the angle
+//! (conformal) distortion σ₁/σ₂ (1 = angles kept) and the area ratio σ₁σ₂ normalised by the
+//! total area ratio (1 = areas kept).
+
+use geometry::vec3::{cross, dot, norm, normalize, sub};
+use geometry::{Topology, TriMesh};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::charts::Charts;
+use crate::structure::Structure;
+
+/// Min, area-weighted mean and max of a per-triangle measure.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Spread {
+    /// Smallest.
+    pub min: f64,
+    /// Area-weighted mean.
+    pub mean: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// The map and its quality.
+#[derive(Debug, Clone, Serialize)]
+pub struct Mapping {
+    /// Polycube position of every vertex (frame coordinates).
+    #[serde(skip)]
+    pub positions: Vec<[f64; 3]>,
+    /// Triangles with non-positive area on the polycube.
+    pub flipped: usize,
+    /// Conformal distortion σ₁/σ₂ of the unflipped triangles.
+    pub angle: Spread,
+    /// Normalised area ratio of the unflipped triangles.
+    pub area: Spread,
+    /// Conjugate-gradient iterations of the interior solve.
+    pub iterations: usize,
+}
+
+/// In-plane axes (u, v) of a chart of axis a, with e_u × e_v = e_a.
+fn plane_axes(a: usize) -> (usize, usize) {
+    ((a + 1) % 3, (a + 2) % 3)
+}
+
+/// Maps every vertex onto the polycube.
+pub fn map_to_polycube(mesh: &TriMesh, topo: &Topology, ch: &Charts, st: &Structure) -> Mapping {
+    let nv = mesh.num_vertices();
+    let mut pos = vec![[0.0f64; 3]; nv];
+    let mut fixed = vec![false; nv];
+    for (&v, &p) in &st.corner_position {
+        pos[v as usize] = p;
+        fixed[v as usize] = true;
+    }
+    for e in &st.edges {
+        let (p, q) = (st.corner_position[&e.corners[0]], st.corner_position[&e.corners[1]]);
+        let lens: Vec<f64> = e
+            .path
+            .windows(2)
+            .map(|w| norm(sub(mesh.positions[w[1] as usize], mesh.positions[w[0] as usize])))
+            .collect();
+        let total: f64 = lens.iter().sum();
+        let mut walked = 0.0;
+        for (i, &v) in e.path.iter().enumerate().skip(1).take(e.path.len().saturating_sub(2)) {
+            walked += lens[i - 1];
+            let t = if total > 0.0 { walked / total } else { i as f64 / (e.path.len() - 1) as f64 };
+            pos[v as usize] = [0, 1, 2].map(|k| p[k] + t * (q[k] - p[k]));
+            fixed[v as usize] = true;
+        }
+    }
+    // Chart of each interior vertex (any incident face's chart: all agree off the boundary).
+    let mut chart_of_vertex = vec![u32::MAX; nv];
+    for (f, tri) in mesh.triangles.iter().enumerate() {
+        for &v in tri {
+            chart_of_vertex[v as usize] = ch.of_face[f];
+        }
+    }
+    let interior: Vec<usize> = (0..nv).filter(|&v| !fixed[v] && chart_of_vertex[v] != u32::MAX).collect();
+    let mut slot = vec![usize::MAX; nv];
+    interior.iter().enumerate().for_each(|(i, &v)| slot[v] = i);
+    // Interior vertices sit on their chart's plane.
+    for &v in &interior {
+        let c = chart_of_vertex[v] as usize;
+        pos[v][(ch.direction[c] / 2) as usize] = st.heights[c];
+    }
+    // Tutte: deg(i) x_i − Σ_{j interior} x_j = Σ_{j fixed} x_j, in the chart's (u, v).
+    let n = interior.len();
+    let mut rhs = vec![[0.0f64; 2]; n];
+    for (i, &v) in interior.iter().enumerate() {
+        let (u, w) = plane_axes((ch.direction[chart_of_vertex[v] as usize] / 2) as usize);
+        for &j in topo.vertex_vertices.row(v) {
+            if slot[j as usize] == usize::MAX {
+                let p = pos[j as usize];
+                rhs[i][0] += p[u];
+                rhs[i][1] += p[w];
+            }
+        }
+    }
+    let deg: Vec<f64> = interior.iter().map(|&v| topo.vertex_vertices.row(v).len() as f64).collect();
+    let apply = |x: &[[f64; 2]], out: &mut [[f64; 2]]| {
+        out.par_iter_mut().enumerate().for_each(|(i, o)| {
+            let mut s = [deg[i] * x[i][0], deg[i] * x[i][1]];
+            for &j in topo.vertex_vertices.row(interior[i]) {
+                let k = slot[j as usize];
+                if k != usize::MAX {
+                    s[0] -= x[k][0];
+                    s[1] -= x[k][1];
+                }
+            }
+            *o = s;
+        });
+    };
+    // Start from the chart's mean boundary position (the centre of its polygon).
+    let mut x = vec![[0.0f64; 2]; n];
+    for (i, &v) in interior.iter().enumerate() {
+        x[i] = [rhs[i][0] / deg[i], rhs[i][1] / deg[i]];
+        let _ = v;
+    }
+    let iterations = conjugate_gradients(&apply, &rhs, &mut x, 1e-12, 20 * n.max(10));
+    for (i, &v) in interior.iter().enumerate() {
+        let (u, w) = plane_axes((ch.direction[chart_of_vertex[v] as usize] / 2) as usize);
+        pos[v][u] = x[i][0];
+        pos[v][w] = x[i][1];
+    }
+    let (flipped, angle, area) = quality(mesh, ch, &pos);
+    if std::env::var("PCDBG").is_ok() {
+        let all_fixed = mesh.triangles.iter().filter(|t| t.iter().all(|&v| fixed[v as usize])).count();
+        eprintln!("debug: {} faces with 3 boundary vertices", all_fixed);
+    }
+    Mapping { positions: pos, flipped, angle, area, iterations }
+}
+
+/// Conjugate gradients on an SPD operator, two right-hand sides at once (u and v); returns the
+/// iterations.
+fn conjugate_gradients(
+    apply: &dyn Fn(&[[f64; 2]], &mut [[f64; 2]]),
+    b: &[[f64; 2]],
+    x: &mut [[f64; 2]],
+    tol: f64,
+    max_iter: usize,
+) -> usize {
+    let n = b.len();
+    if n == 0 {
+        return 0;
+    }
+    let dotc = |a: &[[f64; 2]], b: &[[f64; 2]], c: usize| -> f64 {
+        a.par_chunks(4096).zip(b.par_chunks(4096)).map(|(p, q)| p.iter().zip(q).map(|(s, t)| s[c] * t[c]).sum::<f64>()).collect::<Vec<_>>().iter().sum()
+    };
+    let mut ax = vec![[0.0; 2]; n];
+    apply(x, &mut ax);
+    let mut r: Vec<[f64; 2]> = b.iter().zip(&ax).map(|(b, a)| [b[0] - a[0], b[1] - a[1]]).collect();
+    let mut p = r.clone();
+    let mut rr = [dotc(&r, &r, 0), dotc(&r, &r, 1)];
+    let bb = [dotc(b, b, 0).max(1e-300), dotc(b, b, 1).max(1e-300)];
+    let mut ap = vec![[0.0; 2]; n];
+    for it in 0..max_iter {
+        if rr[0] <= tol * tol * bb[0] && rr[1] <= tol * tol * bb[1] {
+            return it;
+        }
+        apply(&p, &mut ap);
+        let pap = [dotc(&p, &ap, 0), dotc(&p, &ap, 1)];
+        let alpha = [0, 1].map(|c| if pap[c] > 0.0 { rr[c] / pap[c] } else { 0.0 });
+        for i in 0..n {
+            for c in 0..2 {
+                x[i][c] += alpha[c] * p[i][c];
+                r[i][c] -= alpha[c] * ap[i][c];
+            }
+        }
+        let rr_new = [dotc(&r, &r, 0), dotc(&r, &r, 1)];
+        let beta = [0, 1].map(|c| if rr[c] > 0.0 { rr_new[c] / rr[c] } else { 0.0 });
+        for i in 0..n {
+            for c in 0..2 {
+                p[i][c] = r[i][c] + beta[c] * p[i][c];
+            }
+        }
+        rr = rr_new;
+    }
+    max_iter
+}
+
+/// Flipped triangles and the distortion spreads of the others.
+pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> (usize, Spread, Spread) {
+    let mut flipped = 0;
+    let mut per: Vec<(f64, f64, f64)> = Vec::new(); // (angle, area ratio, mesh area)
+    let (mut total_mesh, mut total_param) = (0.0, 0.0);
+    for (f, tri) in mesh.triangles.iter().enumerate() {
+        let d = ch.direction[ch.of_face[f] as usize];
+        let (u, w) = plane_axes((d / 2) as usize);
+        let s = if d % 2 == 0 { 1.0 } else { -1.0 };
+        let q = tri.map(|v| [pos[v as usize][u], pos[v as usize][w]]);
+        let e1 = [q[1][0] - q[0][0], q[1][1] - q[0][1]];
+        let e2 = [q[2][0] - q[0][0], q[2][1] - q[0][1]];
+        let a_param = 0.5 * s * (e1[0] * e2[1] - e1[1] * e2[0]);
+        let p = tri.map(|v| mesh.positions[v as usize]);
+        let (d1, d2) = (sub(p[1], p[0]), sub(p[2], p[0]));
+        let a_mesh = 0.5 * norm(cross(d1, d2));
+        if !(a_param > 0.0) || !(a_mesh > 0.0) {
+            flipped += 1;
+            continue;
+        }
+        // Local 2D frame of the mesh triangle: x along d1.
+        let ex = normalize(d1);
+        let ey = normalize(sub(d2, geometry::vec3::scale(ex, dot(d2, ex))));
+        let m = [[dot(d1, ex), dot(d2, ex)], [dot(d1, ey), dot(d2, ey)]];
+        // J = [e1 e2] · M⁻¹ (columns e1, e2 in (u, v); orientation by s).
+        let det_m = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let inv = [[m[1][1] / det_m, -m[0][1] / det_m], [-m[1][0] / det_m, m[0][0] / det_m]];
+        let pm = [[e1[0], e2[0]], [s * e1[1], s * e2[1]]];
+        let j = [
+            [pm[0][0] * inv[0][0] + pm[0][1] * inv[1][0], pm[0][0] * inv[0][1] + pm[0][1] * inv[1][1]],
+            [pm[1][0] * inv[0][0] + pm[1][1] * inv[1][0], pm[1][0] * inv[0][1] + pm[1][1] * inv[1][1]],
+        ];
+        let fro2 = j[0][0].powi(2) + j[0][1].powi(2) + j[1][0].powi(2) + j[1][1].powi(2);
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        let disc = (fro2 * fro2 - 4.0 * det * det).max(0.0).sqrt();
+        let s1 = (0.5 * (fro2 + disc)).sqrt();
+        let s2 = (0.5 * (fro2 - disc)).max(0.0).sqrt();
+        per.push((if s2 > 0.0 { s1 / s2 } else { f64::INFINITY }, a_param / a_mesh, a_mesh));
+        total_mesh += a_mesh;
+        total_param += a_param;
+    }
+    let norm_ratio = if total_mesh > 0.0 { total_param / total_mesh } else { 1.0 };
+    let spread = |f: &dyn Fn(&(f64, f64, f64)) -> f64| -> Spread {
+        if per.is_empty() {
+            return Spread { min: f64::NAN, mean: f64::NAN, max: f64::NAN };
+        }
+        let (mut lo, mut hi, mut sum, mut wsum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0.0);
+        for t in &per {
+            let v = f(t);
+            lo = lo.min(v);
+            hi = hi.max(v);
+            sum += v * t.2;
+            wsum += t.2;
+        }
+        Spread { min: lo, mean: sum / wsum, max: hi }
+    };
+    let angle = spread(&|t| t.0);
+    let area = spread(&|t| t.1 / norm_ratio);
+    (flipped, angle, area)
+}
