@@ -43,15 +43,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 t.elapsed().as_secs_f64()
             );
             if let Some(sp) = &out.structure_problem {
-            println!("  structure: {sp:?}");
-        }
-        if let (Some(st), Some(m)) = (&out.structure, &out.mapping) {
-            println!(
-                "  min edge {:.4} (δ {:.4}), flipped {}, angle {:.3}/{:.3}/{:.1}, area {:.3}/{:.3}/{:.2}, CG {}",
-                st.min_edge_length, st.delta, m.flipped, m.angle.min, m.angle.mean, m.angle.max, m.area.min, m.area.mean, m.area.max, m.iterations
-            );
-        }
-        for v in out.violations.iter().take(5) {
+                println!("  structure: {sp:?}");
+            }
+            if let (Some(st), Some(m)) = (&out.structure, &out.mapping) {
+                println!(
+                    "  min edge {:.4} (δ {:.4}), flipped {} (Tutte {}, {} charts untangled), angle {:.3}/{:.3}/{:.1}, area {:.3}/{:.3}/{:.2}, CG {}",
+                    st.min_edge_length,
+                    st.delta,
+                    m.flipped,
+                    m.tutte_flipped,
+                    m.untangled_charts,
+                    m.angle.min,
+                    m.angle.mean,
+                    m.angle.max,
+                    m.area.min,
+                    m.area.mean,
+                    m.area.max,
+                    m.iterations
+                );
+            }
+            for v in out.violations.iter().take(5) {
                 println!("  {v:?}");
             }
             if out.violations.len() > 5 {

@@ -172,6 +172,35 @@ pub fn enforce(mesh: &TriMesh, topo: &Topology, labels: &[u32], p: &RepairParams
     Enforced { labels, charts, merges, corner_repairs, ears, violations }
 }
 
+/// Gives each of `faces` to the chart across one of its edges (the direction met across the
+/// most of its edges, admissible: no opposite contact); returns how many moved. For triangles
+/// whose three vertices are fixed on the polycube's edges and land inverted there.
+pub fn give_away(mesh: &TriMesh, topo: &Topology, labels: &mut [u32], faces: &[u32]) -> usize {
+    let mut moved = 0;
+    for &f in faces {
+        let f = f as usize;
+        let mut cand: Vec<(u32, usize)> = Vec::new();
+        for j in 0..3 {
+            let e = topo.face_edges[f][j] as usize;
+            if let Some(g) = topo.edge_faces.row(e).iter().map(|&g| g as usize).find(|&g| g != f) {
+                let d = labels[g];
+                if d != labels[f] {
+                    match cand.iter_mut().find(|c| c.0 == d) {
+                        Some(c) => c.1 += 1,
+                        None => cand.push((d, 1)),
+                    }
+                }
+            }
+        }
+        cand.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        if let Some(&(d, _)) = cand.iter().find(|&&(d, _)| !creates_opposite(mesh, topo, labels, &[f], d, |g| g == f)) {
+            labels[f] = d;
+            moved += 1;
+        }
+    }
+    moved
+}
+
 /// Gives every *ear* — a triangle with two edges on its chart's boundary, both to one other
 /// chart — to that chart, until none is left. An ear's three vertices all lie on one polycube
 /// edge, so the straight-edge boundary map would flatten it to zero area; giving it away also

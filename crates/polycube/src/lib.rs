@@ -25,10 +25,11 @@ pub mod error;
 pub mod mapping;
 pub mod pipeline;
 pub mod structure;
+pub mod untangle;
 
 pub use charts::{Charts, Corner, charts};
 pub use constraints::{Enforced, RepairParams, Violation, enforce};
 pub use error::PolycubeError;
 pub use mapping::{Mapping, Spread, map_to_polycube};
-pub use structure::{Structure, StructureProblem, structure};
 pub use pipeline::{PolycubeParams, PolycubeSegmentation, polycube_segmentation};
+pub use structure::{Structure, StructureProblem, structure};

@@ -41,6 +41,13 @@ pub struct Mapping {
     pub positions: Vec<[f64; 3]>,
     /// Triangles with non-positive area on the polycube.
     pub flipped: usize,
+    /// The flipped triangles.
+    #[serde(skip)]
+    pub flipped_faces: Vec<u32>,
+    /// Flipped triangles of Tutte's map, before untangling.
+    pub tutte_flipped: usize,
+    /// Charts that were untangled.
+    pub untangled_charts: usize,
     /// Conformal distortion σ₁/σ₂ of the unflipped triangles.
     pub angle: Spread,
     /// Normalised area ratio of the unflipped triangles.
@@ -52,6 +59,13 @@ pub struct Mapping {
 /// In-plane axes (u, v) of a chart of axis a, with e_u × e_v = e_a.
 fn plane_axes(a: usize) -> (usize, usize) {
     ((a + 1) % 3, (a + 2) % 3)
+}
+
+/// In-plane axes of a chart of direction d and the orientation sign: +1 when its outward
+/// normal is +e_a (counter-clockwise in (u, v) seen from outside), −1 for −e_a.
+fn chart_frame(d: u32) -> (usize, usize, f64) {
+    let (u, w) = plane_axes((d / 2) as usize);
+    (u, w, if d.is_multiple_of(2) { 1.0 } else { -1.0 })
 }
 
 /// Maps every vertex onto the polycube.
@@ -133,29 +147,177 @@ pub fn map_to_polycube(mesh: &TriMesh, topo: &Topology, ch: &Charts, st: &Struct
         pos[v][u] = x[i][0];
         pos[v][w] = x[i][1];
     }
-    let (flipped, angle, area) = quality(mesh, ch, &pos);
-    if std::env::var("PCDBG").is_ok() {
-        let all_fixed = mesh.triangles.iter().filter(|t| t.iter().all(|&v| fixed[v as usize])).count();
-        eprintln!("debug: {} faces with 3 boundary vertices", all_fixed);
+    let tutte_flipped = quality(mesh, ch, &pos).0;
+    let mut untangled = 0;
+    if tutte_flipped > 0 {
+        untangled = untangle_charts(mesh, topo, ch, &fixed, &mut pos);
     }
-    Mapping { positions: pos, flipped, angle, area, iterations }
+    let (flipped, angle, area) = quality(mesh, ch, &pos);
+    let flipped_faces: Vec<u32> =
+        (0..mesh.num_faces()).filter(|&f| signed_area(mesh, ch, &pos, f) <= 0.0).map(|f| f as u32).collect();
+    Mapping {
+        positions: pos,
+        flipped,
+        flipped_faces,
+        tutte_flipped,
+        untangled_charts: untangled,
+        angle,
+        area,
+        iterations,
+    }
 }
+
+/// Twice the signed area of triangle f on its chart's plane, seen from the chart's outside.
+fn signed_area(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]], f: usize) -> f64 {
+    let d = ch.direction[ch.of_face[f] as usize];
+    let (u, w, s) = chart_frame(d);
+    let q = mesh.triangles[f].map(|v| [pos[v as usize][u], pos[v as usize][w]]);
+    s * ((q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]))
+}
+
+/// Untangles every chart with a flipped triangle ([`crate::untangle`]), charts in parallel;
+/// returns how many were untangled. Only the interior vertices within a few rings of the
+/// flipped triangles move (4 rings, then 12, then the whole chart if still folded): Tutte's
+/// positions elsewhere are already valid, and small problems converge fast.
+fn untangle_charts(mesh: &TriMesh, topo: &Topology, ch: &Charts, fixed: &[bool], pos: &mut [[f64; 3]]) -> usize {
+    let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); ch.len()];
+    ch.of_face.iter().enumerate().for_each(|(f, &c)| faces_of[c as usize].push(f));
+    let bad: Vec<usize> =
+        (0..ch.len()).filter(|&c| faces_of[c].iter().any(|&f| signed_area(mesh, ch, pos, f) <= 0.0)).collect();
+    let snapshot: Vec<[f64; 3]> = pos.to_vec();
+    let results: Vec<(usize, Vec<usize>, Vec<[f64; 2]>)> = bad
+        .par_iter()
+        .map(|&c| {
+            let mut current = snapshot.clone();
+            let mut out = (c, Vec::new(), Vec::new());
+            for rings in [4usize, 12, usize::MAX] {
+                let (verts, x, ok) = untangle_region(mesh, topo, ch, fixed, &current, &faces_of[c], c, rings);
+                let d = ch.direction[c];
+                let (u, w, s) = chart_frame(d);
+                for (i, &v) in verts.iter().enumerate() {
+                    current[v][u] = x[i][0];
+                    current[v][w] = s * x[i][1];
+                }
+                out = (c, verts, x);
+                if ok {
+                    break;
+                }
+            }
+            // Report every vertex of the chart, as finally placed.
+            let d = ch.direction[c];
+            let (u, w, s) = chart_frame(d);
+            let mut verts: Vec<usize> =
+                faces_of[c].iter().flat_map(|&f| mesh.triangles[f].map(|v| v as usize)).collect();
+            verts.sort_unstable();
+            verts.dedup();
+            let x = verts.iter().map(|&v| [current[v][u], s * current[v][w]]).collect();
+            out.1 = verts;
+            out.2 = x;
+            out
+        })
+        .collect();
+    for (c, verts, x) in &results {
+        let d = ch.direction[*c];
+        let (u, w, s) = chart_frame(d);
+        for (i, &v) in verts.iter().enumerate() {
+            if !fixed[v] {
+                pos[v][u] = x[i][0];
+                pos[v][w] = s * x[i][1];
+            }
+        }
+    }
+    results.len()
+}
+
+/// Untangles the part of chart `c` within `rings` vertex rings of its flipped triangles;
+/// returns the local vertices, their positions (u, s·v) and whether no triangle is left folded.
+#[allow(clippy::too_many_arguments)]
+fn untangle_region(
+    mesh: &TriMesh,
+    topo: &Topology,
+    ch: &Charts,
+    fixed: &[bool],
+    pos: &[[f64; 3]],
+    faces: &[usize],
+    c: usize,
+    rings: usize,
+) -> (Vec<usize>, Vec<[f64; 2]>, bool) {
+    let d = ch.direction[c];
+    let (u, w, s) = chart_frame(d);
+    // Free vertices: interior vertices of the chart within `rings` of a flipped triangle.
+    let mut depth: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+    let mut queue = std::collections::VecDeque::new();
+    for &f in faces {
+        if signed_area(mesh, ch, pos, f) <= 0.0 {
+            for &v in &mesh.triangles[f] {
+                if depth.insert(v as usize, 0).is_none() {
+                    queue.push_back(v as usize);
+                }
+            }
+        }
+    }
+    while let Some(v) = queue.pop_front() {
+        let dv = depth[&v];
+        if dv >= rings || fixed[v] {
+            continue;
+        }
+        for &j in topo.vertex_vertices.row(v) {
+            let j = j as usize;
+            if let std::collections::hash_map::Entry::Vacant(e) = depth.entry(j) {
+                e.insert(dv + 1);
+                queue.push_back(j);
+            }
+        }
+    }
+    let is_free = |v: usize| !fixed[v] && depth.contains_key(&v);
+    let tri_faces: Vec<usize> =
+        faces.iter().copied().filter(|&f| mesh.triangles[f].iter().any(|&v| is_free(v as usize))).collect();
+    let mut verts: Vec<usize> = tri_faces.iter().flat_map(|&f| mesh.triangles[f].map(|v| v as usize)).collect();
+    verts.sort_unstable();
+    verts.dedup();
+    let local = |v: usize| verts.binary_search(&v).unwrap_or(0);
+    let tris: Vec<[usize; 3]> = tri_faces.iter().map(|&f| mesh.triangles[f].map(|v| local(v as usize))).collect();
+    let mut x: Vec<[f64; 2]> = verts.iter().map(|&v| [pos[v][u], s * pos[v][w]]).collect();
+    let free: Vec<bool> = verts.iter().map(|&v| is_free(v)).collect();
+    // Rest shapes: the surface triangles, scaled to the chart polygon's area.
+    let poly: f64 = faces.iter().map(|&f| 0.5 * signed_area(mesh, ch, pos, f)).sum();
+    let surf: f64 = faces.iter().map(|&f| 0.5 * norm(mesh.face_cross(f))).sum();
+    let k = if surf > 0.0 && poly > 0.0 { (poly / surf).sqrt() } else { 1.0 };
+    let rest: Vec<([[f64; 2]; 2], f64)> = tri_faces
+        .iter()
+        .map(|&f| {
+            let p = mesh.triangles[f].map(|v| mesh.positions[v as usize]);
+            let (d1, d2) = (sub(p[1], p[0]), sub(p[2], p[0]));
+            let ex = normalize(d1);
+            let ey = normalize(sub(d2, geometry::vec3::scale(ex, dot(d2, ex))));
+            let m = [[k * dot(d1, ex), k * dot(d2, ex)], [0.0, k * dot(d2, ey)]];
+            let det = m[0][0] * m[1][1];
+            let inv = [[m[1][1] / det, -m[0][1] / det], [0.0, m[0][0] / det]];
+            (inv, 0.5 * det.abs())
+        })
+        .collect();
+    let problem = crate::untangle::Problem { triangles: &tris, rest: &rest, free: &free };
+    let ok = crate::untangle::untangle(&problem, &mut x);
+    (verts, x, ok)
+}
+
+/// A linear operator on pairs of coordinates.
+type Operator<'a> = dyn Fn(&[[f64; 2]], &mut [[f64; 2]]) + 'a;
 
 /// Conjugate gradients on an SPD operator, two right-hand sides at once (u and v); returns the
 /// iterations.
-fn conjugate_gradients(
-    apply: &dyn Fn(&[[f64; 2]], &mut [[f64; 2]]),
-    b: &[[f64; 2]],
-    x: &mut [[f64; 2]],
-    tol: f64,
-    max_iter: usize,
-) -> usize {
+fn conjugate_gradients(apply: &Operator, b: &[[f64; 2]], x: &mut [[f64; 2]], tol: f64, max_iter: usize) -> usize {
     let n = b.len();
     if n == 0 {
         return 0;
     }
     let dotc = |a: &[[f64; 2]], b: &[[f64; 2]], c: usize| -> f64 {
-        a.par_chunks(4096).zip(b.par_chunks(4096)).map(|(p, q)| p.iter().zip(q).map(|(s, t)| s[c] * t[c]).sum::<f64>()).collect::<Vec<_>>().iter().sum()
+        a.par_chunks(4096)
+            .zip(b.par_chunks(4096))
+            .map(|(p, q)| p.iter().zip(q).map(|(s, t)| s[c] * t[c]).sum::<f64>())
+            .collect::<Vec<_>>()
+            .iter()
+            .sum()
     };
     let mut ax = vec![[0.0; 2]; n];
     apply(x, &mut ax);
@@ -196,8 +358,7 @@ pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> (usize, Spread,
     let (mut total_mesh, mut total_param) = (0.0, 0.0);
     for (f, tri) in mesh.triangles.iter().enumerate() {
         let d = ch.direction[ch.of_face[f] as usize];
-        let (u, w) = plane_axes((d / 2) as usize);
-        let s = if d % 2 == 0 { 1.0 } else { -1.0 };
+        let (u, w, s) = chart_frame(d);
         let q = tri.map(|v| [pos[v as usize][u], pos[v as usize][w]]);
         let e1 = [q[1][0] - q[0][0], q[1][1] - q[0][1]];
         let e2 = [q[2][0] - q[0][0], q[2][1] - q[0][1]];

@@ -43,6 +43,9 @@ pub struct PolycubeSegmentation {
     pub corner_repairs: usize,
     /// Ear triangles given to the neighbouring chart.
     pub ears: usize,
+    /// Triangles inverted on the polycube with all vertices on its edges, given to a
+    /// neighbouring chart before the structure was rebuilt.
+    pub inverted_given_away: usize,
     /// True when every constraint holds and the structure exists.
     pub valid: bool,
     /// The constraints that fail (empty when valid).
@@ -70,18 +73,50 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
         });
     }
     let segmentation = segment_normals(mesh, &p.segmentation)?;
-    let Enforced { labels, charts, merges, corner_repairs, ears, violations } =
-        enforce(mesh, &topo, &segmentation.labels, &p.repair);
-    let (mut st, mut mapping, mut structure_problem) = (None, None, None);
-    if violations.is_empty() {
-        match structure(mesh, &topo, &charts, &segmentation.frame) {
-            Ok(s) => {
-                mapping = Some(map_to_polycube(mesh, &topo, &charts, &s));
-                st = Some(s);
+    let mut start = segmentation.labels.clone();
+    let mut rounds = 0;
+    let (mut total_merges, mut total_corners, mut total_ears, mut given) = (0, 0, 0, 0);
+    let (labels, charts, _, _, _, violations, st, mapping, structure_problem) = loop {
+        let Enforced { labels, charts, merges, corner_repairs, ears, violations } =
+            enforce(mesh, &topo, &start, &p.repair);
+        total_merges += merges;
+        total_corners += corner_repairs;
+        total_ears += ears;
+        let (mut st, mut mapping, mut structure_problem) = (None, None, None);
+        if violations.is_empty() {
+            match structure(mesh, &topo, &charts, &segmentation.frame) {
+                Ok(s) => {
+                    mapping = Some(map_to_polycube(mesh, &topo, &charts, &s));
+                    st = Some(s);
+                }
+                Err(e) => structure_problem = Some(e),
             }
-            Err(e) => structure_problem = Some(e),
         }
-    }
+        // Triangles inverted with all three vertices on polycube edges cannot be untangled:
+        // give them to a neighbouring chart and build again (at most a few rounds).
+        let stuck: Vec<u32> = mapping.as_ref().map_or(Vec::new(), |m: &Mapping| {
+            m.flipped_faces
+                .iter()
+                .copied()
+                .filter(|&f| {
+                    mesh.triangles[f as usize].iter().all(|&v| {
+                        let c0 = charts.of_face[topo.vertex_faces.row(v as usize)[0] as usize];
+                        topo.vertex_faces.row(v as usize).iter().any(|&g| charts.of_face[g as usize] != c0)
+                    })
+                })
+                .collect()
+        });
+        rounds += 1;
+        if stuck.is_empty() || rounds > 4 {
+            break (labels, charts, merges, corner_repairs, ears, violations, st, mapping, structure_problem);
+        }
+        start = labels;
+        let moved = crate::constraints::give_away(mesh, &topo, &mut start, &stuck);
+        given += moved;
+        if moved == 0 {
+            break (start.clone(), charts, merges, corner_repairs, ears, violations, st, mapping, structure_problem);
+        }
+    };
     Ok(PolycubeSegmentation {
         segmentation,
         labels,
@@ -89,9 +124,10 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
         chart_directions: charts.direction.clone(),
         charts: charts.len(),
         corners: charts.corners.clone(),
-        merges,
-        corner_repairs,
-        ears,
+        merges: total_merges,
+        corner_repairs: total_corners,
+        ears: total_ears,
+        inverted_given_away: given,
         valid: violations.is_empty() && structure_problem.is_none(),
         violations,
         structure_problem,

@@ -194,7 +194,12 @@ pub fn structure(
                         if tp == tq {
                             return Err(StructureProblem::ZeroEdge { charts: [c as u32, other], end_chart: tp });
                         }
-                        edges.push(PolycubeEdge { charts: [c as u32, other], corners: [p, q], path: path.clone(), axis: ax });
+                        edges.push(PolycubeEdge {
+                            charts: [c as u32, other],
+                            corners: [p, q],
+                            path: path.clone(),
+                            axis: ax,
+                        });
                         edge_key.insert(key, idx);
                         idx
                     }
@@ -253,18 +258,6 @@ pub fn structure(
             p[axis(ch.direction[x as usize])] = heights[x as usize];
         }
         corner_position.insert(c.vertex, p);
-    }
-    if std::env::var("PCDBG").is_ok() {
-        for (ax, cs) in cons.iter().enumerate() {
-            let worst = cs.iter().map(|&(lo, hi)| heights[hi] - heights[lo]).fold(f64::INFINITY, f64::min);
-            eprintln!("debug axis {ax}: {} constraints, min difference {worst:.5}", cs.len());
-        }
-        for e in &edges {
-            let l = norm(sub(corner_position[&e.corners[1]], corner_position[&e.corners[0]]));
-            if l < delta {
-                eprintln!("debug short edge {:?} axis {} len {l:.5} corners {:?} -> {:?} {:?}", e.charts, e.axis, e.corners, corner_position[&e.corners[0]], corner_position[&e.corners[1]]);
-            }
-        }
     }
     let min_edge_length = edges
         .iter()
