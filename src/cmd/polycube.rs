@@ -58,6 +58,19 @@ pub struct Args {
     /// Segmentation out: the surface with faces coloured by direction (.ply, .obj or .off).
     #[arg(long)]
     pub output_seg: PathBuf,
+    /// The polycube out: one polygon per chart (.obj), in the segmentation's frame.
+    #[arg(long)]
+    pub output_polycube: Option<PathBuf>,
+    /// The mapped mesh out: the input's triangles at their polycube positions, coloured by
+    /// direction (.ply, .obj or .off).
+    #[arg(long)]
+    pub output_map: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct Distortion {
+    area: polycube::Spread,
+    angle: polycube::Spread,
 }
 
 #[derive(Serialize)]
@@ -80,6 +93,16 @@ struct Report {
     violations: Vec<Violation>,
     merges: usize,
     corner_repairs: usize,
+    ears: usize,
+    inverted_given_away: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    structure_problem: Option<polycube::StructureProblem>,
+    /// Flipped triangles of the map (null without a structure).
+    flipped: Option<usize>,
+    tutte_flipped: Option<usize>,
+    untangled_charts: Option<usize>,
+    distortion: Option<Distortion>,
+    min_edge_length: Option<f64>,
     chart_directions: Vec<&'static str>,
     energy: Vec<f64>,
     iterations: [usize; 2],
@@ -106,6 +129,16 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     if !matches!(geometry::io::extension(&a.output_seg).as_str(), "ply" | "obj" | "off") {
         return Err(input(format!("{}: the segmentation is written as .ply, .obj or .off", a.output_seg.display())));
     }
+    if let Some(p) = &a.output_polycube
+        && geometry::io::extension(p) != "obj"
+    {
+        return Err(input(format!("{}: the polycube is written as .obj (polygons)", p.display())));
+    }
+    if let Some(p) = &a.output_map
+        && !matches!(geometry::io::extension(p).as_str(), "ply" | "obj" | "off")
+    {
+        return Err(input(format!("{}: the mapped mesh is written as .ply, .obj or .off", p.display())));
+    }
     if a.runs == Some(0) {
         return Err(input("--runs must be at least 1"));
     }
@@ -129,8 +162,25 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     let params = PolycubeParams { segmentation: seg, ..Default::default() };
     let out = polycube_segmentation(&mesh, &params).with_context(|| format!("polycube of {name}"))?;
     let colours = Colours::PerFace(direction_colours(&out.labels));
+    if (a.output_polycube.is_some() || a.output_map.is_some()) && out.mapping.is_none() {
+        let why = match (&out.structure_problem, out.violations.first()) {
+            (Some(p), _) => format!("{p:?}"),
+            (None, Some(v)) => format!("{v:?}"),
+            _ => "unknown".into(),
+        };
+        return Err(input(format!("{name}: no valid polycube to write ({why})")));
+    }
     geometry::io::write_mesh_coloured(&a.output_seg, &mesh, &colours)
         .with_context(|| format!("writing {}", a.output_seg.display()))?;
+    if let (Some(path), Some(st)) = (&a.output_polycube, &out.structure) {
+        let (pos, polys) = st.polygons();
+        geometry::io::obj::write_polygons(path, &pos, &polys).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let (Some(path), Some(m)) = (&a.output_map, &out.mapping) {
+        let mapped = geometry::TriMesh::new(m.positions.clone(), mesh.triangles.clone());
+        geometry::io::write_mesh_coloured(path, &mapped, &colours)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
     let runs = match a.runs {
         None => None,
         Some(n) => {
@@ -158,11 +208,16 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     };
     let seconds = start.elapsed().as_secs_f64();
     ctx.say(format!(
-        "{name}: {:?}, {} charts, {} corners, {}, {seconds:.3}s",
+        "{name}: {:?}, {} charts, {} corners, {}{}, {seconds:.3}s",
         a.method,
         out.charts,
         out.corners.len(),
-        if out.valid { "valid".to_string() } else { format!("invalid ({} constraints fail)", out.violations.len()) }
+        if out.valid {
+            "valid".to_string()
+        } else {
+            format!("invalid ({} constraints fail)", out.violations.len().max(1))
+        },
+        out.mapping.as_ref().map_or(String::new(), |m| format!(", {} flipped", m.flipped)),
     ));
     if let Some(r) = &runs {
         ctx.say(format!(
@@ -185,6 +240,14 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         violations: out.violations.clone(),
         merges: out.merges,
         corner_repairs: out.corner_repairs,
+        ears: out.ears,
+        inverted_given_away: out.inverted_given_away,
+        structure_problem: out.structure_problem.clone(),
+        flipped: out.mapping.as_ref().map(|m| m.flipped),
+        tutte_flipped: out.mapping.as_ref().map(|m| m.tutte_flipped),
+        untangled_charts: out.mapping.as_ref().map(|m| m.untangled_charts),
+        distortion: out.mapping.as_ref().map(|m| Distortion { area: m.area, angle: m.angle }),
+        min_edge_length: out.structure.as_ref().map(|s| s.min_edge_length),
         chart_directions: out.chart_directions.iter().map(|&d| mesh_seg::DIRECTION_NAMES[d as usize]).collect(),
         energy,
         iterations: s.iterations,

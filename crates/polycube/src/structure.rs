@@ -61,6 +61,9 @@ pub struct Structure {
     pub min_edge_length: f64,
     /// The minimum edge length asked for (δ).
     pub delta: f64,
+    /// Edges whose orientation the chart layout overruled (their surface convexity closed a
+    /// cycle of orders).
+    pub turned_edges: usize,
 }
 
 /// Why no structure exists.
@@ -81,6 +84,16 @@ pub enum StructureProblem {
     InconsistentOrder {
         /// The axis.
         axis: usize,
+        /// Charts around the cycle (each must be above the one before).
+        cycle: Vec<u32>,
+        /// The polycube edges whose orders close it (index into the edges built so far).
+        edges: Vec<usize>,
+    },
+    /// A chart's polygon, from the corner positions, is not a simple counter-clockwise polygon
+    /// (it crosses itself or runs the wrong way round): no bijective map onto it exists.
+    BadPolygon {
+        /// The chart.
+        chart: u32,
     },
     /// An edge ends on the same chart at both ends (it would have length zero).
     ZeroEdge {
@@ -89,6 +102,24 @@ pub enum StructureProblem {
         /// The chart at both ends.
         end_chart: u32,
     },
+}
+
+impl Structure {
+    /// The polycube surface as polygons: corner positions (frame coordinates) and one
+    /// counter-clockwise corner loop per chart.
+    pub fn polygons(&self) -> (Vec<[f64; 3]>, Vec<Vec<u32>>) {
+        let ids: Vec<u32> = self.corner_position.keys().copied().collect();
+        let positions = self.corner_position.values().copied().collect();
+        let index = |v: u32| ids.binary_search(&v).unwrap_or(0) as u32;
+        let polygons = self
+            .loops
+            .iter()
+            .map(|l| {
+                l.edges.iter().map(|&(e, backwards)| index(self.edges[e].corners[usize::from(backwards)])).collect()
+            })
+            .collect();
+        (positions, polygons)
+    }
 }
 
 /// Axis and sign of a direction index.
@@ -233,24 +264,59 @@ pub fn structure(
     for c in 0..k {
         m[c] /= w[c].max(f64::MIN_POSITIVE);
     }
-    // Constraints h[hi] − h[lo] ≥ δ, per axis.
-    let mut cons: Vec<Vec<(usize, usize)>> = vec![Vec::new(); 3];
-    for e in &edges {
-        let [p, q] = e.corners;
-        let third = |v: u32| {
-            corner_charts[&v].iter().copied().find(|&x| x != e.charts[0] && x != e.charts[1]).unwrap_or(0) as usize
-        };
-        let (tp, tq) = (third(p), third(q));
-        let d = frame_coord(q, e.axis) - frame_coord(p, e.axis);
-        cons[e.axis].push(if d >= 0.0 { (tp, tq) } else { (tq, tp) });
-    }
+    // Constraints h[hi] − h[lo] ≥ δ, per axis, from each edge's orientation: the surface's
+    // convexity along it, weighted by how clearly it shows (the mean offset per mesh edge).
+    // Where the orders of an axis close a cycle, the least clear edge of the cycle is turned
+    // round (each edge at most once) until none is left: local convexity misreads short
+    // curves, and the chart layout decides there.
+    let mut orient: Vec<(f64, f64)> = edges
+        .iter()
+        .map(|e| match edge_orientation(mesh, topo, ch, frame, e) {
+            Some((sign, clarity)) => (sign, clarity),
+            None => (frame_coord(e.corners[1], e.axis) - frame_coord(e.corners[0], e.axis), 0.0),
+        })
+        .collect();
+    let mut turned = vec![false; edges.len()];
+    let third = |e: &PolycubeEdge, v: u32| {
+        corner_charts[&v].iter().copied().find(|&x| x != e.charts[0] && x != e.charts[1]).unwrap_or(0) as usize
+    };
     let mut heights = m.clone();
-    for (ax, cs) in cons.iter().enumerate() {
-        if has_cycle(k, cs) {
-            return Err(StructureProblem::InconsistentOrder { axis: ax });
+    for ax in 0..3 {
+        let ids: Vec<usize> = (0..edges.len()).filter(|&i| edges[i].axis == ax).collect();
+        loop {
+            let cs: Vec<(usize, usize)> = ids
+                .iter()
+                .map(|&i| {
+                    let e = &edges[i];
+                    let (tp, tq) = (third(e, e.corners[0]), third(e, e.corners[1]));
+                    if orient[i].0 >= 0.0 { (tp, tq) } else { (tq, tp) }
+                })
+                .collect();
+            let Some(cyc) = find_cycle(k, &cs) else {
+                hildreth(&mut heights, &m, &w, &cs, delta);
+                break;
+            };
+            let weakest = cyc
+                .iter()
+                .map(|&ci| ids[ci])
+                .filter(|&i| !turned[i])
+                .min_by(|&a, &b| orient[a].1.total_cmp(&orient[b].1).then(a.cmp(&b)));
+            match weakest {
+                Some(i) => {
+                    orient[i].0 = -orient[i].0;
+                    turned[i] = true;
+                }
+                None => {
+                    return Err(StructureProblem::InconsistentOrder {
+                        axis: ax,
+                        cycle: cyc.iter().map(|&ci| cs[ci].0 as u32).collect(),
+                        edges: cyc.iter().map(|&ci| ids[ci]).collect(),
+                    });
+                }
+            }
         }
-        hildreth(&mut heights, &m, &w, cs, delta);
     }
+    let turned_edges = turned.iter().filter(|&&t| t).count();
     let mut corner_position = std::collections::BTreeMap::new();
     for c in &ch.corners {
         let mut p = [0.0; 3];
@@ -263,29 +329,154 @@ pub fn structure(
         .iter()
         .map(|e| norm(sub(corner_position[&e.corners[1]], corner_position[&e.corners[0]])))
         .fold(f64::INFINITY, f64::min);
-    Ok(Structure { heights, edges, loops, corner_position, min_edge_length, delta })
+    let st = Structure { heights, edges, loops, corner_position, min_edge_length, delta, turned_edges };
+    let (pos, polys) = st.polygons();
+    for (c, poly) in polys.iter().enumerate() {
+        let (u, v) = ((axis(ch.direction[c]) + 1) % 3, (axis(ch.direction[c]) + 2) % 3);
+        let sign = if ch.direction[c].is_multiple_of(2) { 1.0 } else { -1.0 };
+        let pts: Vec<[f64; 2]> = poly.iter().map(|&i| [pos[i as usize][u], sign * pos[i as usize][v]]).collect();
+        if !simple_ccw(&pts) {
+            return Err(StructureProblem::BadPolygon { chart: c as u32 });
+        }
+    }
+    Ok(st)
 }
 
-/// Whether the constraint graph (lo → hi) has a cycle (Kahn's algorithm).
-fn has_cycle(n: usize, cons: &[(usize, usize)]) -> bool {
-    let mut indeg = vec![0usize; n];
-    let mut out: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for &(lo, hi) in cons {
-        out[lo].push(hi);
-        indeg[hi] += 1;
+/// The sign of (Q − P)·e_b the polycube needs for edge P → Q, from the surface's convexity
+/// along it. Walking the boundary of the first chart c (outward direction n) with the second
+/// chart c′ (n′) beyond, an orthogonal polyhedron's edge runs along +(n × n′) where it is
+/// convex and −(n × n′) where it is concave. Convexity is read from the surface: on a convex
+/// edge each side's triangles lie behind the other side's plane — Σ over the curve's mesh edges
+/// of (centroid(f) − midpoint)·n′ + (centroid(g) − midpoint)·n < 0. Returns the sign and how
+/// clearly it shows (|Σ| per triangle); None when the sum is 0.
+fn edge_orientation(
+    mesh: &TriMesh,
+    topo: &Topology,
+    ch: &Charts,
+    frame: &[[f64; 3]; 3],
+    e: &PolycubeEdge,
+) -> Option<(f64, f64)> {
+    let dir = |c: u32| -> [f64; 3] {
+        let d = ch.direction[c as usize];
+        let a = frame[axis(d)];
+        if d.is_multiple_of(2) { a } else { a.map(|v| -v) }
+    };
+    let (n, n2) = (dir(e.charts[0]), dir(e.charts[1]));
+    let centroid = |f: usize| -> [f64; 3] {
+        let t = mesh.triangles[f];
+        [0, 1, 2].map(|k| t.iter().map(|&v| mesh.positions[v as usize][k]).sum::<f64>() / 3.0)
+    };
+    let mut convex = 0.0;
+    let mut count = 0usize;
+    for w in e.path.windows(2) {
+        let Some(ei) = topo.edge_index(w[0], w[1]) else { continue };
+        let mid = [0, 1, 2].map(|k| 0.5 * (mesh.positions[w[0] as usize][k] + mesh.positions[w[1] as usize][k]));
+        for &f in topo.edge_faces.row(ei as usize) {
+            let f = f as usize;
+            let c = ch.of_face[f];
+            let other = if c == e.charts[0] {
+                n2
+            } else if c == e.charts[1] {
+                n
+            } else {
+                continue;
+            };
+            convex += dot(sub(centroid(f), mid), other);
+            count += 1;
+        }
     }
-    let mut stack: Vec<usize> = (0..n).filter(|&i| indeg[i] == 0).collect();
-    let mut seen = 0;
-    while let Some(i) = stack.pop() {
-        seen += 1;
-        for &j in &out[i] {
-            indeg[j] -= 1;
-            if indeg[j] == 0 {
-                stack.push(j);
+    if convex == 0.0 || count == 0 {
+        return None;
+    }
+    let along = dot(geometry::vec3::cross(n, n2), frame[e.axis]);
+    Some((if convex < 0.0 { along } else { -along }, convex.abs() / count as f64))
+}
+
+/// Whether a polygon is simple (no two non-adjacent sides meet) with positive area.
+fn simple_ccw(p: &[[f64; 2]]) -> bool {
+    let n = p.len();
+    if n < 3 {
+        return false;
+    }
+    let area: f64 = (0..n).map(|i| p[i][0] * p[(i + 1) % n][1] - p[(i + 1) % n][0] * p[i][1]).sum();
+    if !(area > 0.0) {
+        return false;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let on = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        c[0] >= a[0].min(b[0]) && c[0] <= a[0].max(b[0]) && c[1] >= a[1].min(b[1]) && c[1] <= a[1].max(b[1])
+    };
+    let meet = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
+        let (d1, d2, d3, d4) = (cross(c, d, a), cross(c, d, b), cross(a, b, c), cross(a, b, d));
+        if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
+            return true;
+        }
+        (d1 == 0.0 && on(c, d, a))
+            || (d2 == 0.0 && on(c, d, b))
+            || (d3 == 0.0 && on(a, b, c))
+            || (d4 == 0.0 && on(a, b, d))
+    };
+    for i in 0..n {
+        for j in i + 1..n {
+            // Adjacent sides share a corner.
+            if j == i + 1 || (i == 0 && j == n - 1) {
+                continue;
+            }
+            if meet(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n]) {
+                return false;
             }
         }
     }
-    seen < n
+    true
+}
+
+/// A cycle of the constraint graph (lo → hi), as constraint indices in order, or None when
+/// it is acyclic (depth-first search, deterministic).
+fn find_cycle(n: usize, cons: &[(usize, usize)]) -> Option<Vec<usize>> {
+    let mut out: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, &(lo, _)) in cons.iter().enumerate() {
+        out[lo].push(i);
+    }
+    // 0 unvisited, 1 on the stack, 2 done.
+    let mut state = vec![0u8; n];
+    let mut via: Vec<usize> = vec![usize::MAX; n];
+    for root in 0..n {
+        if state[root] != 0 {
+            continue;
+        }
+        let mut stack: Vec<(usize, usize)> = vec![(root, 0)];
+        state[root] = 1;
+        while let Some(&mut (v, ref mut next)) = stack.last_mut() {
+            if *next < out[v].len() {
+                let ci = out[v][*next];
+                *next += 1;
+                let w = cons[ci].1;
+                match state[w] {
+                    0 => {
+                        state[w] = 1;
+                        via[w] = ci;
+                        stack.push((w, 0));
+                    }
+                    1 => {
+                        // Back edge v → w: the cycle is w … v, w.
+                        let mut cyc = vec![ci];
+                        let mut x = v;
+                        while x != w {
+                            cyc.push(via[x]);
+                            x = cons[via[x]].0;
+                        }
+                        cyc.reverse();
+                        return Some(cyc);
+                    }
+                    _ => {}
+                }
+            } else {
+                state[v] = 2;
+                stack.pop();
+            }
+        }
+    }
+    None
 }
 
 /// min Σ w (h − m)² s.t. h[hi] − h[lo] ≥ δ by Hildreth's method (dual coordinate ascent):

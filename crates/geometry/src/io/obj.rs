@@ -259,6 +259,33 @@ pub fn write_file(path: &Path, mesh: &TriMesh, colours: &Colours) -> Result<()> 
     }
 }
 
+/// Writes polygons (each a vertex loop, at least three vertices) as OBJ, atomically: the
+/// faces of a polycube, say, which triangles would hide.
+pub fn write_polygons(path: &Path, positions: &[[f64; 3]], polygons: &[Vec<u32>]) -> Result<()> {
+    if let Some((i, p)) =
+        polygons.iter().enumerate().find(|(_, p)| p.len() < 3 || p.iter().any(|&v| v as usize >= positions.len()))
+    {
+        return Err(GeometryError::InvalidParameter {
+            name: "polygon",
+            message: format!("polygon {i} has {} vertices or an index out of range", p.len()),
+        });
+    }
+    atomic::write_atomic(path, |w| {
+        writeln!(w, "# written by cvtmesh: {} vertices, {} polygons", positions.len(), polygons.len())?;
+        for p in positions {
+            writeln!(w, "v {} {} {}", p[0], p[1], p[2])?;
+        }
+        for poly in polygons {
+            write!(w, "f")?;
+            for &v in poly {
+                write!(w, " {}", u64::from(v) + 1)?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)] // a failing unwrap is a failing test
 mod tests {
