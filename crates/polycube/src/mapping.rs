@@ -177,7 +177,7 @@ fn signed_area(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]], f: usize) -> f64 {
 
 /// Untangles every chart with a flipped triangle ([`crate::untangle`]), charts in parallel;
 /// returns how many were untangled. Only the interior vertices within a few rings of the
-/// flipped triangles move (4 rings, then 12, then the whole chart if still folded): Tutte's
+/// flipped triangles move (8 rings, then the whole chart if still folded): Tutte's
 /// positions elsewhere are already valid, and small problems converge fast.
 fn untangle_charts(mesh: &TriMesh, topo: &Topology, ch: &Charts, fixed: &[bool], pos: &mut [[f64; 3]]) -> usize {
     let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); ch.len()];
@@ -190,7 +190,7 @@ fn untangle_charts(mesh: &TriMesh, topo: &Topology, ch: &Charts, fixed: &[bool],
         .map(|&c| {
             let mut current = snapshot.clone();
             let mut out = (c, Vec::new(), Vec::new());
-            for rings in [4usize, 12, usize::MAX] {
+            for rings in [8usize, usize::MAX] {
                 let (verts, x, ok) = untangle_region(mesh, topo, ch, fixed, &current, &faces_of[c], c, rings);
                 let d = ch.direction[c];
                 let (u, w, s) = chart_frame(d);

@@ -188,7 +188,7 @@ pub fn untangle(p: &Problem, x: &mut [[f64; 2]]) -> bool {
     let mut eps = if md > 0.0 { 1e-9 } else { (1e-3f64).max(2.0 * (-md).max(0.0)) };
     let mut e_prev = energy(p, x, eps, None);
     let mut free_rounds = 0;
-    for _ in 0..30 {
+    for _ in 0..100 {
         let e = lbfgs(p, x, eps, 200);
         let md = min_det(p, x);
         // The paper's schedule: shrink ε in proportion to the energy decrease, and to what the
