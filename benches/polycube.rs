@@ -1,0 +1,45 @@
+//! Polycube construction on the Stanford Bunny (`meshes/organic/bunny00.off`, 75 408
+//! triangles): the issue's ~60k-triangle target of under 5 s for segmentation and mapping.
+//! - `baseline_read_off`: reading the OFF file (what every timing here excludes);
+//! - `segment_cvt`, `segment_hbecvt`: the normal-space segmentation alone (λ = 0.1, ω = 2);
+//! - `polycube_hbecvt`: segmentation, constraint repair, structure and the map with its
+//!   untangling — the whole construction.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use mesh_seg::{Method, NormalSegParams, segment_normals};
+use polycube::{PolycubeParams, polycube_segmentation};
+
+fn fixtures() -> PathBuf {
+    std::env::var_os("CVTMESH_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/fixtures")))
+}
+
+fn bench(c: &mut Criterion) {
+    let path = fixtures().join("meshes/organic/bunny00.off");
+    let Ok(mesh) = geometry::io::read_mesh(&path) else {
+        eprintln!("skipping the polycube benches: {} not found", path.display());
+        return;
+    };
+    let mut g = c.benchmark_group("polycube");
+    g.sample_size(10).measurement_time(Duration::from_secs(20)).warm_up_time(Duration::from_secs(2));
+    g.bench_function("baseline_read_off", |b| {
+        b.iter(|| black_box(geometry::io::read_mesh(&path).map(|m| m.num_faces())))
+    });
+    for (name, method) in [("segment_cvt", Method::Cvt), ("segment_hbecvt", Method::Hbecvt)] {
+        let p = NormalSegParams { method, ..Default::default() };
+        g.bench_function(name, |b| b.iter(|| black_box(segment_normals(&mesh, &p).map(|s| s.iterations))));
+    }
+    let p = PolycubeParams::default();
+    g.bench_function("polycube_hbecvt", |b| {
+        b.iter(|| black_box(polycube_segmentation(&mesh, &p).map(|o| o.mapping.map(|m| m.flipped))))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
