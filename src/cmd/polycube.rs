@@ -95,6 +95,7 @@ struct Report {
     corner_repairs: usize,
     ears: usize,
     inverted_given_away: usize,
+    realisation_merges: usize,
     #[serde(skip_serializing_if = "Option::is_none")]
     structure_problem: Option<polycube::StructureProblem>,
     /// Flipped triangles of the map (null without a structure).
@@ -242,6 +243,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         corner_repairs: out.corner_repairs,
         ears: out.ears,
         inverted_given_away: out.inverted_given_away,
+        realisation_merges: out.realisation_merges,
         structure_problem: out.structure_problem.clone(),
         flipped: out.mapping.as_ref().map(|m| m.flipped),
         tutte_flipped: out.mapping.as_ref().map(|m| m.tutte_flipped),

@@ -65,11 +65,19 @@ pub struct RepairParams {
     pub min_neighbours: usize,
     /// Cap on single repairs (merges and corner fixes).
     pub max_repairs: usize,
+    /// Cap on charts merged because their layout has no polycube (a self-crossing polygon, a
+    /// cycle of edge orders, a zero-length edge).
+    #[serde(default = "default_realisation")]
+    pub max_realisation_merges: usize,
+}
+
+fn default_realisation() -> usize {
+    100
 }
 
 impl Default for RepairParams {
     fn default() -> Self {
-        RepairParams { min_neighbours: 4, max_repairs: 10_000 }
+        RepairParams { min_neighbours: 4, max_repairs: 10_000, max_realisation_merges: default_realisation() }
     }
 }
 
@@ -170,6 +178,26 @@ pub fn enforce(mesh: &TriMesh, topo: &Topology, labels: &[u32], p: &RepairParams
     let charts = charts(mesh, topo, &labels);
     let violations = violations(mesh, topo, &charts, p.min_neighbours);
     Enforced { labels, charts, merges, corner_repairs, ears, violations }
+}
+
+/// Merges chart `c` into the neighbour with the longest shared boundary whose direction creates
+/// no opposite contact; false when no neighbour is admissible. Used to change a layout that
+/// meets the constraints but has no polycube (see [`crate::pipeline`]).
+pub fn merge_chart(mesh: &TriMesh, topo: &Topology, ch: &Charts, labels: &mut [u32], c: usize) -> bool {
+    let members: Vec<usize> = (0..ch.of_face.len()).filter(|&f| ch.of_face[f] as usize == c).collect();
+    let mut options: Vec<(u32, f64)> = ch.neighbours[c].clone();
+    options.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let target = options.iter().find(|&&(nb, _)| {
+        !creates_opposite(mesh, topo, labels, &members, ch.direction[nb as usize], |g| ch.of_face[g] as usize == c)
+    });
+    match target {
+        Some(&(nb, _)) => {
+            let d = ch.direction[nb as usize];
+            members.iter().for_each(|&f| labels[f] = d);
+            true
+        }
+        None => false,
+    }
 }
 
 /// Gives each of `faces` to the chart across one of its edges (the direction met across the

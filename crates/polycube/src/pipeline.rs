@@ -46,6 +46,8 @@ pub struct PolycubeSegmentation {
     /// Triangles inverted on the polycube with all vertices on its edges, given to a
     /// neighbouring chart before the structure was rebuilt.
     pub inverted_given_away: usize,
+    /// Charts merged because their layout had no polycube.
+    pub realisation_merges: usize,
     /// True when every constraint holds and the structure exists.
     pub valid: bool,
     /// The constraints that fail (empty when valid).
@@ -75,7 +77,7 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
     let segmentation = segment_normals(mesh, &p.segmentation)?;
     let mut start = segmentation.labels.clone();
     let mut rounds = 0;
-    let (mut total_merges, mut total_corners, mut total_ears, mut given) = (0, 0, 0, 0);
+    let (mut total_merges, mut total_corners, mut total_ears, mut given, mut realised) = (0, 0, 0, 0, 0);
     let (labels, charts, _, _, _, violations, st, mapping, structure_problem) = loop {
         let Enforced { labels, charts, merges, corner_repairs, ears, violations } =
             enforce(mesh, &topo, &start, &p.repair);
@@ -90,6 +92,19 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
                     st = Some(s);
                 }
                 Err(e) => structure_problem = Some(e),
+            }
+        }
+        // A layout that meets the constraints but has no polycube (or a chart the repairs
+        // could not fix): merge the chart the problem names and build again.
+        if mapping.is_none()
+            && realised < p.repair.max_realisation_merges
+            && let Some(c) = culprit(&charts, &violations, structure_problem.as_ref())
+        {
+            let mut next = labels.clone();
+            if crate::constraints::merge_chart(mesh, &topo, &charts, &mut next, c) {
+                realised += 1;
+                start = next;
+                continue;
             }
         }
         // Triangles inverted with all three vertices on polycube edges cannot be untangled:
@@ -128,10 +143,29 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
         corner_repairs: total_corners,
         ears: total_ears,
         inverted_given_away: given,
+        realisation_merges: realised,
         valid: violations.is_empty() && structure_problem.is_none(),
         violations,
         structure_problem,
         structure: st,
         mapping,
+    })
+}
+
+/// The chart to merge for a failure: the one it names, or the smallest of those it names.
+fn culprit(ch: &crate::charts::Charts, violations: &[Violation], problem: Option<&StructureProblem>) -> Option<usize> {
+    let smallest =
+        |cs: &[u32]| cs.iter().map(|&c| c as usize).min_by(|&a, &b| ch.area[a].total_cmp(&ch.area[b]).then(a.cmp(&b)));
+    if let Some(p) = problem {
+        return match p {
+            StructureProblem::BadPolygon { chart } | StructureProblem::BadLoop { chart } => Some(*chart as usize),
+            StructureProblem::BadEdge { charts } => smallest(charts),
+            StructureProblem::ZeroEdge { charts, end_chart } => smallest(&[charts[0], charts[1], *end_chart]),
+            StructureProblem::InconsistentOrder { cycle, .. } => smallest(cycle),
+        };
+    }
+    violations.iter().find_map(|v| match v {
+        Violation::NotDisk { chart, .. } | Violation::FewNeighbours { chart, .. } => Some(*chart as usize),
+        _ => None,
     })
 }

@@ -104,14 +104,17 @@ fn min_det(p: &Problem, x: &[[f64; 2]]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// L-BFGS (10 pairs, backtracking Armijo line search) on E_ε; returns the final energy.
-fn lbfgs(p: &Problem, x: &mut [[f64; 2]], eps: f64, iterations: usize) -> f64 {
+/// L-BFGS (10 pairs, backtracking Armijo line search) on E_ε; returns the final energy and
+/// the iterations used.
+fn lbfgs(p: &Problem, x: &mut [[f64; 2]], eps: f64, iterations: usize) -> (f64, usize) {
+    let mut used = 0;
     let n = x.len();
     let flat = |v: &[[f64; 2]]| -> Vec<f64> { v.iter().flatten().copied().collect() };
     let mut g = vec![[0.0; 2]; n];
     let mut e = energy(p, x, eps, Some(&mut g));
     let mut hist: Vec<(Vec<f64>, Vec<f64>, f64)> = Vec::new();
     for _ in 0..iterations {
+        used += 1;
         let gf = flat(&g);
         let gnorm = gf.iter().map(|v| v * v).sum::<f64>().sqrt();
         if gnorm < 1e-10 * (1.0 + e.abs()) {
@@ -176,11 +179,16 @@ fn lbfgs(p: &Problem, x: &mut [[f64; 2]], eps: f64, iterations: usize) -> f64 {
             break;
         }
     }
-    e
+    (e, used)
 }
+
+/// L-BFGS iterations one call may spend (a fold that resists this long is left for the
+/// caller to report).
+const BUDGET: usize = 20_000;
 
 /// Untangles `x` (free vertices move); true when every triangle ends with det J > 0.
 pub fn untangle(p: &Problem, x: &mut [[f64; 2]]) -> bool {
+    let mut spent = 0;
     if p.triangles.is_empty() {
         return true;
     }
@@ -189,7 +197,11 @@ pub fn untangle(p: &Problem, x: &mut [[f64; 2]]) -> bool {
     let mut e_prev = energy(p, x, eps, None);
     let mut free_rounds = 0;
     for _ in 0..100 {
-        let e = lbfgs(p, x, eps, 200);
+        if spent >= BUDGET {
+            break;
+        }
+        let (e, used) = lbfgs(p, x, eps, 200.min(BUDGET - spent));
+        spent += used;
         let md = min_det(p, x);
         // The paper's schedule: shrink ε in proportion to the energy decrease, and to what the
         // smallest determinant allows.
