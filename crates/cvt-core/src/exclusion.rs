@@ -15,7 +15,7 @@
 //! point holds the partner of a contact's cluster unless it had no candidate.
 
 use crate::error::{CvtError, invalid};
-use crate::neighbourhood::{CsrNeighbourhood, Neighbourhood};
+use crate::neighbourhood::{CsrNeighbourhood, Neighbourhood, greedy_colouring};
 
 /// No partner.
 pub const NO_PARTNER: u32 = u32::MAX;
@@ -108,36 +108,11 @@ pub fn opposite_pairs(gens: &[f64], dim: usize, l: usize) -> Vec<u32> {
 /// A colouring of the union of the edge-term neighbourhood and the contacts: no two members
 /// of a class are neighbours in either relation (greedy in index order, deterministic).
 pub(crate) fn union_colouring(nbhd: &Neighbourhood, contacts: &CsrNeighbourhood, n: usize) -> Vec<Vec<u32>> {
-    let mut colour = vec![u32::MAX; n];
-    let mut used: Vec<u32> = Vec::new();
-    let mut classes: Vec<Vec<u32>> = Vec::new();
-    for i in 0..n {
-        used.clear();
-        let mut see = |j: usize| {
-            if colour[j] != u32::MAX {
-                used.push(colour[j]);
-            }
-        };
-        nbhd.for_each_neighbour(i, &mut see);
-        nbhd.for_each_dependent(i, &mut see);
+    greedy_colouring(n, |i, see| {
+        nbhd.for_each_neighbour(i, &mut *see);
+        nbhd.for_each_dependent(i, &mut *see);
         contacts.row(i).iter().chain(contacts.rev_row(i)).for_each(|&j| see(j as usize));
-        used.sort_unstable();
-        used.dedup();
-        let mut k = 0u32;
-        for &u in &used {
-            if u == k {
-                k += 1;
-            } else if u > k {
-                break;
-            }
-        }
-        colour[i] = k;
-        if classes.len() <= k as usize {
-            classes.resize_with(k as usize + 1, Vec::new);
-        }
-        classes[k as usize].push(i as u32);
-    }
-    classes
+    })
 }
 
 #[cfg(test)]

@@ -278,34 +278,40 @@ impl Neighbourhood {
             }
             Neighbourhood::Csr(c) => {
                 // Greedy colouring of the symmetrised graph in index order: deterministic.
-                let mut colour = vec![u32::MAX; n];
-                let mut used: Vec<u32> = Vec::new();
-                let mut classes: Vec<Vec<u32>> = Vec::new();
-                for i in 0..n {
-                    used.clear();
-                    for &j in c.row(i).iter().chain(c.rev_row(i)) {
-                        if colour[j as usize] != u32::MAX {
-                            used.push(colour[j as usize]);
-                        }
-                    }
-                    used.sort_unstable();
-                    used.dedup();
-                    let mut k = 0u32;
-                    for &u in &used {
-                        if u == k {
-                            k += 1;
-                        } else if u > k {
-                            break;
-                        }
-                    }
-                    colour[i] = k;
-                    if classes.len() <= k as usize {
-                        classes.resize_with(k as usize + 1, Vec::new);
-                    }
-                    classes[k as usize].push(i as u32);
-                }
-                classes
+                greedy_colouring(n, |i, see| c.row(i).iter().chain(c.rev_row(i)).for_each(|&j| see(j as usize)))
             }
         }
     }
+}
+
+/// Greedy colouring in index order (deterministic): each point takes the least colour none of
+/// the already coloured points `neighbours(i, see)` reports holds; classes in colour order.
+pub(crate) fn greedy_colouring(n: usize, neighbours: impl Fn(usize, &mut dyn FnMut(usize))) -> Vec<Vec<u32>> {
+    let mut colour = vec![u32::MAX; n];
+    let mut used: Vec<u32> = Vec::new();
+    let mut classes: Vec<Vec<u32>> = Vec::new();
+    for i in 0..n {
+        used.clear();
+        neighbours(i, &mut |j: usize| {
+            if colour[j] != u32::MAX {
+                used.push(colour[j]);
+            }
+        });
+        used.sort_unstable();
+        used.dedup();
+        let mut k = 0u32;
+        for &u in &used {
+            if u == k {
+                k += 1;
+            } else if u > k {
+                break;
+            }
+        }
+        colour[i] = k;
+        if classes.len() <= k as usize {
+            classes.resize_with(k as usize + 1, Vec::new);
+        }
+        classes[k as usize].push(i as u32);
+    }
+    classes
 }
