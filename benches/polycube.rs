@@ -3,7 +3,10 @@
 //! - `baseline_read_off`: reading the OFF file (what every timing here excludes);
 //! - `segment_cvt`, `segment_hbecvt`: the normal-space segmentation alone (λ = 0.1, ω = 2);
 //! - `polycube_hbecvt`: segmentation, constraint repair, structure and the map with its
-//!   untangling — the whole construction.
+//!   untangling — the whole construction;
+//! - `inverse_build`: the inverse map's per-chart grids;
+//! - `inverse_locate_100k`: 100 000 polycube points (spread over the mapped triangles) located
+//!   back on the surface — what the hex mesher does per boundary node.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -38,6 +41,25 @@ fn bench(c: &mut Criterion) {
     g.bench_function("polycube_hbecvt", |b| {
         b.iter(|| black_box(polycube_segmentation(&mesh, &p).map(|o| o.mapping.map(|m| m.flipped))))
     });
+    if let Ok(out) = polycube_segmentation(&mesh, &p)
+        && let Some(inv) = out.inverse_map(&mesh)
+        && let Some(m) = &out.mapping
+    {
+        g.bench_function("inverse_build", |b| b.iter(|| black_box(out.inverse_map(&mesh).map(|i| i.tolerance()))));
+        let pos = &m.positions;
+        let queries: Vec<[f64; 3]> = (0..100_000usize)
+            .map(|k| {
+                let t = mesh.triangles[k * 7919 % mesh.num_faces()];
+                let (r1, r2) = ((k as f64 * 0.754_877_666).fract(), (k as f64 * 0.569_840_290).fract());
+                let (r1, r2) = if r1 + r2 > 1.0 { (1.0 - r1, 1.0 - r2) } else { (r1, r2) };
+                let b = [1.0 - r1 - r2, r1, r2];
+                [0, 1, 2].map(|d| (0..3).map(|i| b[i] * pos[t[i] as usize][d]).sum())
+            })
+            .collect();
+        g.bench_function("inverse_locate_100k", |b| {
+            b.iter(|| black_box(queries.iter().filter(|&&q| inv.locate(q).is_some()).count()))
+        });
+    }
     g.finish();
 }
 

@@ -73,6 +73,18 @@ struct Distortion {
     angle: polycube::Spread,
 }
 
+/// The inverse map checked by a round trip: points spread over every triangle, to the polycube
+/// and back.
+#[derive(Serialize)]
+struct Inverse {
+    queries: usize,
+    misses: usize,
+    /// Largest distance between a point and its round trip, over the bounding-box diagonal.
+    max_error_rel: f64,
+    /// Building the index and running the queries.
+    seconds: f64,
+}
+
 #[derive(Serialize)]
 struct Runs {
     seeds: Vec<u64>,
@@ -103,6 +115,7 @@ struct Report {
     tutte_flipped: Option<usize>,
     untangled_charts: Option<usize>,
     distortion: Option<Distortion>,
+    inverse: Option<Inverse>,
     min_edge_length: Option<f64>,
     chart_directions: Vec<&'static str>,
     energy: Vec<f64>,
@@ -229,6 +242,18 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             r.valid.iter().filter(|&&v| v).count()
         ));
     }
+    let inverse = {
+        let t = Instant::now();
+        out.inverse_map(&mesh).map(|inv| {
+            let (queries, misses, worst) = inv.round_trip(4);
+            Inverse {
+                queries,
+                misses,
+                max_error_rel: worst / mesh.bounding_box().diagonal().max(f64::MIN_POSITIVE),
+                seconds: t.elapsed().as_secs_f64(),
+            }
+        })
+    };
     let s = &out.segmentation;
     let mut energy = s.cvt_energy.clone();
     energy.extend(&s.hbecvt_energy);
@@ -249,6 +274,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         tutte_flipped: out.mapping.as_ref().map(|m| m.tutte_flipped),
         untangled_charts: out.mapping.as_ref().map(|m| m.untangled_charts),
         distortion: out.mapping.as_ref().map(|m| Distortion { area: m.area, angle: m.angle }),
+        inverse,
         min_edge_length: out.structure.as_ref().map(|s| s.min_edge_length),
         chart_directions: out.chart_directions.iter().map(|&d| mesh_seg::DIRECTION_NAMES[d as usize]).collect(),
         energy,

@@ -2,7 +2,7 @@
 //!
 //! `cargo run --release -p polycube --example polycube_segmentation -- [MESH] [λ] [NOISE]`
 //! (default: a generated sphere, λ = 0.1). Prints charts, corners, repairs and failing
-//! constraints; with NOISE (a fraction of the mean edge length) also for a copy with seeded
+//! constraints, the map's quality and its inverse's round trip; with NOISE (a fraction of the mean edge length) also for a copy with seeded
 //! Gaussian noise along the vertex normals.
 
 use std::time::Instant;
@@ -61,6 +61,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     m.area.max,
                     m.iterations
                 );
+            }
+            if let Some(inv) = out.inverse_map(mesh) {
+                // The hex mesher's query: a polycube point back to the surface.
+                let (queries, misses, worst) = inv.round_trip(4);
+                println!("  inverse map: {queries} round trips, {misses} missed, worst {worst:.2e}");
             }
             for v in out.violations.iter().take(5) {
                 println!("  {v:?}");

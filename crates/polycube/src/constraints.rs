@@ -200,19 +200,45 @@ pub fn merge_chart(mesh: &TriMesh, topo: &Topology, ch: &Charts, labels: &mut [u
     }
 }
 
-/// Gives each of `faces` to the chart across one of its edges (the direction met across the
-/// most of its edges, admissible: no opposite contact); returns how many moved. For triangles
-/// whose three vertices are fixed on the polycube's edges and land inverted there.
+/// Gives each of `faces` (triangles the map leaves inverted with all three vertices on
+/// polycube edges) to a neighbouring chart. A triangle with an edge on its chart's boundary
+/// goes to the chart across the most of its edges where that is admissible; otherwise (or
+/// when none of its edges is on the boundary) an edge of it is a *chord*, joining two boundary
+/// vertices through the chart's inside, and the *pocket* the chord cuts off — the smaller side, at most 2 % of the chart — which goes to the chart it
+/// borders most. A chord between two vertices of one straight polycube edge squeezes the
+/// triangles beside it to zero area whatever the interior does, so only moving the pocket
+/// helps. Never where it would make opposite directions touch. Returns the triangles moved.
 pub fn give_away(mesh: &TriMesh, topo: &Topology, labels: &mut [u32], faces: &[u32]) -> usize {
     let mut moved = 0;
     for &f in faces {
         let f = f as usize;
-        let mut cand: Vec<(u32, usize)> = Vec::new();
+        // The triangle alone, else the pocket its chord cuts off.
+        for group in [vec![f], pocket(topo, labels, f).unwrap_or_default()] {
+            let cand = across_counts(topo, labels, &group);
+            if let Some(&(d, _)) =
+                cand.iter().find(|&&(d, _)| !creates_opposite(mesh, topo, labels, &group, d, |g| group.contains(&g)))
+            {
+                for &g in &group {
+                    labels[g] = d;
+                }
+                moved += group.len();
+                break;
+            }
+        }
+    }
+    moved
+}
+
+/// The other labels across the edges of `group` to triangles outside it, with how many edges
+/// each, most first.
+fn across_counts(topo: &Topology, labels: &[u32], group: &[usize]) -> Vec<(u32, usize)> {
+    let mut cand: Vec<(u32, usize)> = Vec::new();
+    for &f in group {
         for j in 0..3 {
             let e = topo.face_edges[f][j] as usize;
             if let Some(g) = topo.edge_faces.row(e).iter().map(|&g| g as usize).find(|&g| g != f) {
                 let d = labels[g];
-                if d != labels[f] {
+                if d != labels[f] && !group.contains(&g) {
                     match cand.iter_mut().find(|c| c.0 == d) {
                         Some(c) => c.1 += 1,
                         None => cand.push((d, 1)),
@@ -220,13 +246,68 @@ pub fn give_away(mesh: &TriMesh, topo: &Topology, labels: &mut [u32], faces: &[u
                 }
             }
         }
-        cand.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-        if let Some(&(d, _)) = cand.iter().find(|&&(d, _)| !creates_opposite(mesh, topo, labels, &[f], d, |g| g == f)) {
-            labels[f] = d;
-            moved += 1;
+    }
+    cand.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    cand
+}
+
+/// The smallest pocket a chord edge of triangle f cuts off its chart (f's side or the other),
+/// if one is at most 2 % of the chart (and at least of 50 triangles allowed).
+fn pocket(topo: &Topology, labels: &[u32], f: usize) -> Option<Vec<usize>> {
+    let l = labels[f];
+    let on_boundary = |v: u32| topo.vertex_faces.row(v as usize).iter().any(|&g| labels[g as usize] != l);
+    // Chart size, for the limit.
+    let mut chart = vec![f];
+    let mut seen = std::collections::HashSet::from([f]);
+    let mut i = 0;
+    while i < chart.len() {
+        for &g in topo.face_faces.row(chart[i]) {
+            if labels[g as usize] == l && seen.insert(g as usize) {
+                chart.push(g as usize);
+            }
+        }
+        i += 1;
+    }
+    let limit = (chart.len() / 50).max(50);
+    let mut best: Option<Vec<usize>> = None;
+    for j in 0..3 {
+        let e = topo.face_edges[f][j];
+        let [a, b] = topo.edges[e as usize];
+        if !(on_boundary(a) && on_boundary(b)) {
+            continue;
+        }
+        let Some(g) = topo.edge_faces.row(e as usize).iter().map(|&g| g as usize).find(|&g| g != f) else { continue };
+        for (start, other) in [(f, g), (g, f)] {
+            // Flood the chart from `start` without crossing the chord.
+            let mut side = vec![start];
+            let mut seen = std::collections::HashSet::from([start]);
+            let mut k = 0;
+            let mut separated = true;
+            while k < side.len() && side.len() <= limit {
+                let h = side[k];
+                for &ee in &topo.face_edges[h] {
+                    if ee == e {
+                        continue;
+                    }
+                    for &n in topo.edge_faces.row(ee as usize) {
+                        let n = n as usize;
+                        if n != h && labels[n] == l && seen.insert(n) {
+                            if n == other {
+                                separated = false;
+                            }
+                            side.push(n);
+                        }
+                    }
+                }
+                k += 1;
+            }
+            if separated && side.len() <= limit && best.as_ref().is_none_or(|b| side.len() < b.len()) {
+                side.sort_unstable();
+                best = Some(side);
+            }
         }
     }
-    moved
+    best
 }
 
 /// Gives every *ear* — a triangle with two edges on its chart's boundary, both to one other

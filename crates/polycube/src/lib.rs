@@ -16,12 +16,27 @@
 //! assert_eq!((out.charts, out.corners.len()), (6, 8));
 //! ```
 //!
-//! Still to come (the polycube issue): the polycube's chart coordinates, the bijective
-//! chart-to-polygon map and its inverse.
+//! Then the polycube itself ([`structure`]: chart heights from an ordering-constrained QP,
+//! edges, corners, polygons), the map of every vertex onto it ([`mapping`]: chord length on
+//! the edges, Tutte inside, folds untangled by [`untangle`]) and its inverse ([`inverse`]: a
+//! polycube point back to a surface triangle and barycentric coordinates).
+//!
+//! ```
+//! # use geometry::generate::icosphere;
+//! # use polycube::{PolycubeParams, polycube_segmentation};
+//! let mesh = icosphere(3);
+//! let out = polycube_segmentation(&mesh, &PolycubeParams::default()).unwrap();
+//! let inv = out.inverse_map(&mesh).unwrap();
+//! let corner = *out.structure.as_ref().unwrap().corner_position.values().next().unwrap();
+//! let back = inv.locate(corner).unwrap(); // on the sphere
+//! let r = back.position.iter().map(|x| x * x).sum::<f64>().sqrt();
+//! assert!((r - 1.0).abs() < 1e-9);
+//! ```
 
 pub mod charts;
 pub mod constraints;
 pub mod error;
+pub mod inverse;
 pub mod mapping;
 pub mod pipeline;
 pub mod structure;
@@ -30,6 +45,7 @@ pub mod untangle;
 pub use charts::{Charts, Corner, charts};
 pub use constraints::{Enforced, RepairParams, Violation, enforce};
 pub use error::PolycubeError;
+pub use inverse::{InverseMap, SurfacePoint};
 pub use mapping::{Mapping, Spread, map_to_polycube};
 pub use pipeline::{PolycubeParams, PolycubeSegmentation, polycube_segmentation};
 pub use structure::{Structure, StructureProblem, structure};

@@ -287,13 +287,7 @@ fn untangle_region(
         .iter()
         .map(|&f| {
             let p = mesh.triangles[f].map(|v| mesh.positions[v as usize]);
-            let (d1, d2) = (sub(p[1], p[0]), sub(p[2], p[0]));
-            let ex = normalize(d1);
-            let ey = normalize(sub(d2, geometry::vec3::scale(ex, dot(d2, ex))));
-            let m = [[k * dot(d1, ex), k * dot(d2, ex)], [0.0, k * dot(d2, ey)]];
-            let det = m[0][0] * m[1][1];
-            let inv = [[m[1][1] / det, -m[0][1] / det], [0.0, m[0][0] / det]];
-            (inv, 0.5 * det.abs())
+            crate::untangle::rest_shape(p[0], p[1], p[2], k)
         })
         .collect();
     let problem = crate::untangle::Problem { triangles: &tris, rest: &rest, free: &free };
@@ -386,7 +380,8 @@ pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> (usize, Spread,
         let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
         let disc = (fro2 * fro2 - 4.0 * det * det).max(0.0).sqrt();
         let s1 = (0.5 * (fro2 + disc)).sqrt();
-        let s2 = (0.5 * (fro2 - disc)).max(0.0).sqrt();
+        // σ₂ = det/σ₁: the difference form cancels for slivers.
+        let s2 = det.abs() / s1;
         per.push((if s2 > 0.0 { s1 / s2 } else { f64::INFINITY }, a_param / a_mesh, a_mesh));
         total_mesh += a_mesh;
         total_param += a_param;

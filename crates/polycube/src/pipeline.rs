@@ -11,6 +11,10 @@ use crate::error::PolycubeError;
 use crate::mapping::{Mapping, map_to_polycube};
 use crate::structure::{Structure, StructureProblem, structure};
 
+/// Folds a chart may have left for them to count as local (given away, or a small chart
+/// nearby merged) rather than a polygon unlike its surface.
+const MAX_LOCAL_FOLDS: usize = 20;
+
 /// Parameters of the whole construction.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
 pub struct PolycubeParams {
@@ -60,6 +64,15 @@ pub struct PolycubeSegmentation {
     pub mapping: Option<Mapping>,
 }
 
+impl PolycubeSegmentation {
+    /// The inverse of the map (polycube point → surface point), when the structure and the map
+    /// exist; `mesh` is the mesh this came from.
+    pub fn inverse_map(&self, mesh: &TriMesh) -> Option<crate::inverse::InverseMap> {
+        let (st, map) = (self.structure.as_ref()?, self.mapping.as_ref()?);
+        Some(crate::inverse::InverseMap::new(mesh, &self.chart_of_face, &self.chart_directions, st, map))
+    }
+}
+
 /// Segments `mesh` and repairs the segmentation toward a valid polycube structure.
 pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<PolycubeSegmentation, PolycubeError> {
     let (_, topo) = outward_normals(mesh)?;
@@ -77,6 +90,8 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
     let segmentation = segment_normals(mesh, &p.segmentation)?;
     let mut start = segmentation.labels.clone();
     let mut rounds = 0;
+    // Merges for flips no give-away fixed (each costs a rebuild: a few at most).
+    let mut flip_merges = 0;
     let (mut total_merges, mut total_corners, mut total_ears, mut given, mut realised) = (0, 0, 0, 0, 0);
     let (labels, charts, _, _, _, violations, st, mapping, structure_problem) = loop {
         let Enforced { labels, charts, merges, corner_repairs, ears, violations } =
@@ -95,42 +110,90 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
             }
         }
         // A layout that meets the constraints but has no polycube (or a chart the repairs
-        // could not fix): merge the chart the problem names and build again.
+        // could not fix): merge the chart the problem names — or, when no neighbour can take
+        // it, its smallest neighbour that can be merged — and build again.
         if mapping.is_none()
             && realised < p.repair.max_realisation_merges
             && let Some(c) = culprit(&charts, &violations, structure_problem.as_ref())
         {
             let mut next = labels.clone();
-            if crate::constraints::merge_chart(mesh, &topo, &charts, &mut next, c) {
+            let mut around: Vec<usize> = charts.neighbours[c].iter().map(|&(n, _)| n as usize).collect();
+            around.sort_by(|&a, &b| charts.area[a].total_cmp(&charts.area[b]).then(a.cmp(&b)));
+            if std::iter::once(c)
+                .chain(around)
+                .any(|c| crate::constraints::merge_chart(mesh, &topo, &charts, &mut next, c))
+            {
                 realised += 1;
                 start = next;
                 continue;
             }
         }
-        // Triangles inverted with all three vertices on polycube edges cannot be untangled:
-        // give them to a neighbouring chart and build again (at most a few rounds).
+        // Triangles left inverted — all three vertices on polycube edges, where untangling
+        // cannot move them, or a free set with no foldover-free placement (a vertex whose
+        // neighbours are all fixed): give them to a neighbouring chart and build again.
+        // A chart with many folds left is a polygon far from its surface's shape, which moving a
+        // few triangles does not change: those folds are reported as they are.
         let stuck: Vec<u32> = mapping.as_ref().map_or(Vec::new(), |m: &Mapping| {
+            let mut per_chart = std::collections::HashMap::new();
+            for &f in &m.flipped_faces {
+                *per_chart.entry(charts.of_face[f as usize]).or_insert(0usize) += 1;
+            }
+            let boundary = |v: u32| {
+                let row = topo.vertex_faces.row(v as usize);
+                row.iter().any(|&g| charts.of_face[g as usize] != charts.of_face[row[0] as usize])
+            };
             m.flipped_faces
                 .iter()
                 .copied()
                 .filter(|&f| {
-                    mesh.triangles[f as usize].iter().all(|&v| {
-                        let c0 = charts.of_face[topo.vertex_faces.row(v as usize)[0] as usize];
-                        topo.vertex_faces.row(v as usize).iter().any(|&g| charts.of_face[g as usize] != c0)
-                    })
+                    per_chart[&charts.of_face[f as usize]] <= MAX_LOCAL_FOLDS
+                        || mesh.triangles[f as usize].iter().all(|&v| boundary(v))
                 })
                 .collect()
         });
         rounds += 1;
-        if stuck.is_empty() || rounds > 4 {
+        if stuck.is_empty() {
             break (labels, charts, merges, corner_repairs, ears, violations, st, mapping, structure_problem);
         }
-        start = labels;
-        let moved = crate::constraints::give_away(mesh, &topo, &mut start, &stuck);
-        given += moved;
-        if moved == 0 {
-            break (start.clone(), charts, merges, corner_repairs, ears, violations, st, mapping, structure_problem);
+        let mut next = labels.clone();
+        let mut moved = if rounds <= 4 { crate::constraints::give_away(mesh, &topo, &mut next, &stuck) } else { 0 };
+        if moved > 0 && enforce(mesh, &topo, &next, &p.repair).labels == labels {
+            // The repairs undo the move (it made an ear or a small chart): same map again.
+            moved = 0;
         }
+        if moved > 0 {
+            given += moved;
+            start = next;
+            continue;
+        }
+        // Giving triangles away did not help: the mesh is coarser there than a small chart's
+        // feature on the polycube (a step narrower than its triangles). Merge the smallest
+        // chart at the stuck triangles' vertices, other than theirs, and build again.
+        if realised < p.repair.max_realisation_merges && flip_merges < 8 {
+            let own: Vec<u32> = stuck.iter().map(|&f| charts.of_face[f as usize]).collect();
+            let mut near: Vec<usize> = stuck
+                .iter()
+                .flat_map(|&f| mesh.triangles[f as usize])
+                .flat_map(|v| topo.vertex_faces.row(v as usize).iter().map(|&g| charts.of_face[g as usize]))
+                .filter(|c| !own.contains(c))
+                .map(|c| c as usize)
+                .collect();
+            near.sort_by(|&a, &b| charts.area[a].total_cmp(&charts.area[b]).then(a.cmp(&b)));
+            near.dedup();
+            // Folds inside a chart, away from others: that chart itself (smallest first).
+            let mut own: Vec<usize> = own.iter().map(|&c| c as usize).collect();
+            own.sort_by(|&a, &b| charts.area[a].total_cmp(&charts.area[b]).then(a.cmp(&b)));
+            own.dedup();
+            near.extend(own);
+            if near.iter().any(|&c| crate::constraints::merge_chart(mesh, &topo, &charts, &mut next, c)) {
+                realised += 1;
+                flip_merges += 1;
+                rounds = 0;
+                start = next;
+                continue;
+            }
+        }
+        break (labels, charts, merges, corner_repairs, ears, violations, st, mapping, structure_problem);
     };
     Ok(PolycubeSegmentation {
         segmentation,

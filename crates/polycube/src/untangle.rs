@@ -10,9 +10,17 @@
 //!   E_ε = Σ_t A_t [ (1 − θ) tr(JᵀJ) / χ(det J, ε) + θ (det² J + 1) / χ(det J, ε) ],
 //!   χ(D, ε) = (D + √(ε² + D²)) / 2,
 //!
-//! with θ = 1/128, by L-BFGS over the interior vertices, lowering ε between minimisations as
-//! the paper does: χ regularises det J > 0, and as ε → 0 every triangle is pushed to positive
-//! area while the first term keeps shapes close to the surface's. The boundary never moves.
+//! with θ = 1/128, by L-BFGS over the free vertices, lowering ε between minimisations as the
+//! paper does: χ regularises det J > 0, and as ε → 0 every triangle is pushed to positive area
+//! while the first term keeps shapes close to the surface's. Fixed vertices never move.
+//!
+//! From the paper's reference implementation we take: the problem scaled to a box of side 10
+//! (so ε and the gradient tolerance mean the same on every chart); ε starting at 1; χ of a
+//! negative determinant in the form without cancellation; rest triangles of aspect ratio
+//! above 10 replaced by equilateral ones. Where we differ, measured on our charts (mostly
+//! unfolded, with folds at reflex corners): each minimisation is capped at [`INNER`]
+//! iterations, σ is at least [`SIGMA_MIN`], and a call gives up when ε reaches its floor with
+//! a fold left (no foldover-free placement of that free set exists) or after [`MAX_ROUNDS`].
 
 /// One chart's problem: triangles over local vertex indices, which of them are free.
 pub struct Problem<'a> {
@@ -26,196 +34,424 @@ pub struct Problem<'a> {
 
 const THETA: f64 = 1.0 / 128.0;
 
+/// Side of the box every problem is scaled to.
+const BOX: f64 = 10.0;
+
+/// L-BFGS iterations one call may spend in all (a fold that resists this long is left for
+/// the caller to report).
+const BUDGET: usize = 20_000;
+
+/// Inner convergence: gradient norm relative to the problem's scale.
+const GTOL: f64 = 1e-4;
+
+/// L-BFGS iterations per minimisation. Not to convergence: at a large ε a converged
+/// minimisation settles into the shape the regularised energy prefers, from which the folds
+/// near a reflex corner do not come undone as ε falls (measured on the bunny's and the
+/// armadillo's charts: capped, every fold is undone; converged, the budget runs out).
+const INNER: usize = 200;
+
+/// Floor of σ, the fraction ε shrinks by per minimisation in the paper's schedule (the paper:
+/// 0.1). Our charts are mostly unfolded already, so E changes little per round and σ sits
+/// at its floor: 0.1 takes ε down by ~5 % per round, 0.5 by ~30 % — five times fewer
+/// rounds, and on every mesh of `docs/polycube.md` the same or fewer folds left.
+const SIGMA_MIN: f64 = 0.5;
+
+/// Minimisations (ε steps) one call may run.
+const MAX_ROUNDS: usize = 100;
+
+/// L-BFGS memory.
+const MEMORY: usize = 8;
+
+/// Rest shape of the surface triangle (a, b, c) scaled by `k`: the inverse of its edge matrix
+/// in a local orthonormal frame, and its area. A triangle of aspect ratio above 10 gets an
+/// equilateral rest shape of its mean edge length instead (as the paper's code does: a sliver's
+/// rest shape would dominate the energy and its own inversion is harmless to undo).
+pub fn rest_shape(a: [f64; 3], b: [f64; 3], c: [f64; 3], k: f64) -> ([[f64; 2]; 2], f64) {
+    use geometry::vec3::{dot, norm, normalize, scale, sub};
+    let (d1, d2) = (sub(b, a), sub(c, a));
+    let ex = normalize(d1);
+    let ey = normalize(sub(d2, scale(ex, dot(d2, ex))));
+    let (mut p1, mut p2) = ([k * dot(d1, ex), 0.0], [k * dot(d2, ex), k * dot(d2, ey)]);
+    let lens = [norm(d1), norm(sub(c, b)), norm(d2)].map(|l| k * l);
+    let area2 = p1[0] * p2[1];
+    let lmax = lens.iter().copied().fold(0.0, f64::max);
+    let aspect = lmax * lens.iter().sum::<f64>() / (2.0 * 3f64.sqrt() * area2.abs().max(1e-300));
+    if !(aspect <= 10.0) {
+        let l = lens.iter().sum::<f64>() / 3.0;
+        p1 = [l, 0.0];
+        p2 = [0.5 * l, 0.5 * 3f64.sqrt() * l];
+    }
+    let m = [[p1[0], p2[0]], [p1[1], p2[1]]];
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    ([[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]], 0.5 * det.abs())
+}
+
 fn chi(d: f64, eps: f64) -> f64 {
-    0.5 * (d + (eps * eps + d * d).sqrt())
+    let r = (eps * eps + d * d).sqrt();
+    if d > 0.0 { 0.5 * (d + r) } else { 0.5 * eps * eps / (r - d) }
 }
 
 fn chi_deriv(d: f64, eps: f64) -> f64 {
     0.5 * (1.0 + d / (eps * eps + d * d).sqrt())
 }
 
-/// Jacobian of triangle t at positions x.
-fn jacobian(p: &Problem, x: &[[f64; 2]], t: usize) -> [[f64; 2]; 2] {
-    let [a, b, c] = p.triangles[t];
-    let e = [[x[b][0] - x[a][0], x[c][0] - x[a][0]], [x[b][1] - x[a][1], x[c][1] - x[a][1]]];
-    let r = p.rest[t].0;
-    [
-        [e[0][0] * r[0][0] + e[0][1] * r[1][0], e[0][0] * r[0][1] + e[0][1] * r[1][1]],
-        [e[1][0] * r[0][0] + e[1][1] * r[1][0], e[1][0] * r[0][1] + e[1][1] * r[1][1]],
-    ]
+/// The scaled problem: per triangle the gradients of its three hat functions in rest
+/// coordinates (J = Σ_i x_i ⊗ ∇φ_i) and its rest area; the free degrees of freedom.
+struct Scaled<'a> {
+    triangles: &'a [[usize; 3]],
+    grads: Vec<[[f64; 2]; 3]>,
+    area: Vec<f64>,
+    /// Local vertex of every free slot.
+    free: Vec<usize>,
 }
 
-/// Energy, and its gradient into `g` when given.
-fn energy(p: &Problem, x: &[[f64; 2]], eps: f64, mut g: Option<&mut [[f64; 2]]>) -> f64 {
-    if let Some(g) = g.as_deref_mut() {
-        g.iter_mut().for_each(|v| *v = [0.0; 2]);
-    }
-    let mut e = 0.0;
-    for t in 0..p.triangles.len() {
-        let j = jacobian(p, x, t);
-        let area = p.rest[t].1;
-        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-        let tr = j[0][0].powi(2) + j[0][1].powi(2) + j[1][0].powi(2) + j[1][1].powi(2);
-        let c = chi(det, eps);
-        let f = tr / c;
-        let h = (det * det + 1.0) / c;
-        e += area * ((1.0 - THETA) * f + THETA * h);
-        let Some(g) = g.as_deref_mut() else { continue };
-        let cd = chi_deriv(det, eps);
-        // dE/dJ = (1−θ)(2J/χ − tr χ′/χ² cof J) + θ(2 det/χ − (det²+1) χ′/χ²) cof J.
-        let cof = [[j[1][1], -j[1][0]], [-j[0][1], j[0][0]]];
-        let kf = (1.0 - THETA) * (-tr * cd / (c * c)) + THETA * (2.0 * det / c - (det * det + 1.0) * cd / (c * c));
-        let mut dj = [[0.0; 2]; 2];
-        for r in 0..2 {
-            for s in 0..2 {
-                dj[r][s] = area * ((1.0 - THETA) * 2.0 * j[r][s] / c + kf * cof[r][s]);
+impl Scaled<'_> {
+    fn jacobian(&self, x: &[[f64; 2]], t: usize) -> [[f64; 2]; 2] {
+        let g = &self.grads[t];
+        let mut j = [[0.0; 2]; 2];
+        for (i, &v) in self.triangles[t].iter().enumerate() {
+            for k in 0..2 {
+                j[k][0] += x[v][k] * g[i][0];
+                j[k][1] += x[v][k] * g[i][1];
             }
         }
-        // J = E R with E = [x_b − x_a, x_c − x_a]: dE/dE = dJ Rᵀ.
-        let rm = p.rest[t].0;
-        let de = [
-            [dj[0][0] * rm[0][0] + dj[0][1] * rm[0][1], dj[0][0] * rm[1][0] + dj[0][1] * rm[1][1]],
-            [dj[1][0] * rm[0][0] + dj[1][1] * rm[0][1], dj[1][0] * rm[1][0] + dj[1][1] * rm[1][1]],
-        ];
-        let [a, b, cc] = p.triangles[t];
-        for k in 0..2 {
-            g[b][k] += de[k][0];
-            g[cc][k] += de[k][1];
-            g[a][k] -= de[k][0] + de[k][1];
-        }
+        j
     }
-    if let Some(g) = g {
-        for (v, gv) in g.iter_mut().enumerate() {
-            if !p.free[v] {
-                *gv = [0.0; 2];
+
+    fn min_det(&self, x: &[[f64; 2]]) -> f64 {
+        (0..self.triangles.len())
+            .map(|t| {
+                let j = self.jacobian(x, t);
+                j[0][0] * j[1][1] - j[0][1] * j[1][0]
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// E_ε at x; with `grad`, its gradient per vertex (all vertices; fixed ones are ignored by
+    /// the caller).
+    fn energy(&self, x: &[[f64; 2]], eps: f64, mut grad: Option<&mut [[f64; 2]]>) -> f64 {
+        if let Some(g) = grad.as_deref_mut() {
+            g.iter_mut().for_each(|v| *v = [0.0; 2]);
+        }
+        let mut e = 0.0;
+        for t in 0..self.triangles.len() {
+            let j = self.jacobian(x, t);
+            let area = self.area[t];
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            let tr = j[0][0] * j[0][0] + j[0][1] * j[0][1] + j[1][0] * j[1][0] + j[1][1] * j[1][1];
+            let c = chi(det, eps);
+            let f = tr / c;
+            let h = (det * det + 1.0) / c;
+            e += area * ((1.0 - THETA) * f + THETA * h);
+            let Some(g) = grad.as_deref_mut() else { continue };
+            // dE/dJ = (1−θ)(2J − f χ′ cof J)/χ + θ(2 det − h χ′) cof J / χ.
+            let cd = chi_deriv(det, eps);
+            let cof = [[j[1][1], -j[1][0]], [-j[0][1], j[0][0]]];
+            let kf = ((1.0 - THETA) * (-f * cd) + THETA * (2.0 * det - h * cd)) / c;
+            let ks = (1.0 - THETA) * 2.0 / c;
+            let mut dj = [[0.0; 2]; 2];
+            for r in 0..2 {
+                for s in 0..2 {
+                    dj[r][s] = area * (ks * j[r][s] + kf * cof[r][s]);
+                }
+            }
+            let gr = &self.grads[t];
+            for (i, &v) in self.triangles[t].iter().enumerate() {
+                for k in 0..2 {
+                    g[v][k] += dj[k][0] * gr[i][0] + dj[k][1] * gr[i][1];
+                }
             }
         }
+        e
+    }
+}
+
+/// Reusable L-BFGS state over the free degrees of freedom.
+struct Lbfgs {
+    s: Vec<Vec<f64>>,
+    y: Vec<Vec<f64>>,
+    rho: Vec<f64>,
+    /// Oldest pair's slot, and how many are stored.
+    head: usize,
+    len: usize,
+    q: Vec<f64>,
+    alpha: Vec<f64>,
+    g: Vec<f64>,
+    g_new: Vec<f64>,
+    z0: Vec<f64>,
+    grad_full: Vec<[f64; 2]>,
+}
+
+impl Lbfgs {
+    fn new(dofs: usize, verts: usize) -> Self {
+        Lbfgs {
+            s: vec![vec![0.0; dofs]; MEMORY],
+            y: vec![vec![0.0; dofs]; MEMORY],
+            rho: vec![0.0; MEMORY],
+            head: 0,
+            len: 0,
+            q: vec![0.0; dofs],
+            alpha: vec![0.0; MEMORY],
+            g: vec![0.0; dofs],
+            g_new: vec![0.0; dofs],
+            z0: vec![0.0; dofs],
+            grad_full: vec![[0.0; 2]; verts],
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Energy and gradient over the free slots.
+fn eval(p: &Scaled, x: &[[f64; 2]], eps: f64, full: &mut [[f64; 2]], g: &mut [f64]) -> f64 {
+    let e = p.energy(x, eps, Some(full));
+    for (slot, &v) in p.free.iter().enumerate() {
+        g[2 * slot] = full[v][0];
+        g[2 * slot + 1] = full[v][1];
     }
     e
 }
 
-/// The smallest det J.
-fn min_det(p: &Problem, x: &[[f64; 2]]) -> f64 {
-    (0..p.triangles.len())
-        .map(|t| {
-            let j = jacobian(p, x, t);
-            j[0][0] * j[1][1] - j[0][1] * j[1][0]
-        })
-        .fold(f64::INFINITY, f64::min)
+fn scatter(p: &Scaled, z: &[f64], x: &mut [[f64; 2]]) {
+    for (slot, &v) in p.free.iter().enumerate() {
+        x[v] = [z[2 * slot], z[2 * slot + 1]];
+    }
 }
 
-/// L-BFGS (10 pairs, backtracking Armijo line search) on E_ε; returns the final energy and
-/// the iterations used.
-fn lbfgs(p: &Problem, x: &mut [[f64; 2]], eps: f64, iterations: usize) -> (f64, usize) {
+/// Minimises E_ε from x by L-BFGS (backtracking Armijo line search) to ‖∇E‖ ≤ GTOL·√dofs or
+/// `iterations`; returns the final energy and the iterations used.
+fn minimise(p: &Scaled, x: &mut [[f64; 2]], eps: f64, iterations: usize, st: &mut Lbfgs) -> (f64, usize) {
+    let n = 2 * p.free.len();
+    let mut z: Vec<f64> = p.free.iter().flat_map(|&v| x[v]).collect();
+    st.len = 0;
+    st.head = 0;
+    let mut e = eval(p, x, eps, &mut st.grad_full, &mut st.g);
+    let tol = GTOL * (n as f64).sqrt();
     let mut used = 0;
-    let n = x.len();
-    let flat = |v: &[[f64; 2]]| -> Vec<f64> { v.iter().flatten().copied().collect() };
-    let mut g = vec![[0.0; 2]; n];
-    let mut e = energy(p, x, eps, Some(&mut g));
-    let mut hist: Vec<(Vec<f64>, Vec<f64>, f64)> = Vec::new();
-    for _ in 0..iterations {
-        used += 1;
-        let gf = flat(&g);
-        let gnorm = gf.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if gnorm < 1e-10 * (1.0 + e.abs()) {
+    while used < iterations {
+        let gnorm = dot(&st.g, &st.g).sqrt();
+        if gnorm <= tol {
             break;
         }
-        // Two-loop recursion.
-        let mut q = gf.clone();
-        let mut alphas = Vec::with_capacity(hist.len());
-        for (s, y, rho) in hist.iter().rev() {
-            let a = rho * s.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>();
-            q.iter_mut().zip(y).for_each(|(qi, yi)| *qi -= a * yi);
-            alphas.push(a);
+        used += 1;
+        // Two-loop recursion, newest pair first.
+        st.q.copy_from_slice(&st.g);
+        for i in (0..st.len).rev() {
+            let k = (st.head + i) % MEMORY;
+            let a = st.rho[k] * dot(&st.s[k], &st.q);
+            st.alpha[k] = a;
+            st.q.iter_mut().zip(&st.y[k]).for_each(|(q, y)| *q -= a * y);
         }
-        if let Some((s, y, _)) = hist.last() {
-            let gamma = s.iter().zip(y).map(|(a, b)| a * b).sum::<f64>() / y.iter().map(|v| v * v).sum::<f64>();
-            q.iter_mut().for_each(|v| *v *= gamma);
+        let gamma = if st.len > 0 {
+            let k = (st.head + st.len - 1) % MEMORY;
+            dot(&st.s[k], &st.y[k]) / dot(&st.y[k], &st.y[k])
         } else {
-            let scale = 1.0 / gnorm.max(1e-300);
-            q.iter_mut().for_each(|v| *v *= scale * 1e-2);
+            1.0 / gnorm
+        };
+        st.q.iter_mut().for_each(|q| *q *= gamma);
+        for i in 0..st.len {
+            let k = (st.head + i) % MEMORY;
+            let b = st.rho[k] * dot(&st.y[k], &st.q);
+            let a = st.alpha[k];
+            st.q.iter_mut().zip(&st.s[k]).for_each(|(q, s)| *q += (a - b) * s);
         }
-        for ((s, y, rho), a) in hist.iter().zip(alphas.iter().rev()) {
-            let b = rho * y.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>();
-            q.iter_mut().zip(s).for_each(|(qi, si)| *qi += (a - b) * si);
+        // q is the ascent direction; fall back to steepest descent when it is not one.
+        let mut slope = -dot(&st.q, &st.g);
+        if !(slope < 0.0) {
+            st.len = 0;
+            let k = 1.0 / gnorm;
+            st.q.iter_mut().zip(&st.g).for_each(|(q, g)| *q = k * g);
+            slope = -gnorm;
         }
-        let dir: Vec<f64> = q.iter().map(|v| -v).collect();
-        let slope: f64 = dir.iter().zip(&gf).map(|(a, b)| a * b).sum();
-        let dir = if slope < 0.0 { dir } else { gf.iter().map(|v| -v * 1e-2 / gnorm.max(1e-300)).collect() };
-        let slope: f64 = dir.iter().zip(&gf).map(|(a, b)| a * b).sum();
-        let x0: Vec<[f64; 2]> = x.to_vec();
+        st.z0.copy_from_slice(&z);
         let mut step = 1.0;
-        let mut accepted = false;
+        let mut accepted = None;
         for _ in 0..40 {
-            for (i, xi) in x.iter_mut().enumerate() {
-                xi[0] = x0[i][0] + step * dir[2 * i];
-                xi[1] = x0[i][1] + step * dir[2 * i + 1];
-            }
-            let en = energy(p, x, eps, None);
+            z.iter_mut().zip(&st.z0).zip(&st.q).for_each(|((z, z0), q)| *z = z0 - step * q);
+            scatter(p, &z, x);
+            let en = p.energy(x, eps, None);
             if en.is_finite() && en <= e + 1e-4 * step * slope {
-                accepted = true;
+                accepted = Some(en);
                 break;
             }
             step *= 0.5;
         }
-        if !accepted {
-            x.copy_from_slice(&x0);
+        if accepted.is_none() {
+            z.copy_from_slice(&st.z0);
+            scatter(p, &z, x);
             break;
         }
-        let g0 = gf;
-        let e_new = energy(p, x, eps, Some(&mut g));
-        let s: Vec<f64> = x.iter().zip(&x0).flat_map(|(a, b)| [a[0] - b[0], a[1] - b[1]]).collect();
-        let y: Vec<f64> = flat(&g).iter().zip(&g0).map(|(a, b)| a - b).collect();
-        let sy: f64 = s.iter().zip(&y).map(|(a, b)| a * b).sum();
+        let e_new = eval(p, x, eps, &mut st.grad_full, &mut st.g_new);
+        let sy: f64 = (0..n).map(|i| (z[i] - st.z0[i]) * (st.g_new[i] - st.g[i])).sum();
         if sy > 1e-300 {
-            hist.push((s, y, 1.0 / sy));
-            if hist.len() > 10 {
-                hist.remove(0);
+            // The slot after the newest pair, overwriting the oldest when full.
+            let k = if st.len < MEMORY {
+                st.len += 1;
+                (st.head + st.len - 1) % MEMORY
+            } else {
+                let k = st.head;
+                st.head = (st.head + 1) % MEMORY;
+                k
+            };
+            for i in 0..n {
+                st.s[k][i] = z[i] - st.z0[i];
+                st.y[k][i] = st.g_new[i] - st.g[i];
             }
+            st.rho[k] = 1.0 / sy;
         }
-        let done = (e - e_new).abs() < 1e-9 * e.abs().max(1e-300);
+        std::mem::swap(&mut st.g, &mut st.g_new);
+        let stalled = (e - e_new).abs() <= 1e-13 * e.abs();
         e = e_new;
-        if done {
+        if stalled {
             break;
         }
     }
     (e, used)
 }
 
-/// L-BFGS iterations one call may spend (a fold that resists this long is left for the
-/// caller to report).
-const BUDGET: usize = 20_000;
-
 /// Untangles `x` (free vertices move); true when every triangle ends with det J > 0.
 pub fn untangle(p: &Problem, x: &mut [[f64; 2]]) -> bool {
-    let mut spent = 0;
     if p.triangles.is_empty() {
         return true;
     }
-    let md = min_det(p, x);
-    let mut eps = if md > 0.0 { 1e-9 } else { (1e-3f64).max(2.0 * (-md).max(0.0)) };
-    let mut e_prev = energy(p, x, eps, None);
-    let mut free_rounds = 0;
-    for _ in 0..100 {
-        if spent >= BUDGET {
-            break;
+    // Scale to a box of side BOX: J and det J do not change, areas and gradients do.
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for v in x.iter() {
+        for k in 0..2 {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
         }
-        let (e, used) = lbfgs(p, x, eps, 200.min(BUDGET - spent));
-        spent += used;
-        let md = min_det(p, x);
-        // The paper's schedule: shrink ε in proportion to the energy decrease, and to what the
-        // smallest determinant allows.
-        let sigma = (1.0 - e / e_prev).max(0.1);
-        let mu = (1.0 - sigma) * chi(md, eps);
-        eps = if md < mu { 2.0 * (mu * (mu - md)).max(0.0).sqrt() } else { 1e-13 };
-        // Foldover-free is the goal; three more rounds after it polish the shapes.
+    }
+    let side = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    if !(side > 0.0) || !side.is_finite() {
+        return false;
+    }
+    let sc = BOX / side;
+    let mut xs: Vec<[f64; 2]> = x.iter().map(|v| [(v[0] - lo[0]) * sc, (v[1] - lo[1]) * sc]).collect();
+    let grads = p
+        .rest
+        .iter()
+        .map(|(r, _)| {
+            // Rows of R (rest edge matrix inverse) are ∇φ_b, ∇φ_c; ∇φ_a = −(∇φ_b + ∇φ_c).
+            let (b, c) = ([r[0][0] / sc, r[0][1] / sc], [r[1][0] / sc, r[1][1] / sc]);
+            [[-(b[0] + c[0]), -(b[1] + c[1])], b, c]
+        })
+        .collect();
+    let area = p.rest.iter().map(|(_, a)| a * sc * sc).collect();
+    let free: Vec<usize> = (0..x.len()).filter(|&v| p.free[v]).collect();
+    let sp = Scaled { triangles: p.triangles, grads, area, free };
+    if sp.free.is_empty() {
+        return sp.min_det(&xs) > 0.0;
+    }
+    let mut st = Lbfgs::new(2 * sp.free.len(), xs.len());
+    let mut eps = 1.0;
+    let mut spent = 0;
+    let mut free_rounds = 0;
+    let mut rounds = 0;
+    let mut ok = false;
+    while spent < BUDGET {
+        let e_prev = sp.energy(&xs, eps, None);
+        let (e, used) = minimise(&sp, &mut xs, eps, INNER.min(BUDGET - spent), &mut st);
+        spent += used.max(1);
+        let md = sp.min_det(&xs);
         if md > 0.0 {
+            ok = true;
+            // Foldover-free is the goal; a few more rounds polish the shapes.
             free_rounds += 1;
-            if ((e_prev - e) / e).abs() < 1e-4 || free_rounds > 3 {
-                return true;
+            if (e_prev - e).abs() / e < 1e-5 || free_rounds >= 3 {
+                break;
             }
         }
-        e_prev = energy(p, x, eps, None);
+        // The paper's schedule: shrink ε in proportion to the energy decrease, and to what the
+        // smallest determinant allows.
+        let sigma = (1.0 - e / e_prev).clamp(SIGMA_MIN, 0.9);
+        let mu = (1.0 - sigma) * chi(md, eps);
+        if md <= 0.0 && eps <= 1e-9 {
+            // ε is at its floor with a fold left: this free set has no foldover-free placement
+            // (e.g. a vertex whose neighbours are all fixed and do not see each other).
+            break;
+        }
+        eps = if md < mu { (2.0 * (mu * (mu - md)).sqrt()).max(1e-9) } else { 1e-9 };
+        rounds += 1;
+        if rounds >= MAX_ROUNDS {
+            break;
+        }
     }
-    min_det(p, x) > 0.0
+    if !ok {
+        ok = sp.min_det(&xs) > 0.0;
+    }
+    for (v, s) in x.iter_mut().zip(&xs) {
+        *v = [s[0] / sc + lo[0], s[1] / sc + lo[1]];
+    }
+    // Unscaling can round a tiny positive area to zero; the caller re-checks in its frame.
+    ok
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fan of six triangles around one free centre, its boundary a regular hexagon, with the
+    /// centre pushed far outside: every triangle but a few is inverted, and untangling must
+    /// bring the centre back inside.
+    #[test]
+    fn a_folded_fan_is_untangled() {
+        let mut x: Vec<[f64; 2]> = (0..6)
+            .map(|i| {
+                let a = std::f64::consts::PI / 3.0 * i as f64;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        x.push([3.0, 2.5]);
+        let tris: Vec<[usize; 3]> = (0..6).map(|i| [6, i, (i + 1) % 6]).collect();
+        let eq = rest_shape([0.0; 3], [1.0, 0.0, 0.0], [0.5, 0.75f64.sqrt(), 0.0], 1.0);
+        let rest = vec![eq; 6];
+        let free: Vec<bool> = (0..7).map(|v| v == 6).collect();
+        let p = Problem { triangles: &tris, rest: &rest, free: &free };
+        let sc = Scaled {
+            triangles: &tris,
+            grads: rest.iter().map(|(r, _)| [[-(r[0][0] + r[1][0]), -(r[0][1] + r[1][1])], r[0], r[1]]).collect(),
+            area: rest.iter().map(|r| r.1).collect(),
+            free: vec![6],
+        };
+        assert!(sc.min_det(&x) < 0.0);
+        assert!(untangle(&p, &mut x));
+        assert!(sc.min_det(&x) > 0.0);
+        // By symmetry the optimum is the centre.
+        assert!(x[6][0].hypot(x[6][1]) < 1e-3, "{:?}", x[6]);
+    }
+
+    /// The gradient matches central differences of the energy.
+    #[test]
+    fn gradient_matches_differences() {
+        let x = vec![[0.0, 0.0], [1.0, 0.1], [0.2, 1.0], [0.9, 0.8]];
+        let tris = [[0, 1, 2], [1, 3, 2]];
+        let rest = [rest_shape([0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], 1.0); 2];
+        let sc = Scaled {
+            triangles: &tris,
+            grads: rest.iter().map(|(r, _)| [[-(r[0][0] + r[1][0]), -(r[0][1] + r[1][1])], r[0], r[1]]).collect(),
+            area: rest.iter().map(|r| r.1).collect(),
+            free: vec![0, 1, 2, 3],
+        };
+        let mut g = vec![[0.0; 2]; 4];
+        let eps = 0.3;
+        sc.energy(&x, eps, Some(&mut g));
+        for v in 0..4 {
+            for k in 0..2 {
+                let (mut a, mut b) = (x.clone(), x.clone());
+                a[v][k] += 1e-6;
+                b[v][k] -= 1e-6;
+                let fd = (sc.energy(&a, eps, None) - sc.energy(&b, eps, None)) / 2e-6;
+                assert!((fd - g[v][k]).abs() < 1e-5 * (1.0 + fd.abs()), "{v} {k}: {fd} vs {}", g[v][k]);
+            }
+        }
+    }
+
+    #[test]
+    fn slivers_get_an_equilateral_rest_shape() {
+        let (_, a) = rest_shape([0.0; 3], [1.0, 0.0, 0.0], [0.5, 1e-4, 0.0], 1.0);
+        assert!((a - 3f64.sqrt() / 4.0 * (1.0f64 + 2.0 * 0.5f64.hypot(1e-4)).powi(2) / 9.0).abs() < 1e-9);
+    }
 }

@@ -95,3 +95,35 @@ fn higher_genus_and_open_surfaces_are_refused() {
     open.triangles.pop();
     assert!(polycube_segmentation(&open, &PolycubeParams::default()).is_err());
 }
+
+/// The inverse map undoes the forward map: points spread over every triangle, mapped to the
+/// polycube and located back, land where they started; the cube's corners come back as the
+/// corner vertices; points off the polycube are not located.
+#[test]
+fn the_inverse_map_undoes_the_map() {
+    for mesh in [icosphere(3), l_shape()] {
+        let out = polycube_segmentation(&mesh, &params(Method::Hbecvt, 0.001)).unwrap();
+        assert!(out.valid);
+        let inv = out.inverse_map(&mesh).unwrap();
+        let diag = mesh.bounding_box().diagonal();
+        let (queries, misses, worst) = inv.round_trip(7);
+        assert_eq!((queries, misses), (7 * mesh.num_faces(), 0));
+        assert!(worst < 1e-9 * diag, "round trip off by {worst}");
+        let st = out.structure.as_ref().unwrap();
+        for (&v, &p) in &st.corner_position {
+            let sp = inv.locate(p).unwrap();
+            let d: f64 = (0..3).map(|k| (sp.position[k] - mesh.positions[v as usize][k]).powi(2)).sum::<f64>().sqrt();
+            assert!(d < 1e-9 * diag, "corner {v} comes back {d} away");
+            assert!(
+                sp.barycentric.iter().all(|&b| b >= 0.0) && (sp.barycentric.iter().sum::<f64>() - 1.0).abs() < 1e-12
+            );
+        }
+        // The centre of the sphere's cube and a point beyond the largest height are not on it.
+        if out.charts == 6 {
+            let c = st.corner_position.values().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
+            assert!(inv.locate(c.map(|x| x / 8.0)).is_none());
+        }
+        let top = st.heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert!(inv.locate([top + 1.0, top + 1.0, top + 1.0]).is_none());
+    }
+}
