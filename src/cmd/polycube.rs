@@ -49,7 +49,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Also run N random initialisations (seeds --seed … --seed+N−1) and report the spread of
-    /// their corner counts (SCV, thesis (3.14)).
+    /// their corner counts (SCV, thesis (3.14)): the segmentation with its constraints repaired,
+    /// as the thesis counts them (4.2), without building each polycube.
     #[arg(long, value_name = "N")]
     pub runs: Option<usize>,
     /// Count triangles instead of weighing them by area (the thesis' sums).
@@ -90,7 +91,9 @@ struct Runs {
     seeds: Vec<u64>,
     corners: Vec<usize>,
     charts: Vec<usize>,
-    valid: Vec<bool>,
+    /// Whether every constraint of 4.1/5.2 holds after the repairs (the structure and the map
+    /// are not built per start).
+    constraints_hold: Vec<bool>,
     corners_mean: f64,
     corners_scv: f64,
 }
@@ -112,6 +115,8 @@ struct Report {
     structure_problem: Option<polycube::StructureProblem>,
     /// Flipped triangles of the map (null without a structure).
     flipped: Option<usize>,
+    /// Triangles squashed to (nearly) zero area on the polycube (null without a structure).
+    degenerate: Option<usize>,
     tutte_flipped: Option<usize>,
     untangled_charts: Option<usize>,
     distortion: Option<Distortion>,
@@ -204,17 +209,17 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
                 .map(|&s| {
                     let mut q = params;
                     q.segmentation.init = NormalInit::Random { seed: s };
-                    polycube_segmentation(&mesh, &q)
+                    polycube::constrained_segmentation(&mesh, &q).map(|(_, e)| e)
                 })
                 .collect::<Result<_, _>>()
                 .with_context(|| format!("random initialisations of {name}"))?;
-            let corners: Vec<usize> = results.iter().map(|r| r.corners.len()).collect();
+            let corners: Vec<usize> = results.iter().map(|r| r.charts.corners.len()).collect();
             let c: Vec<f64> = corners.iter().map(|&c| c as f64).collect();
             Some(Runs {
                 corners_mean: c.iter().sum::<f64>() / c.len() as f64,
                 corners_scv: cvt_core::scv(&c),
-                charts: results.iter().map(|r| r.charts).collect(),
-                valid: results.iter().map(|r| r.valid).collect(),
+                charts: results.iter().map(|r| r.charts.len()).collect(),
+                constraints_hold: results.iter().map(|r| r.violations.is_empty()).collect(),
                 corners,
                 seeds,
             })
@@ -231,15 +236,15 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         } else {
             format!("invalid ({} constraints fail)", out.violations.len().max(1))
         },
-        out.mapping.as_ref().map_or(String::new(), |m| format!(", {} flipped", m.flipped)),
+        out.mapping.as_ref().map_or(String::new(), |m| format!(", {} flipped, {} degenerate", m.flipped, m.degenerate)),
     ));
     if let Some(r) = &runs {
         ctx.say(format!(
-            "  {} random starts: corners mean {:.1}, SCV {:.1} %, {} valid",
+            "  {} random starts: corners mean {:.1}, SCV {:.1} %, constraints hold in {}",
             r.corners.len(),
             r.corners_mean,
             r.corners_scv,
-            r.valid.iter().filter(|&&v| v).count()
+            r.constraints_hold.iter().filter(|&&v| v).count()
         ));
     }
     let inverse = {
@@ -271,6 +276,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         realisation_merges: out.realisation_merges,
         structure_problem: out.structure_problem.clone(),
         flipped: out.mapping.as_ref().map(|m| m.flipped),
+        degenerate: out.mapping.as_ref().map(|m| m.degenerate),
         tutte_flipped: out.mapping.as_ref().map(|m| m.tutte_flipped),
         untangled_charts: out.mapping.as_ref().map(|m| m.untangled_charts),
         distortion: out.mapping.as_ref().map(|m| Distortion { area: m.area, angle: m.angle }),

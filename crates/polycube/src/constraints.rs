@@ -200,8 +200,8 @@ pub fn merge_chart(mesh: &TriMesh, topo: &Topology, ch: &Charts, labels: &mut [u
     }
 }
 
-/// Gives each of `faces` (triangles the map leaves inverted with all three vertices on
-/// polycube edges) to a neighbouring chart. A triangle with an edge on its chart's boundary
+/// Gives each of `faces` (triangles the map leaves inverted or degenerate) to a neighbouring
+/// chart: edge-connected clusters of them as a whole where admissible, then one by one. A triangle with an edge on its chart's boundary
 /// goes to the chart across the most of its edges where that is admissible; otherwise (or
 /// when none of its edges is on the boundary) an edge of it is a *chord*, joining two boundary
 /// vertices through the chart's inside, and the *pocket* the chord cuts off — the smaller side, at most 2 % of the chart — which goes to the chart it
@@ -210,18 +210,51 @@ pub fn merge_chart(mesh: &TriMesh, topo: &Topology, ch: &Charts, labels: &mut [u
 /// helps. Never where it would make opposite directions touch. Returns the triangles moved.
 pub fn give_away(mesh: &TriMesh, topo: &Topology, labels: &mut [u32], faces: &[u32]) -> usize {
     let mut moved = 0;
+    let admissible_move = |labels: &mut [u32], group: &[usize]| -> usize {
+        let cand = across_counts(topo, labels, group);
+        match cand.iter().find(|&&(d, _)| !creates_opposite(mesh, topo, labels, group, d, |g| group.contains(&g))) {
+            Some(&(d, _)) => {
+                group.iter().for_each(|&g| labels[g] = d);
+                group.len()
+            }
+            None => 0,
+        }
+    };
+    // Connected clusters of the faces (same label, sharing edges) first: a collapsed tongue
+    // goes as a whole.
+    let set: std::collections::HashSet<usize> = faces.iter().map(|&f| f as usize).collect();
+    let mut done: std::collections::HashSet<usize> = std::collections::HashSet::new();
+    let mut single: Vec<usize> = Vec::new();
     for &f in faces {
         let f = f as usize;
+        if !done.insert(f) {
+            continue;
+        }
+        let mut cluster = vec![f];
+        let mut i = 0;
+        while i < cluster.len() {
+            for &g in topo.face_faces.row(cluster[i]) {
+                let g = g as usize;
+                if set.contains(&g) && labels[g] == labels[f] && done.insert(g) {
+                    cluster.push(g);
+                }
+            }
+            i += 1;
+        }
+        cluster.sort_unstable();
+        let n = if cluster.len() > 1 { admissible_move(labels, &cluster) } else { 0 };
+        if n > 0 {
+            moved += n;
+        } else {
+            single.extend(cluster);
+        }
+    }
+    for f in single {
         // The triangle alone, else the pocket its chord cuts off.
         for group in [vec![f], pocket(topo, labels, f).unwrap_or_default()] {
-            let cand = across_counts(topo, labels, &group);
-            if let Some(&(d, _)) =
-                cand.iter().find(|&&(d, _)| !creates_opposite(mesh, topo, labels, &group, d, |g| group.contains(&g)))
-            {
-                for &g in &group {
-                    labels[g] = d;
-                }
-                moved += group.len();
+            let n = admissible_move(labels, &group);
+            if n > 0 {
+                moved += n;
                 break;
             }
         }

@@ -47,5 +47,5 @@ pub use constraints::{Enforced, RepairParams, Violation, enforce};
 pub use error::PolycubeError;
 pub use inverse::{InverseMap, SurfacePoint};
 pub use mapping::{Mapping, Spread, map_to_polycube};
-pub use pipeline::{PolycubeParams, PolycubeSegmentation, polycube_segmentation};
+pub use pipeline::{PolycubeParams, PolycubeSegmentation, constrained_segmentation, polycube_segmentation};
 pub use structure::{Structure, StructureProblem, structure};

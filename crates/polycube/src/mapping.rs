@@ -41,16 +41,22 @@ pub struct Mapping {
     pub positions: Vec<[f64; 3]>,
     /// Triangles with non-positive area on the polycube.
     pub flipped: usize,
+    /// Triangles of positive but degenerate area ([`DEGENERATE_RATIO`]): the map is bijective
+    /// when this and `flipped` are zero.
+    pub degenerate: usize,
     /// The flipped triangles.
     #[serde(skip)]
     pub flipped_faces: Vec<u32>,
+    /// The degenerate triangles.
+    #[serde(skip)]
+    pub degenerate_faces: Vec<u32>,
     /// Flipped triangles of Tutte's map, before untangling.
     pub tutte_flipped: usize,
     /// Charts that were untangled.
     pub untangled_charts: usize,
-    /// Conformal distortion σ₁/σ₂ of the unflipped triangles.
+    /// Conformal distortion σ₁/σ₂ of the other triangles.
     pub angle: Spread,
-    /// Normalised area ratio of the unflipped triangles.
+    /// Normalised area ratio of the other triangles.
     pub area: Spread,
     /// Conjugate-gradient iterations of the interior solve.
     pub iterations: usize,
@@ -147,22 +153,25 @@ pub fn map_to_polycube(mesh: &TriMesh, topo: &Topology, ch: &Charts, st: &Struct
         pos[v][u] = x[i][0];
         pos[v][w] = x[i][1];
     }
-    let tutte_flipped = quality(mesh, ch, &pos).0;
+    let tutte = quality(mesh, ch, &pos);
+    let tutte_flipped = tutte.flipped.len();
     let mut untangled = 0;
-    if tutte_flipped > 0 {
-        untangled = untangle_charts(mesh, topo, ch, &fixed, &mut pos);
+    if !tutte.flipped.is_empty() || !tutte.degenerate.is_empty() {
+        let mut bad = vec![false; mesh.num_faces()];
+        tutte.flipped.iter().chain(&tutte.degenerate).for_each(|&f| bad[f as usize] = true);
+        untangled = untangle_charts(mesh, topo, ch, &fixed, &bad, &mut pos);
     }
-    let (flipped, angle, area) = quality(mesh, ch, &pos);
-    let flipped_faces: Vec<u32> =
-        (0..mesh.num_faces()).filter(|&f| signed_area(mesh, ch, &pos, f) <= 0.0).map(|f| f as u32).collect();
+    let q = quality(mesh, ch, &pos);
     Mapping {
         positions: pos,
-        flipped,
-        flipped_faces,
+        flipped: q.flipped.len(),
+        degenerate: q.degenerate.len(),
+        flipped_faces: q.flipped,
+        degenerate_faces: q.degenerate,
         tutte_flipped,
         untangled_charts: untangled,
-        angle,
-        area,
+        angle: q.angle,
+        area: q.area,
         iterations,
     }
 }
@@ -175,23 +184,29 @@ fn signed_area(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]], f: usize) -> f64 {
     s * ((q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]))
 }
 
-/// Untangles every chart with a flipped triangle ([`crate::untangle`]), charts in parallel;
-/// returns how many were untangled. Only the interior vertices within a few rings of the
-/// flipped triangles move (8 rings, then the whole chart if still folded): Tutte's
+/// Untangles every chart with a `bad` (flipped or degenerate) triangle ([`crate::untangle`]),
+/// charts in parallel; returns how many were untangled. Only the interior vertices within a
+/// few rings of the bad triangles move (8 rings, then the whole chart if still folded): Tutte's
 /// positions elsewhere are already valid, and small problems converge fast.
-fn untangle_charts(mesh: &TriMesh, topo: &Topology, ch: &Charts, fixed: &[bool], pos: &mut [[f64; 3]]) -> usize {
+fn untangle_charts(
+    mesh: &TriMesh,
+    topo: &Topology,
+    ch: &Charts,
+    fixed: &[bool],
+    bad: &[bool],
+    pos: &mut [[f64; 3]],
+) -> usize {
     let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); ch.len()];
     ch.of_face.iter().enumerate().for_each(|(f, &c)| faces_of[c as usize].push(f));
-    let bad: Vec<usize> =
-        (0..ch.len()).filter(|&c| faces_of[c].iter().any(|&f| signed_area(mesh, ch, pos, f) <= 0.0)).collect();
+    let bad_charts: Vec<usize> = (0..ch.len()).filter(|&c| faces_of[c].iter().any(|&f| bad[f])).collect();
     let snapshot: Vec<[f64; 3]> = pos.to_vec();
-    let results: Vec<(usize, Vec<usize>, Vec<[f64; 2]>)> = bad
+    let results: Vec<(usize, Vec<usize>, Vec<[f64; 2]>)> = bad_charts
         .par_iter()
         .map(|&c| {
             let mut current = snapshot.clone();
             let mut out = (c, Vec::new(), Vec::new());
             for rings in [8usize, usize::MAX] {
-                let (verts, x, ok) = untangle_region(mesh, topo, ch, fixed, &current, &faces_of[c], c, rings);
+                let (verts, x, ok) = untangle_region(mesh, topo, ch, fixed, bad, &current, &faces_of[c], c, rings);
                 let d = ch.direction[c];
                 let (u, w, s) = chart_frame(d);
                 for (i, &v) in verts.iter().enumerate() {
@@ -237,6 +252,7 @@ fn untangle_region(
     topo: &Topology,
     ch: &Charts,
     fixed: &[bool],
+    bad: &[bool],
     pos: &[[f64; 3]],
     faces: &[usize],
     c: usize,
@@ -248,7 +264,7 @@ fn untangle_region(
     let mut depth: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
     let mut queue = std::collections::VecDeque::new();
     for &f in faces {
-        if signed_area(mesh, ch, pos, f) <= 0.0 {
+        if bad[f] || signed_area(mesh, ch, pos, f) <= 0.0 {
             for &v in &mesh.triangles[f] {
                 if depth.insert(v as usize, 0).is_none() {
                     queue.push_back(v as usize);
@@ -345,10 +361,30 @@ fn conjugate_gradients(apply: &Operator, b: &[[f64; 2]], x: &mut [[f64; 2]], tol
     max_iter
 }
 
-/// Flipped triangles and the distortion spreads of the others.
-pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> (usize, Spread, Spread) {
-    let mut flipped = 0;
-    let mut per: Vec<(f64, f64, f64)> = Vec::new(); // (angle, area ratio, mesh area)
+/// A triangle whose area on the polycube, relative to its surface area and normalised by the
+/// total ratio, is below this is *degenerate*: squashed flat onto a polycube edge (the
+/// untangling's barrier lets a triangle with no room approach zero area without inverting).
+/// The map is not usefully invertible there — the inverse's barycentric coordinates lose all
+/// their digits — so it counts against bijectivity like an inverted one.
+pub const DEGENERATE_RATIO: f64 = 1e-6;
+
+/// The map's quality: inverted and degenerate triangles, the distortion of the others.
+#[derive(Debug, Clone)]
+pub struct Quality {
+    /// Triangles with non-positive area on the polycube.
+    pub flipped: Vec<u32>,
+    /// Triangles of positive but degenerate area ([`DEGENERATE_RATIO`]).
+    pub degenerate: Vec<u32>,
+    /// Angle distortion of the others.
+    pub angle: Spread,
+    /// Normalised area ratio of the others.
+    pub area: Spread,
+}
+
+/// Flipped and degenerate triangles and the distortion spreads of the others.
+pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> Quality {
+    let mut flipped = Vec::new();
+    let mut per: Vec<(u32, f64, f64, f64)> = Vec::new(); // (face, angle, area ratio, mesh area)
     let (mut total_mesh, mut total_param) = (0.0, 0.0);
     for (f, tri) in mesh.triangles.iter().enumerate() {
         let d = ch.direction[ch.of_face[f] as usize];
@@ -361,7 +397,7 @@ pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> (usize, Spread,
         let (d1, d2) = (sub(p[1], p[0]), sub(p[2], p[0]));
         let a_mesh = 0.5 * norm(cross(d1, d2));
         if !(a_param > 0.0) || !(a_mesh > 0.0) {
-            flipped += 1;
+            flipped.push(f as u32);
             continue;
         }
         // Local 2D frame of the mesh triangle: x along d1.
@@ -382,12 +418,13 @@ pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> (usize, Spread,
         let s1 = (0.5 * (fro2 + disc)).sqrt();
         // σ₂ = det/σ₁: the difference form cancels for slivers.
         let s2 = det.abs() / s1;
-        per.push((if s2 > 0.0 { s1 / s2 } else { f64::INFINITY }, a_param / a_mesh, a_mesh));
+        per.push((f as u32, if s2 > 0.0 { s1 / s2 } else { f64::INFINITY }, a_param / a_mesh, a_mesh));
         total_mesh += a_mesh;
         total_param += a_param;
     }
     let norm_ratio = if total_mesh > 0.0 { total_param / total_mesh } else { 1.0 };
-    let spread = |f: &dyn Fn(&(f64, f64, f64)) -> f64| -> Spread {
+    let (degenerate, per): (Vec<_>, Vec<_>) = per.into_iter().partition(|t| t.2 / norm_ratio < DEGENERATE_RATIO);
+    let spread = |f: &dyn Fn(&(u32, f64, f64, f64)) -> f64| -> Spread {
         if per.is_empty() {
             return Spread { min: f64::NAN, mean: f64::NAN, max: f64::NAN };
         }
@@ -396,12 +433,12 @@ pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> (usize, Spread,
             let v = f(t);
             lo = lo.min(v);
             hi = hi.max(v);
-            sum += v * t.2;
-            wsum += t.2;
+            sum += v * t.3;
+            wsum += t.3;
         }
         Spread { min: lo, mean: sum / wsum, max: hi }
     };
-    let angle = spread(&|t| t.0);
-    let area = spread(&|t| t.1 / norm_ratio);
-    (flipped, angle, area)
+    let angle = spread(&|t| t.1);
+    let area = spread(&|t| t.2 / norm_ratio);
+    Quality { flipped, degenerate: degenerate.into_iter().map(|t| t.0).collect(), angle, area }
 }

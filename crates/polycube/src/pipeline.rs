@@ -73,8 +73,8 @@ impl PolycubeSegmentation {
     }
 }
 
-/// Segments `mesh` and repairs the segmentation toward a valid polycube structure.
-pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<PolycubeSegmentation, PolycubeError> {
+/// The closed genus-0 surface `mesh`'s topology, or why it cannot have a polycube.
+fn checked_topology(mesh: &TriMesh) -> Result<geometry::Topology, PolycubeError> {
     let (_, topo) = outward_normals(mesh)?;
     match topo.genus() {
         Some(0) => {}
@@ -87,6 +87,25 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
             message: format!("{} connected components (one closed surface is needed)", topo.num_components),
         });
     }
+    Ok(topo)
+}
+
+/// The normal-space segmentation with the constraints of 4.1/5.2 repaired and checked — the
+/// charts and corners the thesis counts (its stability study, 4.2), without the structure and
+/// the map. [`polycube_segmentation`] starts from this.
+pub fn constrained_segmentation(
+    mesh: &TriMesh,
+    p: &PolycubeParams,
+) -> Result<(NormalSegmentation, Enforced), PolycubeError> {
+    let topo = checked_topology(mesh)?;
+    let segmentation = segment_normals(mesh, &p.segmentation)?;
+    let enforced = enforce(mesh, &topo, &segmentation.labels, &p.repair);
+    Ok((segmentation, enforced))
+}
+
+/// Segments `mesh` and repairs the segmentation toward a valid polycube structure.
+pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<PolycubeSegmentation, PolycubeError> {
+    let topo = checked_topology(mesh)?;
     let segmentation = segment_normals(mesh, &p.segmentation)?;
     let mut start = segmentation.labels.clone();
     let mut rounds = 0;
@@ -128,9 +147,9 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
                 continue;
             }
         }
-        // Triangles left inverted — all three vertices on polycube edges, where untangling
-        // cannot move them, or a free set with no foldover-free placement (a vertex whose
-        // neighbours are all fixed): give them to a neighbouring chart and build again.
+        // Triangles left inverted or degenerate — all three vertices on polycube edges, where
+        // untangling cannot move them, or a free set with no foldover-free placement (a vertex
+        // whose neighbours are all fixed): give them to a neighbouring chart and build again.
         // A chart with many folds left is a polygon far from its surface's shape, which moving a
         // few triangles does not change: those folds are reported as they are.
         let stuck: Vec<u32> = mapping.as_ref().map_or(Vec::new(), |m: &Mapping| {
@@ -142,6 +161,8 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
                 let row = topo.vertex_faces.row(v as usize);
                 row.iter().any(|&g| charts.of_face[g as usize] != charts.of_face[row[0] as usize])
             };
+            // Degenerate triangles always: a tongue of a chart whose sides both lie on one
+            // polycube edge collapses onto it, and giving the tongue away is the repair.
             m.flipped_faces
                 .iter()
                 .copied()
@@ -149,6 +170,7 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
                     per_chart[&charts.of_face[f as usize]] <= MAX_LOCAL_FOLDS
                         || mesh.triangles[f as usize].iter().all(|&v| boundary(v))
                 })
+                .chain(m.degenerate_faces.iter().copied())
                 .collect()
         });
         rounds += 1;

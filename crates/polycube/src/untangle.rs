@@ -56,6 +56,12 @@ const INNER: usize = 200;
 /// rounds, and on every mesh of `docs/polycube.md` the same or fewer folds left.
 const SIGMA_MIN: f64 = 0.5;
 
+/// Polishing continues while some det J (relative to the rest shapes, scaled to the polygon's
+/// area) is below this — a hundred times the mapping's degenerate threshold — up to
+/// `MAX_POLISH` rounds.
+const POLISH_DET: f64 = 1e-4;
+const MAX_POLISH: usize = 30;
+
 /// Minimisations (ε steps) one call may run.
 const MAX_ROUNDS: usize = 100;
 
@@ -358,9 +364,12 @@ pub fn untangle(p: &Problem, x: &mut [[f64; 2]]) -> bool {
         let md = sp.min_det(&xs);
         if md > 0.0 {
             ok = true;
-            // Foldover-free is the goal; a few more rounds polish the shapes.
+            // Foldover-free is the goal; a few more rounds polish the shapes, and more while a
+            // triangle is nearly flat (the barrier lets squeezed triangles approach zero area;
+            // given room, the energy spreads them out again).
             free_rounds += 1;
-            if (e_prev - e).abs() / e < 1e-5 || free_rounds >= 3 {
+            let flat = md < POLISH_DET;
+            if (!flat && ((e_prev - e).abs() / e < 1e-5 || free_rounds >= 3)) || free_rounds >= MAX_POLISH {
                 break;
             }
         }

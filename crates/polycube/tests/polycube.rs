@@ -30,7 +30,7 @@ fn a_sphere_maps_bijectively_onto_a_cube() {
     let st = out.structure.as_ref().unwrap();
     let m = out.mapping.as_ref().unwrap();
     assert_eq!((out.charts, out.corners.len(), st.edges.len()), (6, 8, 12));
-    assert_eq!(m.flipped, 0);
+    assert_eq!((m.flipped, m.degenerate), (0, 0));
     assert!(st.min_edge_length >= st.delta * (1.0 - 1e-9));
     assert!(m.angle.min >= 1.0 && m.angle.mean.is_finite() && m.area.mean > 0.0);
     // Every chart polygon is a quadrilateral.
@@ -49,7 +49,7 @@ fn an_l_shaped_solid_is_its_own_polycube() {
         let st = out.structure.as_ref().unwrap();
         assert_eq!((out.charts, out.corners.len(), st.edges.len()), (8, 12, 18), "{method:?}");
         let m = out.mapping.as_ref().unwrap();
-        assert_eq!(m.flipped, 0, "{method:?}: Tutte flipped {}", m.tutte_flipped);
+        assert_eq!((m.flipped, m.degenerate), (0, 0), "{method:?}: Tutte flipped {}", m.tutte_flipped);
         // The polycube is the solid itself: its polygons' total area is the surface's.
         let (pos, polys) = st.polygons();
         let area: f64 = polys
