@@ -47,10 +47,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             if let (Some(st), Some(m)) = (&out.structure, &out.mapping) {
                 println!(
-                    "  min edge {:.4} (δ {:.4}), flipped {} (Tutte {}, {} charts untangled), angle {:.3}/{:.3}/{:.1}, area {:.3}/{:.3}/{:.2}, CG {}",
+                    "  min edge {:.4} (δ {:.4}), flipped {}, degenerate {} (Tutte flipped {}, {} charts untangled), angle {:.3}/{:.3}/{:.1}, area {:.3}/{:.3}/{:.2}, CG {}",
                     st.min_edge_length,
                     st.delta,
                     m.flipped,
+                    m.degenerate,
                     m.tutte_flipped,
                     m.untangled_charts,
                     m.angle.min,

@@ -384,7 +384,9 @@ pub struct Quality {
 /// Flipped and degenerate triangles and the distortion spreads of the others.
 pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> Quality {
     let mut flipped = Vec::new();
-    let mut per: Vec<(u32, f64, f64, f64)> = Vec::new(); // (face, angle, area ratio, mesh area)
+    // (face, angle distortion, area ratio, mesh area) of each unflipped triangle.
+    type Measured = (u32, f64, f64, f64);
+    let mut per: Vec<Measured> = Vec::new();
     let (mut total_mesh, mut total_param) = (0.0, 0.0);
     for (f, tri) in mesh.triangles.iter().enumerate() {
         let d = ch.direction[ch.of_face[f] as usize];
@@ -424,7 +426,7 @@ pub fn quality(mesh: &TriMesh, ch: &Charts, pos: &[[f64; 3]]) -> Quality {
     }
     let norm_ratio = if total_mesh > 0.0 { total_param / total_mesh } else { 1.0 };
     let (degenerate, per): (Vec<_>, Vec<_>) = per.into_iter().partition(|t| t.2 / norm_ratio < DEGENERATE_RATIO);
-    let spread = |f: &dyn Fn(&(u32, f64, f64, f64)) -> f64| -> Spread {
+    let spread = |f: &dyn Fn(&Measured) -> f64| -> Spread {
         if per.is_empty() {
             return Spread { min: f64::NAN, mean: f64::NAN, max: f64::NAN };
         }
