@@ -1,8 +1,38 @@
 //! # subdiv-iga — Loop-subdivision isogeometric analysis
 //!
-//! Will hold Loop subdivision (thesis (6.8)–(6.9)), exact evaluation of the limit surface and its
-//! basis functions with derivatives (box splines on regular patches, Stam's method on irregular
-//! ones), triangle Gauss quadrature, assembly of the mass, LBO and SLO stiffness matrices (6.7),
-//! and a shift-invert generalised eigensolver with an inertia check (ch. 6.1, 5.1.1).
+//! Thesis ch. 6.1: the Loop subdivision surface of a closed triangle mesh, its basis functions
+//! and (to come) the LBO/SLO operators and their eigenfunctions.
 //!
-//! Status: created by the foundation issue; the algorithms land with the subdivision issue.
+//! Here now: one step of Loop subdivision with its sparse matrix ([`subdivide`], thesis
+//! (6.8)–(6.9)), the twelve quartic box-spline basis functions of a regular patch with first and
+//! second derivatives ([`box_spline`], Stam 1998), patches with one extraordinary vertex by
+//! repeated local subdivision ([`irregular`], thesis (6.11)), and the control nets of patches
+//! gathered from the mesh ([`patch`]).
+//!
+//! ```
+//! use subdiv_iga::{patch::{HalfEdges, regular_point}, subdivide::subdivide};
+//! // A torus of valence-6 vertices: every patch is regular, and the limit surface does not
+//! // change under subdivision.
+//! let coarse = geometry::generate::torus(2.0, 0.7, 12, 8);
+//! let fine = subdivide(&coarse).unwrap().mesh;
+//! let tri = coarse.triangles[5];
+//! let net = HalfEdges::new(&coarse).regular_net(tri).unwrap();
+//! let p = regular_point(&coarse.positions, &net, 0.2, 0.1)[0];
+//! // Face 5's first child is (P0, m01, m20), covering u + v ≤ 1/2 at twice the scale.
+//! let child = fine.triangles[4 * 5];
+//! let q = regular_point(&fine.positions, &HalfEdges::new(&fine).regular_net(child).unwrap(), 0.4, 0.2)[0];
+//! assert!((0..3).all(|k| (p[k] - q[k]).abs() < 1e-12));
+//! ```
+//!
+//! Still to come (the subdivision issue): quadrature, assembly of C, M^L, M^S and the generalised eigensolver.
+
+pub mod assemble;
+pub mod box_spline;
+pub mod dense_eigen;
+pub mod error;
+pub mod irregular;
+pub mod patch;
+pub mod quadrature;
+pub mod subdivide;
+
+pub use error::SubdivError;

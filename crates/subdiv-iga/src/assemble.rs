@@ -1,0 +1,184 @@
+//! Isogeometric assembly on the Loop limit surface (thesis (6.7)): the mass matrix C and the
+//! Laplace–Beltrami stiffness M^L over the control vertices' basis functions,
+//!
+//!   C_ij = ∫ φ_i φ_j dA,   M^L_ij = ∫ ∇φ_iᵀ G⁻¹ ∇φ_j dA,   dA = √det G du dv,
+//!
+//! with G the first fundamental form. Regular patches take one Gauss rule; a patch with an
+//! extraordinary vertex is split into its regular sub-patches of levels 1 … ℓ and each takes the
+//! rule in its own coordinates (both integrands are invariant under reparametrisation, so no
+//! scale factors enter); the innermost triangle of area 4^−ℓ of the patch is left out (ℓ = 10:
+//! 1e-6 of one patch).
+//!
+//! Every patch must have at most one extraordinary vertex: refine the mesh once
+//! ([`crate::subdivide::subdivide`]) when it does not (the error names the face).
+
+use std::collections::HashMap;
+
+use geometry::TriMesh;
+use geometry::vec3::{cross, dot, norm};
+use serde::Serialize;
+
+use crate::box_spline::regular_basis;
+use crate::error::SubdivError;
+use crate::irregular::IrregularPatch;
+use crate::patch::HalfEdges;
+use crate::quadrature::rule;
+
+/// Assembly parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct AssemblyParams {
+    /// Gauss points per (sub-)patch: 6 (the thesis), 12 or 16.
+    pub quadrature_points: usize,
+    /// Sub-patch levels ℓ of an irregular patch.
+    pub levels: u32,
+}
+
+impl Default for AssemblyParams {
+    fn default() -> Self {
+        AssemblyParams { quadrature_points: 6, levels: 10 }
+    }
+}
+
+/// Assembled matrices as triplets (i, j, value) over the control vertices, duplicates to be
+/// summed; C and M^L share one (i, j) list, in face order.
+#[derive(Debug, Clone)]
+pub struct Operators {
+    /// Number of control vertices.
+    pub n: usize,
+    /// Row and column of every triplet.
+    pub index: Vec<(u32, u32)>,
+    /// Mass matrix values.
+    pub mass: Vec<f64>,
+    /// LBO stiffness values.
+    pub stiffness: Vec<f64>,
+    /// Area of the limit surface, Σ C_ij.
+    pub area: f64,
+}
+
+/// One quadrature point's basis over a net: values and first derivatives in the (sub-)patch's
+/// coordinates, and the weight.
+struct Sample {
+    w: f64,
+    value: Vec<f64>,
+    du: Vec<f64>,
+    dv: Vec<f64>,
+}
+
+/// The quadrature samples of a patch of valence N at P0 (6: regular), cached per valence.
+fn samples(n: usize, p: &AssemblyParams, cache: &mut HashMap<usize, Vec<Sample>>) -> Result<(), SubdivError> {
+    if cache.contains_key(&n) {
+        return Ok(());
+    }
+    let r = rule(p.quadrature_points).ok_or(SubdivError::InvalidParameter {
+        name: "quadrature_points",
+        message: format!("{} (6, 12 or 16)", p.quadrature_points),
+    })?;
+    let mut out = Vec::new();
+    if n == 6 {
+        for (&[u, v], &w) in r.points.iter().zip(&r.weights) {
+            let b = regular_basis(u, v);
+            out.push(Sample { w, value: b.value.to_vec(), du: b.du.to_vec(), dv: b.dv.to_vec() });
+        }
+    } else {
+        let patch = IrregularPatch::new(n);
+        let kk = patch.len();
+        for level in 1..=p.levels {
+            for k in 0..3 {
+                let wmat = patch.sub_patch(level, k);
+                for (&[u, v], &w) in r.points.iter().zip(&r.weights) {
+                    let b = regular_basis(u, v);
+                    let mut s = Sample { w, value: vec![0.0; kk], du: vec![0.0; kk], dv: vec![0.0; kk] };
+                    for row in 0..12 {
+                        for c in 0..kk {
+                            let x = wmat[row * kk + c];
+                            s.value[c] += b.value[row] * x;
+                            s.du[c] += b.du[row] * x;
+                            s.dv[c] += b.dv[row] * x;
+                        }
+                    }
+                    out.push(s);
+                }
+            }
+        }
+    }
+    cache.insert(n, out);
+    Ok(())
+}
+
+/// Assembles C and M^L of the Loop limit surface of `mesh` (the control mesh).
+pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivError> {
+    if p.levels == 0 || p.levels > 30 {
+        return Err(SubdivError::InvalidParameter { name: "levels", message: format!("{} (1 to 30)", p.levels) });
+    }
+    let topo = geometry::Topology::new(mesh)?;
+    topo.require_closed_manifold(mesh)?;
+    geometry::validate::check_finite(&mesh.positions)?;
+    let he = HalfEdges::new(mesh);
+    let valence = |v: u32| topo.vertex_vertices.row(v as usize).len();
+    let mut cache = HashMap::new();
+    let (mut index, mut mass, mut stiffness) = (Vec::new(), Vec::new(), Vec::new());
+    let mut area = 0.0;
+    for (f, &[a, b, c]) in mesh.triangles.iter().enumerate() {
+        let rots = [[a, b, c], [b, c, a], [c, a, b]];
+        let extraordinary: Vec<usize> = (0..3).filter(|&i| valence(rots[i][0]) != 6).collect();
+        if extraordinary.len() > 1 {
+            return Err(SubdivError::TwoExtraordinary { face: f });
+        }
+        let tri = rots[extraordinary.first().copied().unwrap_or(0)];
+        let net = he.net(tri).ok_or(SubdivError::TwoExtraordinary { face: f })?;
+        let n = net.len() - 6;
+        samples(n, p, &mut cache)?;
+        let kk = net.len();
+        let mut cl = vec![0.0; kk * kk];
+        let mut ml = vec![0.0; kk * kk];
+        for s in &cache[&n] {
+            let (mut xu, mut xv) = ([0.0; 3], [0.0; 3]);
+            for (i, &g) in net.iter().enumerate() {
+                let x = mesh.positions[g as usize];
+                for k in 0..3 {
+                    xu[k] += s.du[i] * x[k];
+                    xv[k] += s.dv[i] * x[k];
+                }
+            }
+            let (g11, g12, g22) = (dot(xu, xu), dot(xu, xv), dot(xv, xv));
+            let det = g11 * g22 - g12 * g12;
+            let sqrt_g = norm(cross(xu, xv));
+            if !(det > 0.0) || !sqrt_g.is_finite() {
+                return Err(SubdivError::DegenerateLimitSurface { face: f });
+            }
+            let wq = s.w * sqrt_g;
+            area += wq;
+            let (i11, i12, i22) = (g22 / det, -g12 / det, g11 / det);
+            for i in 0..kk {
+                let (ci, ui, vi) = (s.value[i], s.du[i], s.dv[i]);
+                // G⁻¹∇φ_i.
+                let (gi1, gi2) = (i11 * ui + i12 * vi, i12 * ui + i22 * vi);
+                for j in 0..kk {
+                    cl[i * kk + j] += wq * ci * s.value[j];
+                    ml[i * kk + j] += wq * (gi1 * s.du[j] + gi2 * s.dv[j]);
+                }
+            }
+        }
+        for i in 0..kk {
+            for j in 0..kk {
+                index.push((net[i], net[j]));
+                mass.push(cl[i * kk + j]);
+                stiffness.push(ml[i * kk + j]);
+            }
+        }
+    }
+    Ok(Operators { n: mesh.num_vertices(), index, mass, stiffness, area })
+}
+
+impl Operators {
+    /// Dense n × n matrices (C, M^L), row-major, for small problems and tests.
+    pub fn dense(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.n;
+        let (mut c, mut m) = (vec![0.0; n * n], vec![0.0; n * n]);
+        for (t, &(i, j)) in self.index.iter().enumerate() {
+            c[i as usize * n + j as usize] += self.mass[t];
+            m[i as usize * n + j as usize] += self.stiffness[t];
+        }
+        (c, m)
+    }
+}

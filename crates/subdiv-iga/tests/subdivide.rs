@@ -1,0 +1,201 @@
+//! Properties of Loop subdivision and regular-patch evaluation.
+
+use geometry::generate::{icosphere, torus};
+use subdiv_iga::box_spline::regular_basis;
+use subdiv_iga::irregular::IrregularPatch;
+use subdiv_iga::patch::{HalfEdges, point, regular_point};
+use subdiv_iga::subdivide::{limit_weight, loop_alpha, subdivide};
+
+#[test]
+fn loop_weights_are_loops() {
+    assert!((loop_alpha(6) - 1.0 / 16.0).abs() < 1e-15);
+    assert!((loop_alpha(3) - 3.0 / 16.0).abs() < 1e-15);
+    assert!((limit_weight(6) - 1.0 / 12.0).abs() < 1e-15);
+    assert!((limit_weight(3) - 0.2).abs() < 1e-15);
+    // The regular limit stencil is the box splines' corner value.
+    let b = regular_basis(0.0, 0.0);
+    assert!((b.value[1] - limit_weight(6)).abs() < 1e-15);
+}
+
+#[test]
+fn one_step_counts_and_affine_rows() {
+    let m = icosphere(2);
+    let r = subdivide(&m).unwrap();
+    let e = 3 * m.num_faces() / 2;
+    assert_eq!(r.mesh.num_vertices(), m.num_vertices() + e);
+    assert_eq!(r.mesh.num_faces(), 4 * m.num_faces());
+    geometry::validate::validate_closed_surface(&r.mesh).unwrap();
+    // Rows of S sum to one (affine invariance), weights positive.
+    for i in 0..r.matrix.rows() {
+        let s: f64 = r.matrix.row(i).map(|(_, w)| w).sum();
+        assert!((s - 1.0).abs() < 1e-14);
+        assert!(r.matrix.row(i).all(|(_, w)| w > 0.0));
+    }
+    // Euler characteristic kept, and every new vertex has valence 6.
+    let t = geometry::Topology::new(&r.mesh).unwrap();
+    assert_eq!(t.euler_characteristic(), 2);
+    assert!((m.num_vertices()..r.mesh.num_vertices()).all(|v| t.vertex_vertices.row(v).len() == 6));
+}
+
+/// The limit surface of a regular patch is the same before and after a subdivision step: each
+/// of the four children reproduces its quarter of the parent at twice the scale.
+#[test]
+fn regular_patches_are_invariant_under_subdivision() {
+    let coarse = torus(2.0, 0.7, 10, 7);
+    let fine = subdivide(&coarse).unwrap().mesh;
+    let (hc, hf) = (HalfEdges::new(&coarse), HalfEdges::new(&fine));
+    let mut worst = 0.0f64;
+    for f in 0..coarse.num_faces() {
+        let net = hc.regular_net(coarse.triangles[f]).unwrap();
+        // Child 0 = (P0, m01, m20): parent (u, v) = child (u, v) / 2.
+        // Child 1 = (m01, P1, m12): parent = (1/2, 0) + child-u/2 (P1 − P0) + child-v/2 (P2 − P0).
+        let children: [(usize, [f64; 2], [[f64; 2]; 2]); 3] = [
+            (0, [0.0, 0.0], [[0.5, 0.0], [0.0, 0.5]]),
+            (1, [0.5, 0.0], [[0.5, 0.0], [0.0, 0.5]]),
+            (2, [0.0, 0.5], [[0.5, 0.0], [0.0, 0.5]]),
+        ];
+        for (k, origin, axes) in children {
+            let net_f = hf.regular_net(fine.triangles[4 * f + k]).unwrap();
+            for (s, t) in [(0.1, 0.2), (0.5, 0.3), (0.0, 0.0), (0.7, 0.3)] {
+                let pu = origin[0] + s * axes[0][0] + t * axes[1][0];
+                let pv = origin[1] + s * axes[0][1] + t * axes[1][1];
+                let p = regular_point(&coarse.positions, &net, pu, pv);
+                let q = regular_point(&fine.positions, &net_f, s, t);
+                for c in 0..3 {
+                    worst = worst.max((p[0][c] - q[0][c]).abs());
+                    // Chain rule: d/ds of the child = 1/2 d/du of the parent.
+                    worst = worst.max((0.5 * p[1][c] - q[1][c]).abs());
+                    worst = worst.max((0.5 * p[2][c] - q[2][c]).abs());
+                }
+            }
+        }
+    }
+    assert!(worst < 1e-12, "limit surface moved by {worst}");
+}
+
+#[test]
+fn open_and_nonmanifold_surfaces_are_refused() {
+    let mut m = icosphere(1);
+    m.triangles.pop();
+    let err = subdivide(&m).unwrap_err().to_string();
+    assert!(err.contains("open") || err.contains("boundary"), "{err}");
+}
+
+/// Irregular patches (one vertex of valence 5 on a once-refined icosahedron) are invariant under
+/// subdivision too: the corner child at the extraordinary vertex is again irregular, the two
+/// others regular, and all three reproduce the parent's surface and derivatives — so the
+/// repeated-subdivision evaluator agrees with the regular one and with Loop's rules.
+#[test]
+fn irregular_patches_are_invariant_under_subdivision() {
+    let coarse = icosphere(1);
+    let topo = geometry::Topology::new(&coarse).unwrap();
+    let fine = subdivide(&coarse).unwrap().mesh;
+    let (hc, hf) = (HalfEdges::new(&coarse), HalfEdges::new(&fine));
+    let n0 = coarse.num_vertices() as u32;
+    let mid = |a: u32, b: u32| n0 + topo.edge_index(a, b).unwrap();
+    let eval = |h: &HalfEdges, pos: &[[f64; 3]], tri: [u32; 3], u: f64, v: f64| -> [[f64; 3]; 3] {
+        let net = h.net(tri).unwrap();
+        let b = IrregularPatch::new(net.len() - 6).basis(u, v).unwrap();
+        point(pos, &net, &b)
+    };
+    let (mut worst, mut patches) = (0.0f64, 0);
+    for &[a, b, c] in &coarse.triangles {
+        // Rotate so that the extraordinary vertex (if any) is P0.
+        let rot = [[a, b, c], [b, c, a], [c, a, b]];
+        let Some(&[p0, p1, p2]) = rot.iter().find(|t| topo.vertex_vertices.row(t[0] as usize).len() != 6) else {
+            continue;
+        };
+        patches += 1;
+        let (m01, m12, m20) = (mid(p0, p1), mid(p1, p2), mid(p2, p0));
+        let children: [([u32; 3], [f64; 2]); 3] =
+            [([p0, m01, m20], [0.0, 0.0]), ([m01, p1, m12], [0.5, 0.0]), ([m20, m12, p2], [0.0, 0.5])];
+        for (child, origin) in children {
+            for (s, t) in [(0.1, 0.2), (0.02, 0.01), (0.5, 0.3), (0.7, 0.3), (1e-4, 3e-4)] {
+                let (pu, pv) = (origin[0] + 0.5 * s, origin[1] + 0.5 * t);
+                let p = eval(&hc, &coarse.positions, [p0, p1, p2], pu, pv);
+                let q = eval(&hf, &fine.positions, child, s, t);
+                for k in 0..3 {
+                    worst = worst.max((p[0][k] - q[0][k]).abs());
+                    worst = worst.max((0.5 * p[1][k] - q[1][k]).abs());
+                    worst = worst.max((0.5 * p[2][k] - q[2][k]).abs());
+                }
+            }
+        }
+    }
+    assert_eq!(patches, 60, "every face of the refined icosahedron has one vertex of valence 5");
+    assert!(worst < 1e-12, "limit surface moved by {worst}");
+}
+
+/// The limit surface's area from the mass matrix matches a fine polygonal approximation (five
+/// Loop steps, vertices at their limit positions) to O(h²); the LBO kills constants; both are
+/// symmetric.
+#[test]
+fn mass_and_stiffness_of_a_limit_surface() {
+    use subdiv_iga::assemble::{AssemblyParams, assemble};
+    let m = icosphere(1);
+    let ops = assemble(&m, &AssemblyParams::default()).unwrap();
+    let (c, k) = ops.dense();
+    let n = ops.n;
+    let total: f64 = c.iter().sum();
+    assert!((total - ops.area).abs() < 1e-12 * total);
+    // Reference: refine, then push every vertex to its limit position.
+    let limit_area = |mut mesh: geometry::TriMesh, steps: usize| {
+        for _ in 0..steps {
+            mesh = subdivide(&mesh).unwrap().mesh;
+        }
+        let t = geometry::Topology::new(&mesh).unwrap();
+        let pos: Vec<[f64; 3]> = (0..mesh.num_vertices())
+            .map(|v| {
+                let ring = t.vertex_vertices.row(v);
+                let chi = limit_weight(ring.len());
+                let mut p = mesh.positions[v].map(|x| x * (1.0 - ring.len() as f64 * chi));
+                for &r in ring {
+                    for k in 0..3 {
+                        p[k] += chi * mesh.positions[r as usize][k];
+                    }
+                }
+                p
+            })
+            .collect();
+        geometry::TriMesh::new(pos, mesh.triangles).area()
+    };
+    let (a4, a5) = (limit_area(m.clone(), 4), limit_area(m.clone(), 5));
+    assert!((a5 - ops.area).abs() < (a4 - ops.area).abs(), "{a4} {a5} vs {}", ops.area);
+    assert!((a5 - ops.area).abs() < 2e-3 * ops.area, "{a5} vs {}", ops.area);
+    let scale = k.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+    for i in 0..n {
+        let row: f64 = (0..n).map(|j| k[i * n + j]).sum();
+        assert!(row.abs() < 1e-12 * scale, "row {i} of M sums to {row}");
+        for j in 0..n {
+            assert!((k[i * n + j] - k[j * n + i]).abs() < 1e-12 * scale);
+            assert!((c[i * n + j] - c[j * n + i]).abs() < 1e-14);
+        }
+    }
+}
+
+/// On a sphere-like limit surface the LBO spectrum is the sphere's, l(l+1)/R² with multiplicity
+/// 2l + 1, R from the area (the limit surface of a control icosphere is a slightly shrunk sphere).
+#[test]
+fn lbo_eigenvalues_of_a_sphere() {
+    use subdiv_iga::assemble::{AssemblyParams, assemble};
+    let m = icosphere(2);
+    let ops = assemble(&m, &AssemblyParams::default()).unwrap();
+    let (c, k) = ops.dense();
+    let (values, vectors) = subdiv_iga::dense_eigen::generalised_eigen(&c, &k, ops.n).unwrap();
+    let r2 = ops.area / (4.0 * std::f64::consts::PI);
+    assert!(values[0].abs() < 1e-9, "constant mode {}", values[0]);
+    for (range, l) in [(1..4, 1.0), (4..9, 2.0), (9..16, 3.0)] {
+        for j in range {
+            let scaled = values[j] * r2;
+            let want = l * (l + 1.0);
+            // Measured: 2.000022, 6.000472, 11.9872 / 12.0143 on this 162-vertex control mesh.
+            assert!((scaled - want).abs() < 3e-3 * want, "λ{j} · R² = {scaled}, sphere {want}");
+        }
+    }
+    // C-orthonormal eigenvectors.
+    let n = ops.n;
+    let cdot =
+        |a: &[f64], b: &[f64]| -> f64 { (0..n).map(|i| a[i] * (0..n).map(|j| c[i * n + j] * b[j]).sum::<f64>()).sum() };
+    assert!((cdot(&vectors[1], &vectors[1]) - 1.0).abs() < 1e-10);
+    assert!(cdot(&vectors[1], &vectors[2]).abs() < 1e-10);
+}
