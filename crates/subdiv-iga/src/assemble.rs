@@ -170,6 +170,32 @@ pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivE
     Ok(Operators { n: mesh.num_vertices(), index, mass, stiffness, area })
 }
 
+/// Assembles C and M^L over the control vertices of `mesh` when patches may have two or three
+/// extraordinary vertices: the topology is refined once (every refined patch has at most one),
+/// the matrices are assembled there and projected back, C₀ = Sᵀ C₁ S (exact: the coarse basis
+/// functions are φ⁰ = Sᵀ φ¹ on the same limit surface). Meshes that need no refinement are
+/// assembled directly.
+pub fn assemble_any(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivError> {
+    match assemble(mesh, p) {
+        Err(SubdivError::TwoExtraordinary { .. }) => {}
+        other => return other,
+    }
+    let refined = crate::subdivide::subdivide(mesh)?;
+    let fine = assemble(&refined.mesh, p)?;
+    let s = &refined.matrix;
+    let (mut index, mut mass, mut stiffness) = (Vec::new(), Vec::new(), Vec::new());
+    for (t, &(i, j)) in fine.index.iter().enumerate() {
+        for (a, wa) in s.row(i as usize) {
+            for (b, wb) in s.row(j as usize) {
+                index.push((a, b));
+                mass.push(wa * wb * fine.mass[t]);
+                stiffness.push(wa * wb * fine.stiffness[t]);
+            }
+        }
+    }
+    Ok(Operators { n: mesh.num_vertices(), index, mass, stiffness, area: fine.area })
+}
+
 impl Operators {
     /// Dense n × n matrices (C, M^L), row-major, for small problems and tests.
     pub fn dense(&self) -> (Vec<f64>, Vec<f64>) {

@@ -199,3 +199,56 @@ fn lbo_eigenvalues_of_a_sphere() {
     assert!((cdot(&vectors[1], &vectors[1]) - 1.0).abs() < 1e-10);
     assert!(cdot(&vectors[1], &vectors[2]).abs() < 1e-10);
 }
+
+/// Projecting the matrices of the refined mesh back (C₀ = Sᵀ C₁ S) gives the coarse mesh's own
+/// matrices, up to quadrature: the same limit surface, φ⁰ = Sᵀφ¹. And an icosahedron, whose
+/// every face has three extraordinary vertices, is refused by the direct assembly but
+/// assembled this way, with the sphere's spectrum pattern.
+#[test]
+fn projected_assembly_matches_direct_assembly() {
+    use subdiv_iga::assemble::{AssemblyParams, assemble, assemble_any};
+    // The 16-point rule: the coarse patches' single rule and the refined quarters' four differ
+    // by quadrature error only (1.4e-4 with 6 points, the thesis' rule).
+    let p = AssemblyParams { quadrature_points: 16, ..Default::default() };
+    let m = icosphere(1);
+    let direct = assemble(&m, &p).unwrap();
+    let fine = subdivide(&m).unwrap();
+    let f = assemble(&fine.mesh, &p).unwrap();
+    let n = m.num_vertices();
+    let (c1, k1) = f.dense();
+    let (c0, k0) = direct.dense();
+    let s = &fine.matrix;
+    let n1 = fine.mesh.num_vertices();
+    let mut worst: f64 = 0.0;
+    let scale = k0.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    for a in 0..n {
+        for b in 0..n {
+            // (Sᵀ X S)_ab = Σ_ij S_ia X_ij S_jb.
+            let (mut cp, mut kp) = (0.0, 0.0);
+            for i in 0..n1 {
+                let sia: f64 = s.row(i).filter(|&(c, _)| c as usize == a).map(|(_, w)| w).sum();
+                if sia == 0.0 {
+                    continue;
+                }
+                for j in 0..n1 {
+                    let sjb: f64 = s.row(j).filter(|&(c, _)| c as usize == b).map(|(_, w)| w).sum();
+                    cp += sia * c1[i * n1 + j] * sjb;
+                    kp += sia * k1[i * n1 + j] * sjb;
+                }
+            }
+            worst = worst.max((cp - c0[a * n + b]).abs() / direct.area).max((kp - k0[a * n + b]).abs() / scale);
+        }
+    }
+    // Measured: 7.1e-8.
+    assert!(worst < 1e-6, "projected vs direct differ by {worst}");
+    let ico = icosphere(0);
+    assert!(matches!(assemble(&ico, &p), Err(subdiv_iga::SubdivError::TwoExtraordinary { .. })));
+    let ops = assemble_any(&ico, &p).unwrap();
+    let (c, k) = ops.dense();
+    let (values, _) = subdiv_iga::dense_eigen::generalised_eigen(&c, &k, ops.n).unwrap();
+    assert!(values[0].abs() < 1e-9);
+    // Twelve unknowns: the l = 1 triplet is exact in shape (λ₁ = λ₂ = λ₃).
+    assert!((values[1] - values[3]).abs() < 1e-9 * values[1]);
+    let r2 = ops.area / (4.0 * std::f64::consts::PI);
+    assert!((values[1] * r2 - 2.0).abs() < 0.05, "{}", values[1] * r2);
+}
