@@ -252,3 +252,28 @@ fn projected_assembly_matches_direct_assembly() {
     let r2 = ops.area / (4.0 * std::f64::consts::PI);
     assert!((values[1] * r2 - 2.0).abs() < 0.05, "{}", values[1] * r2);
 }
+
+/// The SLO on a sphere of radius R: B = ∓G/R, so Φ = 1 gives R²·LBO (eigenvalues l(l+1) at any
+/// radius) and Φ = K gives LBO/R² (l(l+1)/R⁴).
+#[test]
+fn slo_eigenvalues_of_a_sphere() {
+    use subdiv_iga::assemble::{AssemblyParams, SloWeight, assemble};
+    let m = icosphere(2);
+    for weight in [SloWeight::One { epsilon_rel: 1e-3 }, SloWeight::Curvature] {
+        let ops = assemble(&m, &AssemblyParams { slo: Some(weight), ..Default::default() }).unwrap();
+        let (c, _) = ops.dense();
+        let (values, _) = subdiv_iga::dense_eigen::generalised_eigen(&c, &ops.dense_slo(), ops.n).unwrap();
+        let r2 = ops.area / (4.0 * std::f64::consts::PI);
+        let factor = match weight {
+            SloWeight::One { .. } => 1.0,
+            SloWeight::Curvature => 1.0 / (r2 * r2),
+        };
+        assert!(values[0].abs() < 1e-8, "{weight:?}: {}", values[0]);
+        for (range, l) in [(1..4, 1.0), (4..9, 2.0)] {
+            for j in range {
+                let want = factor * l * (l + 1.0);
+                assert!((values[j] - want).abs() < 0.01 * want, "{weight:?}: λ{j} = {}, sphere {want}", values[j]);
+            }
+        }
+    }
+}
