@@ -28,6 +28,7 @@
 
 pub mod assemble;
 pub mod box_spline;
+pub mod cotan;
 pub mod dense_eigen;
 pub mod error;
 pub mod irregular;

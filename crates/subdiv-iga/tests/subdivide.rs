@@ -277,3 +277,46 @@ fn slo_eigenvalues_of_a_sphere() {
         }
     }
 }
+
+/// The cotangent baseline reproduces the peers' figure (PEERS.md, libigl: max relative error of
+/// eigenvalues 2–16 on the unit level-2 icosphere 5.6e-2 with the lumped mass), and at the same
+/// number of unknowns the isogeometric LBO on the limit surface is far more accurate (its
+/// eigenvalues normalised by the limit surface's area, which the control mesh shrinks; the
+/// fitted geometry of the subdivision issue removes that step).
+#[test]
+fn cotan_baseline_on_a_sphere() {
+    use subdiv_iga::assemble::{AssemblyParams, assemble};
+    let m = icosphere(2);
+    let n = m.num_vertices();
+    let (trips, lumped) = subdiv_iga::cotan::cotan_laplacian(&m).unwrap();
+    let mut k = vec![0.0; n * n];
+    for (i, j, w) in trips {
+        k[i as usize * n + j as usize] += w;
+    }
+    let mut c = vec![0.0; n * n];
+    for i in 0..n {
+        c[i * n + i] = lumped[i];
+    }
+    let (cot, _) = subdiv_iga::dense_eigen::generalised_eigen(&c, &k, n).unwrap();
+    let ops = assemble(&m, &AssemblyParams::default()).unwrap();
+    let (ci, ki) = ops.dense();
+    let (iga, _) = subdiv_iga::dense_eigen::generalised_eigen(&ci, &ki, n).unwrap();
+    let r2_iga = ops.area / (4.0 * std::f64::consts::PI);
+    let err = |values: &[f64], r2: f64| -> f64 {
+        (1..16)
+            .map(|j| {
+                let l = if j < 4 {
+                    1.0
+                } else if j < 9 {
+                    2.0
+                } else {
+                    3.0
+                };
+                (values[j] * r2 - l * (l + 1.0)).abs() / (l * (l + 1.0))
+            })
+            .fold(0.0, f64::max)
+    };
+    let (e_cot, e_iga) = (err(&cot, 1.0), err(&iga, r2_iga));
+    assert!((e_cot - 5.6e-2).abs() < 1e-3, "cotan error {e_cot}");
+    assert!(e_iga < e_cot / 5.0, "IGA error {e_iga} vs cotan {e_cot}");
+}
