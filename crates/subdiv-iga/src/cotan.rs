@@ -9,8 +9,17 @@ use geometry::vec3::{cross, dot, norm, sub};
 
 use crate::error::SubdivError;
 
-/// The cotangent stiffness as triplets (duplicates to be summed) and the lumped mass diagonal.
-pub fn cotan_laplacian(mesh: &TriMesh) -> Result<(Vec<(u32, u32, f64)>, Vec<f64>), SubdivError> {
+/// The cotangent operators of a mesh.
+#[derive(Debug, Clone)]
+pub struct Cotan {
+    /// Stiffness triplets (i, j, value), duplicates to be summed.
+    pub stiffness: Vec<(u32, u32, f64)>,
+    /// The lumped mass diagonal.
+    pub mass: Vec<f64>,
+}
+
+/// The cotangent stiffness and the lumped mass of `mesh`.
+pub fn cotan_laplacian(mesh: &TriMesh) -> Result<Cotan, SubdivError> {
     geometry::validate::check_finite(&mesh.positions)?;
     let mut trips = Vec::with_capacity(12 * mesh.num_faces());
     let mut mass = vec![0.0; mesh.num_vertices()];
@@ -30,5 +39,5 @@ pub fn cotan_laplacian(mesh: &TriMesh) -> Result<(Vec<(u32, u32, f64)>, Vec<f64>
             mass[t[k] as usize] += area2 / 6.0;
         }
     }
-    Ok((trips, mass))
+    Ok(Cotan { stiffness: trips, mass })
 }

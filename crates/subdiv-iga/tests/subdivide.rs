@@ -288,9 +288,10 @@ fn cotan_baseline_on_a_sphere() {
     use subdiv_iga::assemble::{AssemblyParams, assemble};
     let m = icosphere(2);
     let n = m.num_vertices();
-    let (trips, lumped) = subdiv_iga::cotan::cotan_laplacian(&m).unwrap();
+    let cot = subdiv_iga::cotan::cotan_laplacian(&m).unwrap();
+    let lumped = cot.mass;
     let mut k = vec![0.0; n * n];
-    for (i, j, w) in trips {
+    for (i, j, w) in cot.stiffness {
         k[i as usize * n + j as usize] += w;
     }
     let mut c = vec![0.0; n * n];
