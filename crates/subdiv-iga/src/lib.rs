@@ -24,13 +24,21 @@
 //! assert!((0..3).all(|k| (p[k] - q[k]).abs() < 1e-12));
 //! ```
 //!
-//! Still to come (the subdivision issue): quadrature, assembly of C, M^L, M^S and the generalised eigensolver.
+//! Also: Gauss rules ([`quadrature`]), assembly of the mass matrix C and the LBO and SLO
+//! stiffness on the limit surface ([`assemble`], directly or through one refinement and
+//! C₀ = SᵀC₁S), the fitted geometry whose limit interpolates the input ([`fit`]), a dense
+//! generalised eigensolver ([`dense_eigen`]) and the cotangent baseline ([`cotan`]).
+//!
+//! Still to come (the subdivision issue): the sparse shift-invert eigensolver with its inertia
+//! check, limit-surface differential geometry (H, K, principal curvatures), the eigen-space
+//! CVT of mesh-seg, the CLI, benches and docs.
 
 pub mod assemble;
 pub mod box_spline;
 pub mod cotan;
 pub mod dense_eigen;
 pub mod error;
+pub mod fit;
 pub mod irregular;
 pub mod patch;
 pub mod quadrature;

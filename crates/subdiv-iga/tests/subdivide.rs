@@ -321,3 +321,36 @@ fn cotan_baseline_on_a_sphere() {
     assert!((e_cot - 5.6e-2).abs() < 1e-3, "cotan error {e_cot}");
     assert!(e_iga < e_cot / 5.0, "IGA error {e_iga} vs cotan {e_cot}");
 }
+
+/// With the fitted geometry the limit surface passes through the unit sphere's vertices, and
+/// its LBO spectrum needs no normalisation: at 162 unknowns the eigenvalues 2–16 are within
+/// 0.35 % of l(l+1) (measured 3.21e-3, as the research prototype's 3.211e-3), 17 times better
+/// than the cotangent Laplacian's 5.6e-2.
+#[test]
+fn fitted_sphere_spectrum() {
+    use subdiv_iga::assemble::{AssemblyParams, assemble};
+    let m = icosphere(2);
+    let fitted = subdiv_iga::fit::fit_limit(&m).unwrap();
+    let topo = geometry::Topology::new(&fitted).unwrap();
+    let back = subdiv_iga::fit::limit_positions(&fitted, &topo);
+    for (a, b) in back.iter().zip(&m.positions) {
+        assert!((0..3).all(|k| (a[k] - b[k]).abs() < 1e-12));
+    }
+    let ops = assemble(&fitted, &AssemblyParams::default()).unwrap();
+    let (c, k) = ops.dense();
+    let (values, _) = subdiv_iga::dense_eigen::generalised_eigen(&c, &k, ops.n).unwrap();
+    let worst = (1..16)
+        .map(|j| {
+            let l = if j < 4 {
+                1.0
+            } else if j < 9 {
+                2.0
+            } else {
+                3.0
+            };
+            (values[j] - l * (l + 1.0)).abs() / (l * (l + 1.0))
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 3.5e-3, "worst relative error {worst}");
+    assert!((ops.area - 4.0 * std::f64::consts::PI).abs() < 2e-3 * 4.0 * std::f64::consts::PI, "area {}", ops.area);
+}
