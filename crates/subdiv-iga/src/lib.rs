@@ -42,6 +42,7 @@ pub mod fit;
 pub mod irregular;
 pub mod patch;
 pub mod quadrature;
+pub mod sparse_eigen;
 pub mod subdivide;
 
 pub use error::SubdivError;

@@ -354,3 +354,43 @@ fn fitted_sphere_spectrum() {
     assert!(worst < 3.5e-3, "worst relative error {worst}");
     assert!((ops.area - 4.0 * std::f64::consts::PI).abs() < 2e-3 * 4.0 * std::f64::consts::PI, "area {}", ops.area);
 }
+
+/// The sparse solver finds the dense solver's 16 smallest eigenpairs of the fitted level-3
+/// sphere (multiplets 1, 3, 5, 7) and certifies them by inertia (also with blocks of one
+/// vector); the inertia count equals the dense count of eigenvalues below every shift.
+#[test]
+fn sparse_eigensolver_matches_dense_and_certifies() {
+    use subdiv_iga::assemble::{AssemblyParams, assemble};
+    use subdiv_iga::sparse_eigen::{EigenParams, smallest_eigenpairs};
+    let fitted = subdiv_iga::fit::fit_limit(&icosphere(3)).unwrap();
+    let ops = assemble(&fitted, &AssemblyParams::default()).unwrap();
+    let (c, k) = ops.dense();
+    let (dense, _) = subdiv_iga::dense_eigen::generalised_eigen(&c, &k, ops.n).unwrap();
+    let p = EigenParams { modes: 16, ..Default::default() };
+    let sparse = smallest_eigenpairs(ops.n, &ops.index, &ops.mass, &ops.stiffness, &p).unwrap();
+    assert!(sparse.certified, "{} below {}", sparse.below_shift, sparse.certificate_shift);
+    for j in 0..16 {
+        assert!(
+            (sparse.values[j] - dense[j]).abs() < 1e-9 * (1.0 + dense[j]),
+            "λ{j}: {} vs {}",
+            sparse.values[j],
+            dense[j]
+        );
+        assert!(sparse.backward_errors[j] < 1e-10);
+    }
+    // C-orthonormal vectors.
+    let n = ops.n;
+    let cdot =
+        |a: &[f64], b: &[f64]| -> f64 { (0..n).map(|i| a[i] * (0..n).map(|j| c[i * n + j] * b[j]).sum::<f64>()).sum() };
+    assert!((cdot(&sparse.vectors[5], &sparse.vectors[5]) - 1.0).abs() < 1e-9);
+    assert!(cdot(&sparse.vectors[5], &sparse.vectors[6]).abs() < 1e-9);
+    let single =
+        smallest_eigenpairs(ops.n, &ops.index, &ops.mass, &ops.stiffness, &EigenParams { modes: 4, block: 1, ..p })
+            .unwrap();
+    assert!(single.certified && (single.values[3] - dense[3]).abs() < 1e-9);
+    for s in [-0.5, 1.0, 2.00005, 4.0, 6.0006, 13.0, 25.0, 100.0] {
+        let below =
+            subdiv_iga::sparse_eigen::eigenvalues_below(ops.n, &ops.index, &ops.mass, &ops.stiffness, s).unwrap();
+        assert_eq!(below, dense.iter().filter(|&&l| l < s).count(), "shift {s}");
+    }
+}

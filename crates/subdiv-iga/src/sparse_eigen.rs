@@ -1,0 +1,353 @@
+//! The smallest eigenpairs of M W = λ C W (M positive semi-definite with constants in its
+//! kernel, C positive definite) for large sparse problems: block shift-invert Lanczos with full
+//! C-reorthogonalisation, certified by Sylvester's inertia.
+//!
+//! T = (M + δC)⁻¹C is self-adjoint in ⟨x, y⟩_C with eigenvalues 1/(λ + δ): the smallest λ are its
+//! largest, which a Krylov basis finds first. Blocks of `block` vectors (seeded) let a multiplet
+//! of up to that size appear at once; every new block is C-orthogonalised against the whole
+//! basis twice (classical Gram–Schmidt, two passes). Rayleigh–Ritz on the basis gives the Ritz
+//! pairs; a pair is accepted when its backward error ‖Mw − λCw‖ / ((‖M‖₁ + |λ|‖C‖₁)‖w‖) is below
+//! the tolerance. **Certificate**: with s between the k-th and the next Ritz value, the number of
+//! negative pivots of the LDLᵀ factorisation of M − sC is the number of eigenvalues below s; it
+//! must equal k, or an eigenvalue (a copy of a multiplet) was skipped and the basis grows further.
+//! The LLᵀ and LDLᵀ are faer's (sequential: the same result on any thread count).
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::{LdltParams, LdltRegularization};
+use faer::prelude::Solve;
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Par, Side, Spec};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::error::SubdivError;
+
+/// Parameters of the sparse eigensolver.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct EigenParams {
+    /// How many of the smallest eigenpairs.
+    pub modes: usize,
+    /// Block size (the largest multiplet found in one step).
+    pub block: usize,
+    /// Backward-error tolerance of an accepted pair.
+    pub tolerance: f64,
+    /// Seed of the starting block.
+    pub seed: u64,
+}
+
+impl Default for EigenParams {
+    fn default() -> Self {
+        EigenParams { modes: 10, block: 8, tolerance: 1e-10, seed: 0 }
+    }
+}
+
+/// The eigenpairs and their certificate.
+#[derive(Debug, Clone, Serialize)]
+pub struct Eigenpairs {
+    /// Eigenvalues, ascending.
+    pub values: Vec<f64>,
+    /// C-orthonormal eigenvectors (one per value).
+    #[serde(skip)]
+    pub vectors: Vec<Vec<f64>>,
+    /// Backward error of every pair.
+    pub backward_errors: Vec<f64>,
+    /// The shift s of the inertia check (between the last value and the next).
+    pub certificate_shift: f64,
+    /// Eigenvalues below s by the inertia of M − sC.
+    pub below_shift: usize,
+    /// True when `below_shift` equals the number of values: none was skipped.
+    pub certified: bool,
+    /// Krylov basis size at the end.
+    pub basis: usize,
+}
+
+/// A symmetric pencil in CSR form (duplicates summed), rows sorted.
+struct Csr {
+    start: Vec<usize>,
+    cols: Vec<usize>,
+    c: Vec<f64>,
+    m: Vec<f64>,
+}
+
+impl Csr {
+    fn new(n: usize, index: &[(u32, u32)], c: &[f64], m: &[f64]) -> Csr {
+        let mut order: Vec<usize> = (0..index.len()).collect();
+        order.sort_by_key(|&t| (index[t].0, index[t].1));
+        let mut start = vec![0usize; n + 1];
+        let (mut cols, mut cv, mut mv) = (Vec::new(), Vec::new(), Vec::new());
+        let mut last: Option<(u32, u32)> = None;
+        for &t in &order {
+            if last == Some(index[t]) {
+                *cv.last_mut().unwrap_or(&mut 0.0) += c[t];
+                *mv.last_mut().unwrap_or(&mut 0.0) += m[t];
+            } else {
+                cols.push(index[t].1 as usize);
+                cv.push(c[t]);
+                mv.push(m[t]);
+                start[index[t].0 as usize + 1] += 1;
+                last = Some(index[t]);
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        Csr { start, cols, c: cv, m: mv }
+    }
+
+    fn mul(&self, vals: &[f64], x: &[f64], y: &mut [f64]) {
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = (self.start[i]..self.start[i + 1]).map(|k| vals[k] * x[self.cols[k]]).sum();
+        }
+    }
+
+    fn norm1(&self, vals: &[f64]) -> f64 {
+        let mut col = vec![0.0f64; self.start.len() - 1];
+        for i in 0..col.len() {
+            for k in self.start[i]..self.start[i + 1] {
+                col[self.cols[k]] += vals[k].abs();
+            }
+        }
+        col.into_iter().fold(0.0, f64::max)
+    }
+
+    fn faer(&self, vals: impl Fn(usize) -> f64) -> Result<SparseColMat<usize, f64>, SubdivError> {
+        let n = self.start.len() - 1;
+        let trips: Vec<Triplet<usize, usize, f64>> = (0..n)
+            .flat_map(|i| (self.start[i]..self.start[i + 1]).map(move |k| (i, k)))
+            .map(|(i, k)| Triplet::new(i, self.cols[k], vals(k)))
+            .collect();
+        SparseColMat::try_new_from_triplets(n, n, &trips)
+            .map_err(|e| SubdivError::InvalidParameter { name: "matrix", message: format!("{e:?}") })
+    }
+}
+
+/// Number of eigenvalues of M W = λ C W below s: the negative pivots of LDLᵀ(M − sC).
+fn count_below(p: &Csr, s: f64) -> Result<usize, SubdivError> {
+    let a = p.faer(|k| p.m[k] - s * p.c[k])?;
+    let failed = |e: String| SubdivError::InvalidParameter { name: "shift", message: e };
+    let sym = factorize_symbolic_cholesky(
+        a.symbolic(),
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        CholeskySymbolicParams::default(),
+    )
+    .map_err(|e| failed(format!("{e:?}")))?;
+    let mut vals = vec![0.0f64; sym.len_val()];
+    let params: Spec<LdltParams, f64> = Default::default();
+    let mut buf = MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, params));
+    sym.factorize_numeric_ldlt::<f64>(
+        &mut vals,
+        a.as_ref(),
+        Side::Lower,
+        LdltRegularization::default(),
+        Par::Seq,
+        MemStack::new(&mut buf),
+        params,
+    )
+    .map_err(|e| failed(format!("LDLᵀ at s = {s}: {e:?}")))?;
+    Ok(match sym.raw() {
+        SymbolicCholeskyRaw::Simplicial(st) => {
+            let cp = st.col_ptr();
+            (0..st.nrows()).filter(|&k| vals[cp[k]] < 0.0).count()
+        }
+        SymbolicCholeskyRaw::Supernodal(st) => {
+            let f = SupernodalLdltRef::new(st, &vals);
+            (0..st.n_supernodes())
+                .map(|i| {
+                    let d = f.supernode(i).val().diagonal().column_vector();
+                    (0..d.nrows()).filter(|&j| d[j] < 0.0).count()
+                })
+                .sum()
+        }
+    })
+}
+
+/// Number of eigenvalues of M W = λ C W below `s` (Sylvester's inertia of M − sC), the pencil
+/// given as for [`smallest_eigenpairs`].
+pub fn eigenvalues_below(n: usize, index: &[(u32, u32)], c: &[f64], m: &[f64], s: f64) -> Result<usize, SubdivError> {
+    count_below(&Csr::new(n, index, c, m), s)
+}
+
+/// The `modes` smallest eigenpairs of the pencil given as triplets (i, j) with values of C and
+/// M (duplicates summed; both symmetric).
+pub fn smallest_eigenpairs(
+    n: usize,
+    index: &[(u32, u32)],
+    c: &[f64],
+    m: &[f64],
+    p: &EigenParams,
+) -> Result<Eigenpairs, SubdivError> {
+    let k = p.modes;
+    if k == 0 || k + 1 >= n {
+        return Err(SubdivError::InvalidParameter { name: "modes", message: format!("{k} of {n} unknowns") });
+    }
+    if p.block == 0 || !(p.tolerance > 0.0) {
+        return Err(SubdivError::InvalidParameter { name: "block/tolerance", message: "must be positive".into() });
+    }
+    let pen = Csr::new(n, index, c, m);
+    let trace = |v: &[f64]| {
+        (0..n)
+            .map(|i| (pen.start[i]..pen.start[i + 1]).filter(|&q| pen.cols[q] == i).map(|q| v[q]).sum::<f64>())
+            .sum::<f64>()
+    };
+    // A shift well below the mean eigenvalue keeps M + δC positive definite and the small
+    // eigenvalues of T well separated.
+    let delta = 1e-4 * trace(&pen.m) / trace(&pen.c);
+    let llt = pen
+        .faer(|q| pen.m[q] + delta * pen.c[q])?
+        .sp_cholesky(Side::Lower)
+        .map_err(|_| SubdivError::NotPositiveDefinite { what: "shifted stiffness M + δC" })?;
+    let (norm_m, norm_c) = (pen.norm1(&pen.m), pen.norm1(&pen.c));
+    let cdot = |x: &[f64], y: &[f64], buf: &mut Vec<f64>| -> f64 {
+        buf.resize(n, 0.0);
+        pen.mul(&pen.c, y, buf);
+        x.iter().zip(buf.iter()).map(|(a, b)| a * b).sum()
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
+    let mut basis: Vec<Vec<f64>> = Vec::new(); // C-orthonormal
+    let mut tbasis: Vec<Vec<f64>> = Vec::new(); // T · basis
+    let mut buf = Vec::new();
+    let max_dim = n.min((4 * k).max(k + 80) + 4 * p.block);
+    // C-orthonormalise `v` against the basis (two passes); None when it vanishes.
+    let orthonormalise = |v: &mut Vec<f64>, basis: &[Vec<f64>], buf: &mut Vec<f64>| -> bool {
+        let n0 = cdot(v, v, buf).sqrt();
+        for _ in 0..2 {
+            let coeffs: Vec<f64> = basis.iter().map(|q| cdot(q, v, buf)).collect();
+            for (q, a) in basis.iter().zip(coeffs) {
+                v.iter_mut().zip(q).for_each(|(x, y)| *x -= a * y);
+            }
+        }
+        let nv = cdot(v, v, buf).sqrt();
+        if !(nv > 1e-10 * n0) {
+            return false;
+        }
+        v.iter_mut().for_each(|x| *x /= nv);
+        true
+    };
+    let mut block: Vec<Vec<f64>> = Vec::new();
+    while block.len() < p.block.min(n) {
+        let mut v: Vec<f64> = (0..n).map(|_| rng.random::<f64>() - 0.5).collect();
+        let all: Vec<Vec<f64>> = basis.iter().chain(block.iter()).cloned().collect();
+        if orthonormalise(&mut v, &all, &mut buf) {
+            block.push(v);
+        }
+    }
+    let mut last = Eigenpairs {
+        values: Vec::new(),
+        vectors: Vec::new(),
+        backward_errors: Vec::new(),
+        certificate_shift: f64::NAN,
+        below_shift: 0,
+        certified: false,
+        basis: 0,
+    };
+    loop {
+        // T applied to the new block.
+        let mut rhs = Mat::<f64>::zeros(n, block.len());
+        for (j, q) in block.iter().enumerate() {
+            pen.mul(&pen.c, q, &mut buf);
+            for i in 0..n {
+                rhs[(i, j)] = buf[i];
+            }
+        }
+        llt.solve_in_place(rhs.as_mut());
+        for (j, q) in block.drain(..).enumerate() {
+            basis.push(q);
+            tbasis.push((0..n).map(|i| rhs[(i, j)]).collect());
+        }
+        // Rayleigh–Ritz: H = Vᵀ C (T V).
+        let d = basis.len();
+        let cv: Vec<Vec<f64>> = basis
+            .iter()
+            .map(|q| {
+                let mut y = vec![0.0; n];
+                pen.mul(&pen.c, q, &mut y);
+                y
+            })
+            .collect();
+        let h = Mat::<f64>::from_fn(d, d, |a, b| {
+            let x: f64 = cv[a].iter().zip(&tbasis[b]).map(|(u, v)| u * v).sum();
+            let y: f64 = cv[b].iter().zip(&tbasis[a]).map(|(u, v)| u * v).sum();
+            0.5 * (x + y)
+        });
+        let e =
+            h.self_adjoint_eigen(Side::Lower).map_err(|_| SubdivError::NotPositiveDefinite { what: "Ritz matrix" })?;
+        let theta = e.S().column_vector();
+        // Largest θ first = smallest λ.
+        let mut order: Vec<usize> = (0..d).filter(|&j| theta[j] > 0.0).collect();
+        order.sort_by(|&a, &b| theta[b].total_cmp(&theta[a]));
+        let want = (k + 1).min(order.len());
+        let (mut values, mut vectors, mut errors) = (Vec::new(), Vec::new(), Vec::new());
+        for &j in order.iter().take(want) {
+            let lambda = 1.0 / theta[j] - delta;
+            let mut y = vec![0.0; n];
+            for (a, q) in basis.iter().enumerate() {
+                let s = e.U()[(a, j)];
+                y.iter_mut().zip(q).for_each(|(x, v)| *x += s * v);
+            }
+            let (mut my, mut cy) = (vec![0.0; n], vec![0.0; n]);
+            pen.mul(&pen.m, &y, &mut my);
+            pen.mul(&pen.c, &y, &mut cy);
+            let r = my.iter().zip(&cy).map(|(a, b)| (a - lambda * b).powi(2)).sum::<f64>().sqrt();
+            let ny = y.iter().map(|x| x * x).sum::<f64>().sqrt();
+            errors.push(r / ((norm_m + lambda.abs() * norm_c) * ny));
+            values.push(lambda);
+            vectors.push(y);
+        }
+        let converged = values.len() > k && errors[..k].iter().all(|&e| e < p.tolerance);
+        if converged {
+            // The shift: midway to the next distinct Ritz value.
+            let next = values[k];
+            let gap_ok = next - values[k - 1] > 1e-6 * next.abs() + 1e-12;
+            if gap_ok {
+                let s = 0.5 * (values[k - 1] + next);
+                let below = count_below(&pen, s)?;
+                last = Eigenpairs {
+                    values: values[..k].to_vec(),
+                    vectors: vectors[..k].to_vec(),
+                    backward_errors: errors[..k].to_vec(),
+                    certificate_shift: s,
+                    below_shift: below,
+                    certified: below == k,
+                    basis: d,
+                };
+                if below == k {
+                    return Ok(last);
+                }
+            }
+        }
+        if d + p.block > max_dim {
+            // Out of room: what was found, uncertified (or the last certificate attempt).
+            if last.values.is_empty() {
+                last.values = values.iter().take(k).copied().collect();
+                last.backward_errors = errors.iter().take(k).copied().collect();
+                last.vectors = vectors.into_iter().take(k).collect();
+                last.basis = d;
+            }
+            return Ok(last);
+        }
+        // The next block: T times the last block, orthonormalised against everything.
+        let from = d.saturating_sub(p.block);
+        for j in from..d {
+            let mut v = tbasis[j].clone();
+            let all: Vec<Vec<f64>> = basis.iter().chain(block.iter()).cloned().collect();
+            if !orthonormalise(&mut v, &all, &mut buf) {
+                // Exhausted direction (an invariant subspace): a fresh random one.
+                loop {
+                    let mut w: Vec<f64> = (0..n).map(|_| rng.random::<f64>() - 0.5).collect();
+                    let all: Vec<Vec<f64>> = basis.iter().chain(block.iter()).cloned().collect();
+                    if orthonormalise(&mut w, &all, &mut buf) {
+                        v = w;
+                        break;
+                    }
+                }
+            }
+            block.push(v);
+        }
+    }
+}
