@@ -79,31 +79,27 @@ impl HalfEdges {
     }
 }
 
-/// The limit surface point and its first derivatives on a regular patch at (u, v).
-pub fn regular_point(positions: &[[f64; 3]], net: &[u32; 12], u: f64, v: f64) -> [[f64; 3]; 3] {
-    let b = crate::box_spline::regular_basis(u, v);
+/// Σ φ_j x_j with its two first derivatives, over the net's vertices.
+fn combine(positions: &[[f64; 3]], net: &[u32], value: &[f64], du: &[f64], dv: &[f64]) -> [[f64; 3]; 3] {
     let mut out = [[0.0; 3]; 3];
     for (j, &c) in net.iter().enumerate() {
         let p = positions[c as usize];
         for k in 0..3 {
-            out[0][k] += b.value[j] * p[k];
-            out[1][k] += b.du[j] * p[k];
-            out[2][k] += b.dv[j] * p[k];
+            out[0][k] += value[j] * p[k];
+            out[1][k] += du[j] * p[k];
+            out[2][k] += dv[j] * p[k];
         }
     }
     out
 }
 
+/// The limit surface point and its first derivatives on a regular patch at (u, v).
+pub fn regular_point(positions: &[[f64; 3]], net: &[u32; 12], u: f64, v: f64) -> [[f64; 3]; 3] {
+    let b = crate::box_spline::regular_basis(u, v);
+    combine(positions, net, &b.value, &b.du, &b.dv)
+}
+
 /// The limit surface point and its first derivatives from a patch basis over `net`.
 pub fn point(positions: &[[f64; 3]], net: &[u32], b: &crate::irregular::PatchBasis) -> [[f64; 3]; 3] {
-    let mut out = [[0.0; 3]; 3];
-    for (j, &c) in net.iter().enumerate() {
-        let p = positions[c as usize];
-        for k in 0..3 {
-            out[0][k] += b.value[j] * p[k];
-            out[1][k] += b.du[j] * p[k];
-            out[2][k] += b.dv[j] * p[k];
-        }
-    }
-    out
+    combine(positions, net, &b.value, &b.du, &b.dv)
 }

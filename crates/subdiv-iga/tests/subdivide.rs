@@ -6,6 +6,17 @@ use subdiv_iga::irregular::IrregularPatch;
 use subdiv_iga::patch::{HalfEdges, point, regular_point};
 use subdiv_iga::subdivide::{limit_weight, loop_alpha, subdivide};
 
+/// Largest relative error of eigenvalues 2–16 (indices 1…15, times `scale`) against the unit
+/// sphere's l(l+1), l = ⌊√j⌋.
+fn sphere_error(values: &[f64], scale: f64) -> f64 {
+    (1..16)
+        .map(|j| {
+            let l = (j as f64).sqrt().floor();
+            (values[j] * scale - l * (l + 1.0)).abs() / (l * (l + 1.0))
+        })
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn loop_weights_are_loops() {
     assert!((loop_alpha(6) - 1.0 / 16.0).abs() < 1e-15);
@@ -144,19 +155,7 @@ fn mass_and_stiffness_of_a_limit_surface() {
             mesh = subdivide(&mesh).unwrap().mesh;
         }
         let t = geometry::Topology::new(&mesh).unwrap();
-        let pos: Vec<[f64; 3]> = (0..mesh.num_vertices())
-            .map(|v| {
-                let ring = t.vertex_vertices.row(v);
-                let chi = limit_weight(ring.len());
-                let mut p = mesh.positions[v].map(|x| x * (1.0 - ring.len() as f64 * chi));
-                for &r in ring {
-                    for k in 0..3 {
-                        p[k] += chi * mesh.positions[r as usize][k];
-                    }
-                }
-                p
-            })
-            .collect();
+        let pos = subdiv_iga::fit::limit_positions(&mesh, &t);
         geometry::TriMesh::new(pos, mesh.triangles).area()
     };
     let (a4, a5) = (limit_area(m.clone(), 4), limit_area(m.clone(), 5));
@@ -303,21 +302,7 @@ fn cotan_baseline_on_a_sphere() {
     let (ci, ki) = ops.dense();
     let (iga, _) = subdiv_iga::dense_eigen::generalised_eigen(&ci, &ki, n).unwrap();
     let r2_iga = ops.area / (4.0 * std::f64::consts::PI);
-    let err = |values: &[f64], r2: f64| -> f64 {
-        (1..16)
-            .map(|j| {
-                let l = if j < 4 {
-                    1.0
-                } else if j < 9 {
-                    2.0
-                } else {
-                    3.0
-                };
-                (values[j] * r2 - l * (l + 1.0)).abs() / (l * (l + 1.0))
-            })
-            .fold(0.0, f64::max)
-    };
-    let (e_cot, e_iga) = (err(&cot, 1.0), err(&iga, r2_iga));
+    let (e_cot, e_iga) = (sphere_error(&cot, 1.0), sphere_error(&iga, r2_iga));
     assert!((e_cot - 5.6e-2).abs() < 1e-3, "cotan error {e_cot}");
     assert!(e_iga < e_cot / 5.0, "IGA error {e_iga} vs cotan {e_cot}");
 }
@@ -339,18 +324,7 @@ fn fitted_sphere_spectrum() {
     let ops = assemble(&fitted, &AssemblyParams::default()).unwrap();
     let (c, k) = ops.dense();
     let (values, _) = subdiv_iga::dense_eigen::generalised_eigen(&c, &k, ops.n).unwrap();
-    let worst = (1..16)
-        .map(|j| {
-            let l = if j < 4 {
-                1.0
-            } else if j < 9 {
-                2.0
-            } else {
-                3.0
-            };
-            (values[j] - l * (l + 1.0)).abs() / (l * (l + 1.0))
-        })
-        .fold(0.0, f64::max);
+    let worst = sphere_error(&values, 1.0);
     assert!(worst < 3.5e-3, "worst relative error {worst}");
     assert!((ops.area - 4.0 * std::f64::consts::PI).abs() < 2e-3 * 4.0 * std::f64::consts::PI, "area {}", ops.area);
 }
