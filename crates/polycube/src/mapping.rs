@@ -142,11 +142,7 @@ pub fn map_to_polycube(mesh: &TriMesh, topo: &Topology, ch: &Charts, st: &Struct
         });
     };
     // Start from the chart's mean boundary position (the centre of its polygon).
-    let mut x = vec![[0.0f64; 2]; n];
-    for (i, &v) in interior.iter().enumerate() {
-        x[i] = [rhs[i][0] / deg[i], rhs[i][1] / deg[i]];
-        let _ = v;
-    }
+    let mut x: Vec<[f64; 2]> = (0..n).map(|i| [rhs[i][0] / deg[i], rhs[i][1] / deg[i]]).collect();
     let iterations = conjugate_gradients(&apply, &rhs, &mut x, 1e-12, 20 * n.max(10));
     for (i, &v) in interior.iter().enumerate() {
         let (u, w) = plane_axes((ch.direction[chart_of_vertex[v] as usize] / 2) as usize);

@@ -112,9 +112,11 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
     // Merges for flips no give-away fixed (each costs a rebuild: a few at most).
     let mut flip_merges = 0;
     let (mut total_merges, mut total_corners, mut total_ears, mut given, mut realised) = (0, 0, 0, 0, 0);
-    let (labels, charts, _, _, _, violations, st, mapping, structure_problem) = loop {
+    // The repairs of `start` when already computed (checking a give-away computes them).
+    let mut repaired: Option<Enforced> = None;
+    let (labels, charts, violations, st, mapping, structure_problem) = loop {
         let Enforced { labels, charts, merges, corner_repairs, ears, violations } =
-            enforce(mesh, &topo, &start, &p.repair);
+            repaired.take().unwrap_or_else(|| enforce(mesh, &topo, &start, &p.repair));
         total_merges += merges;
         total_corners += corner_repairs;
         total_ears += ears;
@@ -136,8 +138,7 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
             && let Some(c) = culprit(&charts, &violations, structure_problem.as_ref())
         {
             let mut next = labels.clone();
-            let mut around: Vec<usize> = charts.neighbours[c].iter().map(|&(n, _)| n as usize).collect();
-            around.sort_by(|&a, &b| charts.area[a].total_cmp(&charts.area[b]).then(a.cmp(&b)));
+            let around = smallest_first(&charts, charts.neighbours[c].iter().map(|&(n, _)| n as usize));
             if std::iter::once(c)
                 .chain(around)
                 .any(|c| crate::constraints::merge_chart(mesh, &topo, &charts, &mut next, c))
@@ -175,38 +176,36 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
         });
         rounds += 1;
         if stuck.is_empty() {
-            break (labels, charts, merges, corner_repairs, ears, violations, st, mapping, structure_problem);
+            break (labels, charts, violations, st, mapping, structure_problem);
         }
         let mut next = labels.clone();
-        let mut moved = if rounds <= 4 { crate::constraints::give_away(mesh, &topo, &mut next, &stuck) } else { 0 };
-        if moved > 0 && enforce(mesh, &topo, &next, &p.repair).labels == labels {
-            // The repairs undo the move (it made an ear or a small chart): same map again.
-            moved = 0;
-        }
+        let moved = if rounds <= 4 { crate::constraints::give_away(mesh, &topo, &mut next, &stuck) } else { 0 };
         if moved > 0 {
-            given += moved;
-            start = next;
-            continue;
+            let after = enforce(mesh, &topo, &next, &p.repair);
+            // Unless the repairs undo the move (it made an ear or a small chart: same map again).
+            if after.labels != labels {
+                given += moved;
+                start = next;
+                repaired = Some(after);
+                continue;
+            }
         }
         // Giving triangles away did not help: the mesh is coarser there than a small chart's
         // feature on the polycube (a step narrower than its triangles). Merge the smallest
         // chart at the stuck triangles' vertices, other than theirs, and build again.
         if realised < p.repair.max_realisation_merges && flip_merges < 8 {
             let own: Vec<u32> = stuck.iter().map(|&f| charts.of_face[f as usize]).collect();
-            let mut near: Vec<usize> = stuck
-                .iter()
-                .flat_map(|&f| mesh.triangles[f as usize])
-                .flat_map(|v| topo.vertex_faces.row(v as usize).iter().map(|&g| charts.of_face[g as usize]))
-                .filter(|c| !own.contains(c))
-                .map(|c| c as usize)
-                .collect();
-            near.sort_by(|&a, &b| charts.area[a].total_cmp(&charts.area[b]).then(a.cmp(&b)));
-            near.dedup();
+            let mut near = smallest_first(
+                &charts,
+                stuck
+                    .iter()
+                    .flat_map(|&f| mesh.triangles[f as usize])
+                    .flat_map(|v| topo.vertex_faces.row(v as usize).iter().map(|&g| charts.of_face[g as usize]))
+                    .filter(|c| !own.contains(c))
+                    .map(|c| c as usize),
+            );
             // Folds inside a chart, away from others: that chart itself (smallest first).
-            let mut own: Vec<usize> = own.iter().map(|&c| c as usize).collect();
-            own.sort_by(|&a, &b| charts.area[a].total_cmp(&charts.area[b]).then(a.cmp(&b)));
-            own.dedup();
-            near.extend(own);
+            near.extend(smallest_first(&charts, own.iter().map(|&c| c as usize)));
             if near.iter().any(|&c| crate::constraints::merge_chart(mesh, &topo, &charts, &mut next, c)) {
                 realised += 1;
                 flip_merges += 1;
@@ -215,15 +214,16 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
                 continue;
             }
         }
-        break (labels, charts, merges, corner_repairs, ears, violations, st, mapping, structure_problem);
+        break (labels, charts, violations, st, mapping, structure_problem);
     };
+    let count = charts.len();
     Ok(PolycubeSegmentation {
         segmentation,
         labels,
-        chart_of_face: charts.of_face.clone(),
-        chart_directions: charts.direction.clone(),
-        charts: charts.len(),
-        corners: charts.corners.clone(),
+        chart_of_face: charts.of_face,
+        chart_directions: charts.direction,
+        charts: count,
+        corners: charts.corners,
         merges: total_merges,
         corner_repairs: total_corners,
         ears: total_ears,
@@ -235,6 +235,14 @@ pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<Polyc
         structure: st,
         mapping,
     })
+}
+
+/// The charts of `cs`, each once, smallest area first (ties by index).
+fn smallest_first(ch: &crate::charts::Charts, cs: impl Iterator<Item = usize>) -> Vec<usize> {
+    let mut v: Vec<usize> = cs.collect();
+    v.sort_by(|&a, &b| ch.area[a].total_cmp(&ch.area[b]).then(a.cmp(&b)));
+    v.dedup();
+    v
 }
 
 /// The chart to merge for a failure: the one it names, or the smallest of those it names.

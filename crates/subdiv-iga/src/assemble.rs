@@ -113,7 +113,7 @@ fn samples(n: usize, p: &AssemblyParams, cache: &mut HashMap<usize, Vec<Sample>>
         }
     } else {
         let patch = IrregularPatch::new(n);
-        let kk = patch.len();
+        let kk = patch.net_size();
         for level in 1..=p.levels {
             for k in 0..3 {
                 let wmat = patch.sub_patch(level, k);
@@ -147,6 +147,14 @@ fn samples(n: usize, p: &AssemblyParams, cache: &mut HashMap<usize, Vec<Sample>>
     }
     cache.insert(n, out);
     Ok(())
+}
+
+/// A·S·A for symmetric 2×2 matrices stored as [x11, x12, x22].
+fn sandwich(a: [f64; 3], m: [f64; 3]) -> [f64; 3] {
+    let (a11, a12, a22) = (a[0], a[1], a[2]);
+    let (t11, t12, t21, t22) =
+        (a11 * m[0] + a12 * m[1], a11 * m[1] + a12 * m[2], a12 * m[0] + a22 * m[1], a12 * m[1] + a22 * m[2]);
+    [t11 * a11 + t12 * a12, t11 * a12 + t12 * a22, t21 * a12 + t22 * a22]
 }
 
 /// Assembles C and M^L of the Loop limit surface of `mesh` (the control mesh).
@@ -216,30 +224,14 @@ pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivE
                 match weight {
                     SloWeight::Curvature => {
                         // adj(B) G adj(B) / g², adj(B) = [[b22, −b12], [−b12, b11]].
-                        let (a11, a12, a22) = (b22, -b12, b11);
-                        let (t11, t12, t21, t22) = (
-                            a11 * g11 + a12 * g12,
-                            a11 * g12 + a12 * g22,
-                            a12 * g11 + a22 * g12,
-                            a12 * g12 + a22 * g22,
-                        );
-                        let d2 = det * det;
-                        [(t11 * a11 + t12 * a12) / d2, (t11 * a12 + t12 * a22) / d2, (t21 * a12 + t22 * a22) / d2]
+                        let t = sandwich([b22, -b12, b11], [g11, g12, g22]);
+                        t.map(|x| x / (det * det))
                     }
                     SloWeight::One { .. } => {
                         // (B G⁻¹ B + ε² G)⁻¹.
-                        let (p11, p12, p21, p22) = (
-                            b11 * i11 + b12 * i12,
-                            b11 * i12 + b12 * i22,
-                            b12 * i11 + b22 * i12,
-                            b12 * i12 + b22 * i22,
-                        );
+                        let t = sandwich([b11, b12, b22], [i11, i12, i22]);
                         let e2 = epsilon * epsilon;
-                        let (q11, q12, q22) = (
-                            p11 * b11 + p12 * b12 + e2 * g11,
-                            p11 * b12 + p12 * b22 + e2 * g12,
-                            p21 * b12 + p22 * b22 + e2 * g22,
-                        );
+                        let (q11, q12, q22) = (t[0] + e2 * g11, t[1] + e2 * g12, t[2] + e2 * g22);
                         let dq = q11 * q22 - q12 * q12;
                         [q22 / dq, -q12 / dq, q11 / dq]
                     }

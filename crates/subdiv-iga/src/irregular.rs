@@ -87,13 +87,8 @@ impl IrregularPatch {
     }
 
     /// Number of control vertices, N + 6.
-    pub fn len(&self) -> usize {
+    pub fn net_size(&self) -> usize {
         self.n + 6
-    }
-
-    /// Never empty (kept for the `len` convention).
-    pub fn is_empty(&self) -> bool {
-        false
     }
 
     /// Rows of Ā giving the twelve control vertices of regular sub-patch k (0: next to P1,
@@ -110,7 +105,7 @@ impl IrregularPatch {
     /// W_{m,k} = Ā[pick_k] · A^(m−1) (12 × K, row-major): the twelve control vertices of regular
     /// sub-patch k at level m ≥ 1 as combinations of the patch's K.
     pub fn sub_patch(&self, level: u32, k: usize) -> Vec<f64> {
-        let kk = self.len();
+        let kk = self.net_size();
         let mut w: Vec<f64> = self.pick(k).iter().flat_map(|&r| self.abar[r * kk..(r + 1) * kk].to_vec()).collect();
         let mut next = vec![0.0; 12 * kk];
         for _ in 1..level {
@@ -135,7 +130,7 @@ impl IrregularPatch {
     /// it, χ_N on each ring vertex, 0 on the rest.
     pub fn limit_stencil(&self) -> Vec<f64> {
         let chi = limit_weight(self.n);
-        let mut w = vec![0.0; self.len()];
+        let mut w = vec![0.0; self.net_size()];
         w[0] = 1.0 - self.n as f64 * chi;
         w[1..=self.n].iter_mut().for_each(|x| *x = chi);
         w
@@ -166,7 +161,7 @@ impl IrregularPatch {
         } else {
             (1, [1.0 - 2.0 * up, 1.0 - 2.0 * vp], -1.0)
         };
-        let kk = self.len();
+        let kk = self.net_size();
         let w = self.sub_patch(level, k);
         let b = regular_basis(t[0], t[1]);
         let d1 = sigma * (level as f64).exp2();
@@ -233,7 +228,7 @@ mod tests {
                 let (pu, mu) = (p.basis(u + h, v).unwrap(), p.basis(u - h, v).unwrap());
                 let scale1 = b.du.iter().fold(0.0f64, |m, x| m.max(x.abs()));
                 let scale2 = b.duu.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-                for i in 0..p.len() {
+                for i in 0..p.net_size() {
                     let fd = (pu.value[i] - mu.value[i]) / (2.0 * h);
                     assert!((fd - b.du[i]).abs() < 1e-6 * scale1, "N = {n}, ({u}, {v}) φ{i}: {fd} vs {}", b.du[i]);
                     let fd2 = (pu.du[i] - mu.du[i]) / (2.0 * h);

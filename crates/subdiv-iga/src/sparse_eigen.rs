@@ -83,8 +83,9 @@ impl Csr {
         let mut last: Option<(u32, u32)> = None;
         for &t in &order {
             if last == Some(index[t]) {
-                *cv.last_mut().unwrap_or(&mut 0.0) += c[t];
-                *mv.last_mut().unwrap_or(&mut 0.0) += m[t];
+                let l = cv.len() - 1;
+                cv[l] += c[t];
+                mv[l] += m[t];
             } else {
                 cols.push(index[t].1 as usize);
                 cv.push(c[t]);
@@ -203,37 +204,42 @@ pub fn smallest_eigenpairs(
         .sp_cholesky(Side::Lower)
         .map_err(|_| SubdivError::NotPositiveDefinite { what: "shifted stiffness M + δC" })?;
     let (norm_m, norm_c) = (pen.norm1(&pen.m), pen.norm1(&pen.c));
-    let cdot = |x: &[f64], y: &[f64], buf: &mut Vec<f64>| -> f64 {
-        buf.resize(n, 0.0);
-        pen.mul(&pen.c, y, buf);
-        x.iter().zip(buf.iter()).map(|(a, b)| a * b).sum()
-    };
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
     let mut basis: Vec<Vec<f64>> = Vec::new(); // C-orthonormal
+    let mut cbasis: Vec<Vec<f64>> = Vec::new(); // C · basis
     let mut tbasis: Vec<Vec<f64>> = Vec::new(); // T · basis
-    let mut buf = Vec::new();
+    let mut hmat: Vec<Vec<f64>> = Vec::new(); // H = Vᵀ C (T V), grown a block at a time
+    let mut buf = vec![0.0; n];
     let max_dim = n.min((4 * k).max(k + 80) + 4 * p.block);
-    // C-orthonormalise `v` against the basis (two passes); None when it vanishes.
-    let orthonormalise = |v: &mut Vec<f64>, basis: &[Vec<f64>], buf: &mut Vec<f64>| -> bool {
-        let n0 = cdot(v, v, buf).sqrt();
-        for _ in 0..2 {
-            let coeffs: Vec<f64> = basis.iter().map(|q| cdot(q, v, buf)).collect();
-            for (q, a) in basis.iter().zip(coeffs) {
-                v.iter_mut().zip(q).for_each(|(x, y)| *x -= a * y);
+    // C-orthonormalises `v` against the C-orthonormal `done` (with their C-images `cdone`) and
+    // `fresh` (two classical Gram–Schmidt passes, one product with C per pass); false when it
+    // vanishes.
+    let orthonormalise =
+        |v: &mut Vec<f64>, done: &[Vec<f64>], cdone: &[Vec<f64>], fresh: &[Vec<f64>], buf: &mut Vec<f64>| -> bool {
+            let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+            pen.mul(&pen.c, v, buf);
+            let n0 = dot(v, buf).sqrt();
+            for _ in 0..2 {
+                // ⟨q, v⟩_C = (Cq)·v for the basis, q·(Cv) for the fresh block.
+                let a: Vec<f64> = cdone.iter().map(|cq| dot(cq, v)).collect();
+                pen.mul(&pen.c, v, buf);
+                let b: Vec<f64> = fresh.iter().map(|q| dot(q, buf)).collect();
+                for (q, x) in done.iter().zip(a).chain(fresh.iter().zip(b)) {
+                    v.iter_mut().zip(q).for_each(|(y, z)| *y -= x * z);
+                }
             }
-        }
-        let nv = cdot(v, v, buf).sqrt();
-        if !(nv > 1e-10 * n0) {
-            return false;
-        }
-        v.iter_mut().for_each(|x| *x /= nv);
-        true
-    };
+            pen.mul(&pen.c, v, buf);
+            let nv = dot(v, buf).sqrt();
+            if !(nv > 1e-10 * n0) {
+                return false;
+            }
+            v.iter_mut().for_each(|x| *x /= nv);
+            true
+        };
     let mut block: Vec<Vec<f64>> = Vec::new();
     while block.len() < p.block.min(n) {
         let mut v: Vec<f64> = (0..n).map(|_| rng.random::<f64>() - 0.5).collect();
-        let all: Vec<Vec<f64>> = basis.iter().chain(block.iter()).cloned().collect();
-        if orthonormalise(&mut v, &all, &mut buf) {
+        if orthonormalise(&mut v, &basis, &cbasis, &block, &mut buf) {
             block.push(v);
         }
     }
@@ -256,25 +262,31 @@ pub fn smallest_eigenpairs(
             }
         }
         llt.solve_in_place(rhs.as_mut());
+        let d0 = basis.len();
         for (j, q) in block.drain(..).enumerate() {
+            let mut cq = vec![0.0; n];
+            pen.mul(&pen.c, &q, &mut cq);
             basis.push(q);
+            cbasis.push(cq);
             tbasis.push((0..n).map(|i| rhs[(i, j)]).collect());
         }
-        // Rayleigh–Ritz: H = Vᵀ C (T V).
+        // Rayleigh–Ritz: H = Vᵀ C (T V); only the new block's rows and columns are computed.
         let d = basis.len();
-        let cv: Vec<Vec<f64>> = basis
-            .iter()
-            .map(|q| {
-                let mut y = vec![0.0; n];
-                pen.mul(&pen.c, q, &mut y);
-                y
-            })
-            .collect();
-        let h = Mat::<f64>::from_fn(d, d, |a, b| {
-            let x: f64 = cv[a].iter().zip(&tbasis[b]).map(|(u, v)| u * v).sum();
-            let y: f64 = cv[b].iter().zip(&tbasis[a]).map(|(u, v)| u * v).sum();
+        let hdot = |a: usize, b: usize| -> f64 {
+            let x: f64 = cbasis[a].iter().zip(&tbasis[b]).map(|(u, v)| u * v).sum();
+            let y: f64 = cbasis[b].iter().zip(&tbasis[a]).map(|(u, v)| u * v).sum();
             0.5 * (x + y)
-        });
+        };
+        hmat.iter_mut().for_each(|row| row.resize(d, 0.0));
+        for a in 0..d0 {
+            for b in d0..d {
+                hmat[a][b] = hdot(a, b);
+            }
+        }
+        for b in d0..d {
+            hmat.push((0..d).map(|a| if a < d0 { hmat[a][b] } else { hdot(a, b) }).collect());
+        }
+        let h = Mat::<f64>::from_fn(d, d, |a, b| hmat[a][b]);
         let e =
             h.self_adjoint_eigen(Side::Lower).map_err(|_| SubdivError::NotPositiveDefinite { what: "Ritz matrix" })?;
         let theta = e.S().column_vector();
@@ -335,17 +347,9 @@ pub fn smallest_eigenpairs(
         let from = d.saturating_sub(p.block);
         for j in from..d {
             let mut v = tbasis[j].clone();
-            let all: Vec<Vec<f64>> = basis.iter().chain(block.iter()).cloned().collect();
-            if !orthonormalise(&mut v, &all, &mut buf) {
-                // Exhausted direction (an invariant subspace): a fresh random one.
-                loop {
-                    let mut w: Vec<f64> = (0..n).map(|_| rng.random::<f64>() - 0.5).collect();
-                    let all: Vec<Vec<f64>> = basis.iter().chain(block.iter()).cloned().collect();
-                    if orthonormalise(&mut w, &all, &mut buf) {
-                        v = w;
-                        break;
-                    }
-                }
+            // An exhausted direction (an invariant subspace) is replaced by a fresh random one.
+            while !orthonormalise(&mut v, &basis, &cbasis, &block, &mut buf) {
+                v = (0..n).map(|_| rng.random::<f64>() - 0.5).collect();
             }
             block.push(v);
         }
