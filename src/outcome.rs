@@ -25,6 +25,13 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         if let Some(g) = cause.downcast_ref::<geometry::GeometryError>() {
             return if g.is_input_error() { 2 } else { 1 };
         }
+        if let Some(e) = cause.downcast_ref::<subdiv_iga::SubdivError>() {
+            return match e {
+                subdiv_iga::SubdivError::Geometry(g) if !g.is_input_error() => 1,
+                subdiv_iga::SubdivError::NotPositiveDefinite { .. } => 1,
+                _ => 2,
+            };
+        }
         // Segmentation and CVT errors are all about the input or the parameters.
         if cause.is::<image_seg::SegError>()
             || cause.is::<cvt_core::CvtError>()

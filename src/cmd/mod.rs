@@ -2,6 +2,7 @@
 
 mod convert;
 mod demo;
+mod eigen;
 mod eval_seg;
 mod eval_superpixels;
 mod image_info;
@@ -56,6 +57,9 @@ pub enum Command {
     /// Polycube segmentation of a closed genus-0 surface: CVT or HBECVT of its normals into six
     /// directions, charts checked against the polycube constraints (thesis 4.1–4.2).
     Polycube(polycube::Args),
+    /// Smallest eigenpairs of the Laplace–Beltrami operator or the shape operator's Laplacian on
+    /// the Loop limit surface (isogeometric, thesis 6.1), or of the cotangent Laplacian.
+    Eigen(eigen::Args),
     /// Run the main jobs on built-in generated inputs.
     Demo(demo::Args),
 }
@@ -92,6 +96,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::EvalSuperpixels(a) => eval_superpixels::run(&a, &ctx)?,
         Command::Tetmesh(a) => tetmesh::run(&a, &ctx)?,
         Command::Polycube(a) => polycube::run(&a, &ctx)?,
+        Command::Eigen(a) => eigen::run(&a, &ctx)?,
         Command::Demo(a) => demo::run(&a, &ctx)?,
     };
     if let Some(path) = &cli.report {

@@ -23,14 +23,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (c, k) = ops.dense();
     let (iga, _) = generalised_eigen(&c, &k, n)?;
     let cot = subdiv_iga::cotan::cotan_laplacian(&mesh)?;
-    let mut kc = vec![0.0; n * n];
-    for (i, j, w) in cot.stiffness {
-        kc[i as usize * n + j as usize] += w;
-    }
-    let mut cc = vec![0.0; n * n];
-    for i in 0..n {
-        cc[i * n + i] = cot.mass[i];
-    }
+    let kc = cot.pattern.dense(&cot.stiffness);
+    let cc = cot.pattern.dense(&cot.mass_values());
     let (cotan, _) = generalised_eigen(&cc, &kc, n)?;
     println!(
         "icosphere level {level}: {n} unknowns, limit-surface area {:.6} (4π = {:.6})",

@@ -16,6 +16,7 @@ use std::collections::HashMap;
 
 use geometry::TriMesh;
 use geometry::vec3::{cross, dot, norm};
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::box_spline::regular_basis;
@@ -23,6 +24,7 @@ use crate::error::SubdivError;
 use crate::irregular::IrregularPatch;
 use crate::patch::HalfEdges;
 use crate::quadrature::rule;
+use crate::sparse::Pattern;
 
 /// The weight Φ of the shape operator's Laplacian (SLO, thesis (5.2)/(6.5)):
 /// ⟨♦f, ♦h⟩ = Φ² ∇fᵀ B⁻¹ G B⁻¹ ∇h with B the second fundamental form.
@@ -58,14 +60,13 @@ impl Default for AssemblyParams {
     }
 }
 
-/// Assembled matrices as triplets (i, j, value) over the control vertices, duplicates to be
-/// summed; C and M^L share one (i, j) list, in face order.
+/// Assembled matrices over the control vertices, sharing one CSR pattern.
 #[derive(Debug, Clone)]
 pub struct Operators {
     /// Number of control vertices.
     pub n: usize,
-    /// Row and column of every triplet.
-    pub index: Vec<(u32, u32)>,
+    /// The pairs of control vertices of a common patch.
+    pub pattern: Pattern,
     /// Mass matrix values.
     pub mass: Vec<f64>,
     /// LBO stiffness values.
@@ -157,17 +158,122 @@ fn sandwich(a: [f64; 3], m: [f64; 3]) -> [f64; 3] {
     [t11 * a11 + t12 * a12, t11 * a12 + t12 * a22, t21 * a12 + t22 * a22]
 }
 
-/// Assembles C and M^L of the Loop limit surface of `mesh` (the control mesh).
+/// One face's element matrices (K × K over its net, row-major) and its area.
+struct Element {
+    mass: Vec<f64>,
+    stiffness: Vec<f64>,
+    slo: Vec<f64>,
+    area: f64,
+}
+
+/// Faces assembled in parallel per chunk, then summed into the pattern in face order: the same
+/// sums on any thread count, and the element matrices of one chunk at a time in memory.
+const CHUNK: usize = 2048;
+
+fn element(
+    positions: &[[f64; 3]],
+    f: usize,
+    net: &[u32],
+    samples: &[Sample],
+    slo: Option<SloWeight>,
+    epsilon: f64,
+) -> Result<Element, SubdivError> {
+    let kk = net.len();
+    let mut cl = vec![0.0; kk * kk];
+    let mut ml = vec![0.0; kk * kk];
+    let mut sl = vec![0.0; if slo.is_some() { kk * kk } else { 0 }];
+    let mut area = 0.0;
+    for s in samples {
+        let (mut xu, mut xv, mut xuu, mut xuv, mut xvv) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
+        for (i, &g) in net.iter().enumerate() {
+            let x = positions[g as usize];
+            for k in 0..3 {
+                xu[k] += s.du[i] * x[k];
+                xv[k] += s.dv[i] * x[k];
+                xuu[k] += s.duu[i] * x[k];
+                xuv[k] += s.duv[i] * x[k];
+                xvv[k] += s.dvv[i] * x[k];
+            }
+        }
+        let (g11, g12, g22) = (dot(xu, xu), dot(xu, xv), dot(xv, xv));
+        let det = g11 * g22 - g12 * g12;
+        let sqrt_g = norm(cross(xu, xv));
+        if !(det > 0.0) || !sqrt_g.is_finite() {
+            return Err(SubdivError::DegenerateLimitSurface { face: f });
+        }
+        let wq = s.w * sqrt_g;
+        area += wq;
+        let (i11, i12, i22) = (g22 / det, -g12 / det, g11 / det);
+        // The SLO's metric H (symmetric 2×2), when asked for.
+        let h = slo.map(|weight| {
+            let nrm = cross(xu, xv).map(|x| x / sqrt_g);
+            let (b11, b12, b22) = (dot(nrm, xuu), dot(nrm, xuv), dot(nrm, xvv));
+            match weight {
+                SloWeight::Curvature => {
+                    // adj(B) G adj(B) / g², adj(B) = [[b22, −b12], [−b12, b11]].
+                    let t = sandwich([b22, -b12, b11], [g11, g12, g22]);
+                    t.map(|x| x / (det * det))
+                }
+                SloWeight::One { .. } => {
+                    // (B G⁻¹ B + ε² G)⁻¹.
+                    let t = sandwich([b11, b12, b22], [i11, i12, i22]);
+                    let e2 = epsilon * epsilon;
+                    let (q11, q12, q22) = (t[0] + e2 * g11, t[1] + e2 * g12, t[2] + e2 * g22);
+                    let dq = q11 * q22 - q12 * q12;
+                    [q22 / dq, -q12 / dq, q11 / dq]
+                }
+            }
+        });
+        if let Some(hm) = h
+            && !hm.iter().all(|x| x.is_finite())
+        {
+            return Err(SubdivError::DegenerateLimitSurface { face: f });
+        }
+        // The upper triangle (j ≥ i) only; mirrored below.
+        for i in 0..kk {
+            let (ci, ui, vi) = (wq * s.value[i], wq * s.du[i], wq * s.dv[i]);
+            // G⁻¹∇φ_i (weighted).
+            let (gi1, gi2) = (i11 * ui + i12 * vi, i12 * ui + i22 * vi);
+            let r = i * kk + i..(i + 1) * kk;
+            let (val, du, dv) = (&s.value[i..], &s.du[i..], &s.dv[i..]);
+            for (((c, m), &x), (&a, &b)) in
+                cl[r.clone()].iter_mut().zip(&mut ml[r.clone()]).zip(val).zip(du.iter().zip(dv))
+            {
+                *c += ci * x;
+                *m += gi1 * a + gi2 * b;
+            }
+            if let Some([h11, h12, h22]) = h {
+                let (hi1, hi2) = (h11 * ui + h12 * vi, h12 * ui + h22 * vi);
+                for (m, (&a, &b)) in sl[r].iter_mut().zip(du.iter().zip(dv)) {
+                    *m += hi1 * a + hi2 * b;
+                }
+            }
+        }
+    }
+    for i in 0..kk {
+        for j in 0..i {
+            cl[i * kk + j] = cl[j * kk + i];
+            ml[i * kk + j] = ml[j * kk + i];
+            if !sl.is_empty() {
+                sl[i * kk + j] = sl[j * kk + i];
+            }
+        }
+    }
+    Ok(Element { mass: cl, stiffness: ml, slo: sl, area })
+}
+
+/// Assembles C and M^L (and M^S when asked) of the Loop limit surface of `mesh` (the control
+/// mesh), in parallel over faces.
 pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivError> {
     if p.levels == 0 || p.levels > 30 {
         return Err(SubdivError::InvalidParameter { name: "levels", message: format!("{} (1 to 30)", p.levels) });
     }
     let topo = geometry::Topology::new(mesh)?;
     topo.require_closed_manifold(mesh)?;
+    crate::error::require_no_isolated(&topo)?;
     geometry::validate::check_finite(&mesh.positions)?;
     let he = HalfEdges::new(mesh);
     let valence = |v: u32| topo.vertex_vertices.row(v as usize).len();
-    let mut cache = HashMap::new();
     let epsilon = match p.slo {
         Some(SloWeight::One { epsilon_rel }) => {
             if !(epsilon_rel > 0.0) || !epsilon_rel.is_finite() {
@@ -180,8 +286,7 @@ pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivE
         }
         _ => 0.0,
     };
-    let (mut index, mut mass, mut stiffness, mut slo) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut area = 0.0;
+    let mut nets = Vec::with_capacity(mesh.num_faces());
     for (f, &[a, b, c]) in mesh.triangles.iter().enumerate() {
         let rots = [[a, b, c], [b, c, a], [c, a, b]];
         let extraordinary: Vec<usize> = (0..3).filter(|&i| valence(rots[i][0]) != 6).collect();
@@ -189,87 +294,40 @@ pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivE
             return Err(SubdivError::TwoExtraordinary { face: f });
         }
         let tri = rots[extraordinary.first().copied().unwrap_or(0)];
-        let net = he.net(tri).ok_or(SubdivError::TwoExtraordinary { face: f })?;
-        let n = net.len() - 6;
-        samples(n, p, &mut cache)?;
-        let kk = net.len();
-        let mut cl = vec![0.0; kk * kk];
-        let mut ml = vec![0.0; kk * kk];
-        let mut sl = vec![0.0; if p.slo.is_some() { kk * kk } else { 0 }];
-        for s in &cache[&n] {
-            let (mut xu, mut xv, mut xuu, mut xuv, mut xvv) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
-            for (i, &g) in net.iter().enumerate() {
-                let x = mesh.positions[g as usize];
-                for k in 0..3 {
-                    xu[k] += s.du[i] * x[k];
-                    xv[k] += s.dv[i] * x[k];
-                    xuu[k] += s.duu[i] * x[k];
-                    xuv[k] += s.duv[i] * x[k];
-                    xvv[k] += s.dvv[i] * x[k];
-                }
-            }
-            let (g11, g12, g22) = (dot(xu, xu), dot(xu, xv), dot(xv, xv));
-            let det = g11 * g22 - g12 * g12;
-            let sqrt_g = norm(cross(xu, xv));
-            if !(det > 0.0) || !sqrt_g.is_finite() {
-                return Err(SubdivError::DegenerateLimitSurface { face: f });
-            }
-            let wq = s.w * sqrt_g;
-            area += wq;
-            let (i11, i12, i22) = (g22 / det, -g12 / det, g11 / det);
-            // The SLO's metric H (symmetric 2×2), when asked for.
-            let h = p.slo.map(|weight| {
-                let nrm = cross(xu, xv).map(|x| x / sqrt_g);
-                let (b11, b12, b22) = (dot(nrm, xuu), dot(nrm, xuv), dot(nrm, xvv));
-                match weight {
-                    SloWeight::Curvature => {
-                        // adj(B) G adj(B) / g², adj(B) = [[b22, −b12], [−b12, b11]].
-                        let t = sandwich([b22, -b12, b11], [g11, g12, g22]);
-                        t.map(|x| x / (det * det))
+        nets.push(he.net(tri).ok_or(SubdivError::TwoExtraordinary { face: f })?);
+    }
+    let mut cache = HashMap::new();
+    for net in &nets {
+        samples(net.len() - 6, p, &mut cache)?;
+    }
+    let pattern = Pattern::from_cliques(mesh.num_vertices(), &nets);
+    let nnz = pattern.nnz();
+    let (mut mass, mut stiffness) = (vec![0.0; nnz], vec![0.0; nnz]);
+    let mut slo = vec![0.0; if p.slo.is_some() { nnz } else { 0 }];
+    let mut area = 0.0;
+    for (c, chunk) in nets.chunks(CHUNK).enumerate() {
+        let elements: Vec<Element> = chunk
+            .par_iter()
+            .enumerate()
+            .map(|(k, net)| element(&mesh.positions, c * CHUNK + k, net, &cache[&(net.len() - 6)], p.slo, epsilon))
+            .collect::<Result<_, _>>()?;
+        for (net, e) in chunk.iter().zip(elements) {
+            let kk = net.len();
+            area += e.area;
+            for (i, &a) in net.iter().enumerate() {
+                for (j, &b) in net.iter().enumerate() {
+                    // Every pair of a net is in the pattern by construction.
+                    let Some(slot) = pattern.find(a, b) else { continue };
+                    mass[slot] += e.mass[i * kk + j];
+                    stiffness[slot] += e.stiffness[i * kk + j];
+                    if !slo.is_empty() {
+                        slo[slot] += e.slo[i * kk + j];
                     }
-                    SloWeight::One { .. } => {
-                        // (B G⁻¹ B + ε² G)⁻¹.
-                        let t = sandwich([b11, b12, b22], [i11, i12, i22]);
-                        let e2 = epsilon * epsilon;
-                        let (q11, q12, q22) = (t[0] + e2 * g11, t[1] + e2 * g12, t[2] + e2 * g22);
-                        let dq = q11 * q22 - q12 * q12;
-                        [q22 / dq, -q12 / dq, q11 / dq]
-                    }
-                }
-            });
-            if let Some(hm) = h
-                && !hm.iter().all(|x| x.is_finite())
-            {
-                return Err(SubdivError::DegenerateLimitSurface { face: f });
-            }
-            for i in 0..kk {
-                let (ci, ui, vi) = (s.value[i], s.du[i], s.dv[i]);
-                // G⁻¹∇φ_i.
-                let (gi1, gi2) = (i11 * ui + i12 * vi, i12 * ui + i22 * vi);
-                for j in 0..kk {
-                    cl[i * kk + j] += wq * ci * s.value[j];
-                    ml[i * kk + j] += wq * (gi1 * s.du[j] + gi2 * s.dv[j]);
-                }
-                if let Some([h11, h12, h22]) = h {
-                    let (hi1, hi2) = (h11 * ui + h12 * vi, h12 * ui + h22 * vi);
-                    for j in 0..kk {
-                        sl[i * kk + j] += wq * (hi1 * s.du[j] + hi2 * s.dv[j]);
-                    }
-                }
-            }
-        }
-        for i in 0..kk {
-            for j in 0..kk {
-                index.push((net[i], net[j]));
-                mass.push(cl[i * kk + j]);
-                stiffness.push(ml[i * kk + j]);
-                if !sl.is_empty() {
-                    slo.push(sl[i * kk + j]);
                 }
             }
         }
     }
-    Ok(Operators { n: mesh.num_vertices(), index, mass, stiffness, slo, area })
+    Ok(Operators { n: mesh.num_vertices(), pattern, mass, stiffness, slo, area })
 }
 
 /// Assembles C and M^L over the control vertices of `mesh` when patches may have two or three
@@ -284,45 +342,25 @@ pub fn assemble_any(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, Sub
     }
     let refined = crate::subdivide::subdivide(mesh)?;
     let fine = assemble(&refined.mesh, p)?;
-    let s = &refined.matrix;
-    let (mut index, mut mass, mut stiffness, mut slo) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for (t, &(i, j)) in fine.index.iter().enumerate() {
-        for (a, wa) in s.row(i as usize) {
-            for (b, wb) in s.row(j as usize) {
-                index.push((a, b));
-                mass.push(wa * wb * fine.mass[t]);
-                stiffness.push(wa * wb * fine.stiffness[t]);
-                if !fine.slo.is_empty() {
-                    slo.push(wa * wb * fine.slo[t]);
-                }
-            }
-        }
+    let mut values: Vec<&[f64]> = vec![&fine.mass, &fine.stiffness];
+    if !fine.slo.is_empty() {
+        values.push(&fine.slo);
     }
-    Ok(Operators { n: mesh.num_vertices(), index, mass, stiffness, slo, area: fine.area })
+    let (pattern, mut out) = fine.pattern.project(&values, &refined.matrix);
+    let slo = if out.len() == 3 { out.pop().unwrap_or_default() } else { Vec::new() };
+    let stiffness = out.pop().unwrap_or_default();
+    let mass = out.pop().unwrap_or_default();
+    Ok(Operators { n: mesh.num_vertices(), pattern, mass, stiffness, slo, area: fine.area })
 }
 
 impl Operators {
     /// The SLO stiffness as a dense n × n row-major matrix (empty when not assembled).
     pub fn dense_slo(&self) -> Vec<f64> {
-        let n = self.n;
-        if self.slo.is_empty() {
-            return Vec::new();
-        }
-        let mut m = vec![0.0; n * n];
-        for (t, &(i, j)) in self.index.iter().enumerate() {
-            m[i as usize * n + j as usize] += self.slo[t];
-        }
-        m
+        if self.slo.is_empty() { Vec::new() } else { self.pattern.dense(&self.slo) }
     }
 
     /// Dense n × n matrices (C, M^L), row-major, for small problems and tests.
     pub fn dense(&self) -> (Vec<f64>, Vec<f64>) {
-        let n = self.n;
-        let (mut c, mut m) = (vec![0.0; n * n], vec![0.0; n * n]);
-        for (t, &(i, j)) in self.index.iter().enumerate() {
-            c[i as usize * n + j as usize] += self.mass[t];
-            m[i as usize * n + j as usize] += self.stiffness[t];
-        }
-        (c, m)
+        (self.pattern.dense(&self.mass), self.pattern.dense(&self.stiffness))
     }
 }

@@ -8,19 +8,36 @@ use geometry::TriMesh;
 use geometry::vec3::{cross, dot, norm, sub};
 
 use crate::error::SubdivError;
+use crate::sparse::Pattern;
 
-/// The cotangent operators of a mesh.
+/// The cotangent operators of a mesh: the stiffness on the edge pattern, the lumped mass.
 #[derive(Debug, Clone)]
 pub struct Cotan {
-    /// Stiffness triplets (i, j, value), duplicates to be summed.
-    pub stiffness: Vec<(u32, u32, f64)>,
+    /// The vertices and their edges.
+    pub pattern: Pattern,
+    /// Stiffness values on the pattern.
+    pub stiffness: Vec<f64>,
     /// The lumped mass diagonal.
     pub mass: Vec<f64>,
+}
+
+impl Cotan {
+    /// The lumped mass as values on the pattern (zero off the diagonal).
+    pub fn mass_values(&self) -> Vec<f64> {
+        let mut v = vec![0.0; self.pattern.nnz()];
+        for (i, &m) in self.mass.iter().enumerate() {
+            if let Some(k) = self.pattern.find(i as u32, i as u32) {
+                v[k] = m;
+            }
+        }
+        v
+    }
 }
 
 /// The cotangent stiffness and the lumped mass of `mesh`.
 pub fn cotan_laplacian(mesh: &TriMesh) -> Result<Cotan, SubdivError> {
     geometry::validate::check_finite(&mesh.positions)?;
+    crate::error::require_no_isolated(&geometry::Topology::new(mesh)?)?;
     let mut trips = Vec::with_capacity(12 * mesh.num_faces());
     let mut mass = vec![0.0; mesh.num_vertices()];
     for (f, t) in mesh.triangles.iter().enumerate() {
@@ -39,5 +56,13 @@ pub fn cotan_laplacian(mesh: &TriMesh) -> Result<Cotan, SubdivError> {
             mass[t[k] as usize] += area2 / 6.0;
         }
     }
-    Ok(Cotan { stiffness: trips, mass })
+    let n = mesh.num_vertices();
+    let pattern = Pattern::from_entries(n, trips.iter().map(|&(i, j, _)| (i, j)).chain((0..n as u32).map(|i| (i, i))));
+    let mut stiffness = vec![0.0; pattern.nnz()];
+    for (i, j, w) in trips {
+        if let Some(k) = pattern.find(i, j) {
+            stiffness[k] += w;
+        }
+    }
+    Ok(Cotan { pattern, stiffness, mass })
 }

@@ -8,6 +8,14 @@ pub enum SubdivError {
     /// The mesh is not a closed, consistently oriented 2-manifold (or cannot be indexed).
     #[error(transparent)]
     Geometry(#[from] geometry::GeometryError),
+    /// Vertices no face uses carry no basis function (the mass matrix would be singular).
+    #[error("{count} isolated vertices (no face uses them; the first is {first}): remove them first")]
+    IsolatedVertices {
+        /// How many.
+        count: usize,
+        /// The lowest index.
+        first: usize,
+    },
     /// A face has more than one extraordinary vertex: refine the mesh once first.
     #[error("face {face} has more than one extraordinary vertex (refine the mesh once first)")]
     TwoExtraordinary {
@@ -34,4 +42,13 @@ pub enum SubdivError {
         /// What is wrong.
         message: String,
     },
+}
+
+/// Refuses a mesh with vertices that no face uses.
+pub fn require_no_isolated(topo: &geometry::Topology) -> Result<(), SubdivError> {
+    let isolated: Vec<usize> = (0..topo.vertex_faces.rows()).filter(|&v| topo.vertex_faces.row_len(v) == 0).collect();
+    match isolated.first() {
+        Some(&first) => Err(SubdivError::IsolatedVertices { count: isolated.len(), first }),
+        None => Ok(()),
+    }
 }

@@ -38,11 +38,14 @@ pub mod box_spline;
 pub mod cotan;
 pub mod dense_eigen;
 pub mod error;
+pub mod evaluate;
 pub mod fit;
 pub mod irregular;
 pub mod patch;
 pub mod quadrature;
+pub mod sparse;
 pub mod sparse_eigen;
+pub mod spectrum;
 pub mod subdivide;
 
 pub use error::SubdivError;

@@ -19,13 +19,13 @@ use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
 };
-use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Par, Side, Spec};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::error::SubdivError;
+use crate::sparse::Pattern;
 
 /// Parameters of the sparse eigensolver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
@@ -34,7 +34,7 @@ pub struct EigenParams {
     pub modes: usize,
     /// Block size (the largest multiplet found in one step).
     pub block: usize,
-    /// Backward-error tolerance of an accepted pair.
+    /// Relative-residual tolerance of an accepted pair.
     pub tolerance: f64,
     /// Seed of the starting block.
     pub seed: u64,
@@ -54,8 +54,11 @@ pub struct Eigenpairs {
     /// C-orthonormal eigenvectors (one per value).
     #[serde(skip)]
     pub vectors: Vec<Vec<f64>>,
-    /// Backward error of every pair.
+    /// Backward error of every pair, ‖Mw − λCw‖ / ((‖M‖₁ + |λ|‖C‖₁)‖w‖).
     pub backward_errors: Vec<f64>,
+    /// Relative residual of every pair, ‖Mw − λCw‖ / ‖Mw‖ (/ (‖M‖₁‖w‖) for a zero eigenvalue,
+    /// where ‖Mw‖ is rounding).
+    pub residuals: Vec<f64>,
     /// The shift s of the inertia check (between the last value and the next).
     pub certificate_shift: f64,
     /// Eigenvalues below s by the inertia of M − sC.
@@ -66,70 +69,39 @@ pub struct Eigenpairs {
     pub basis: usize,
 }
 
-/// A symmetric pencil in CSR form (duplicates summed), rows sorted.
-struct Csr {
-    start: Vec<usize>,
-    cols: Vec<usize>,
-    c: Vec<f64>,
-    m: Vec<f64>,
+/// The pencil (C, M) on one pattern.
+struct Pencil<'a> {
+    pattern: &'a Pattern,
+    c: &'a [f64],
+    m: &'a [f64],
 }
 
-impl Csr {
-    fn new(n: usize, index: &[(u32, u32)], c: &[f64], m: &[f64]) -> Csr {
-        let mut order: Vec<usize> = (0..index.len()).collect();
-        order.sort_by_key(|&t| (index[t].0, index[t].1));
-        let mut start = vec![0usize; n + 1];
-        let (mut cols, mut cv, mut mv) = (Vec::new(), Vec::new(), Vec::new());
-        let mut last: Option<(u32, u32)> = None;
-        for &t in &order {
-            if last == Some(index[t]) {
-                let l = cv.len() - 1;
-                cv[l] += c[t];
-                mv[l] += m[t];
-            } else {
-                cols.push(index[t].1 as usize);
-                cv.push(c[t]);
-                mv.push(m[t]);
-                start[index[t].0 as usize + 1] += 1;
-                last = Some(index[t]);
-            }
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        Csr { start, cols, c: cv, m: mv }
-    }
-
+impl Pencil<'_> {
     fn mul(&self, vals: &[f64], x: &[f64], y: &mut [f64]) {
-        for (i, yi) in y.iter_mut().enumerate() {
-            *yi = (self.start[i]..self.start[i + 1]).map(|k| vals[k] * x[self.cols[k]]).sum();
-        }
+        self.pattern.mul(vals, x, y)
     }
 
-    fn norm1(&self, vals: &[f64]) -> f64 {
-        let mut col = vec![0.0f64; self.start.len() - 1];
-        for i in 0..col.len() {
-            for k in self.start[i]..self.start[i + 1] {
-                col[self.cols[k]] += vals[k].abs();
-            }
+    fn check(&self) -> Result<(), SubdivError> {
+        let nnz = self.pattern.nnz();
+        if self.c.len() != nnz || self.m.len() != nnz {
+            return Err(SubdivError::InvalidParameter {
+                name: "matrix",
+                message: format!("{} and {} values for {nnz} pattern entries", self.c.len(), self.m.len()),
+            });
         }
-        col.into_iter().fold(0.0, f64::max)
+        Ok(())
     }
+}
 
-    fn faer(&self, vals: impl Fn(usize) -> f64) -> Result<SparseColMat<usize, f64>, SubdivError> {
-        let n = self.start.len() - 1;
-        let trips: Vec<Triplet<usize, usize, f64>> = (0..n)
-            .flat_map(|i| (self.start[i]..self.start[i + 1]).map(move |k| (i, k)))
-            .map(|(i, k)| Triplet::new(i, self.cols[k], vals(k)))
-            .collect();
-        SparseColMat::try_new_from_triplets(n, n, &trips)
-            .map_err(|e| SubdivError::InvalidParameter { name: "matrix", message: format!("{e:?}") })
-    }
+/// ‖r‖ / ‖Mw‖, or ‖r‖ / (‖M‖₁‖w‖) when ‖Mw‖ is at rounding level (a zero eigenvalue).
+pub(crate) fn relative_residual(r: f64, mw: &[f64], scale: f64) -> f64 {
+    let nmw = mw.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if nmw > 1e-8 * scale { r / nmw } else { r / scale }
 }
 
 /// Number of eigenvalues of M W = λ C W below s: the negative pivots of LDLᵀ(M − sC).
-fn count_below(p: &Csr, s: f64) -> Result<usize, SubdivError> {
-    let a = p.faer(|k| p.m[k] - s * p.c[k])?;
+fn count_below(p: &Pencil, s: f64) -> Result<usize, SubdivError> {
+    let a = p.pattern.faer(|k| p.m[k] - s * p.c[k])?;
     let failed = |e: String| SubdivError::InvalidParameter { name: "shift", message: e };
     let sym = factorize_symbolic_cholesky(
         a.symbolic(),
@@ -170,19 +142,23 @@ fn count_below(p: &Csr, s: f64) -> Result<usize, SubdivError> {
 
 /// Number of eigenvalues of M W = λ C W below `s` (Sylvester's inertia of M − sC), the pencil
 /// given as for [`smallest_eigenpairs`].
-pub fn eigenvalues_below(n: usize, index: &[(u32, u32)], c: &[f64], m: &[f64], s: f64) -> Result<usize, SubdivError> {
-    count_below(&Csr::new(n, index, c, m), s)
+pub fn eigenvalues_below(pattern: &Pattern, c: &[f64], m: &[f64], s: f64) -> Result<usize, SubdivError> {
+    let pen = Pencil { pattern, c, m };
+    pen.check()?;
+    count_below(&pen, s)
 }
 
-/// The `modes` smallest eigenpairs of the pencil given as triplets (i, j) with values of C and
-/// M (duplicates summed; both symmetric).
+/// The `modes` smallest eigenpairs of the pencil (C, M), both symmetric with values on
+/// `pattern`.
 pub fn smallest_eigenpairs(
-    n: usize,
-    index: &[(u32, u32)],
+    pattern: &Pattern,
     c: &[f64],
     m: &[f64],
     p: &EigenParams,
 ) -> Result<Eigenpairs, SubdivError> {
+    let pen = Pencil { pattern, c, m };
+    pen.check()?;
+    let n = pattern.n;
     let k = p.modes;
     if k == 0 || k + 1 >= n {
         return Err(SubdivError::InvalidParameter { name: "modes", message: format!("{k} of {n} unknowns") });
@@ -190,20 +166,15 @@ pub fn smallest_eigenpairs(
     if p.block == 0 || !(p.tolerance > 0.0) {
         return Err(SubdivError::InvalidParameter { name: "block/tolerance", message: "must be positive".into() });
     }
-    let pen = Csr::new(n, index, c, m);
-    let trace = |v: &[f64]| {
-        (0..n)
-            .map(|i| (pen.start[i]..pen.start[i + 1]).filter(|&q| pen.cols[q] == i).map(|q| v[q]).sum::<f64>())
-            .sum::<f64>()
-    };
+    let trace = |v: &[f64]| pattern.diag(v).iter().sum::<f64>();
     // A shift well below the mean eigenvalue keeps M + δC positive definite and the small
     // eigenvalues of T well separated.
-    let delta = 1e-4 * trace(&pen.m) / trace(&pen.c);
-    let llt = pen
+    let delta = 1e-4 * trace(pen.m) / trace(pen.c);
+    let llt = pattern
         .faer(|q| pen.m[q] + delta * pen.c[q])?
         .sp_cholesky(Side::Lower)
         .map_err(|_| SubdivError::NotPositiveDefinite { what: "shifted stiffness M + δC" })?;
-    let (norm_m, norm_c) = (pen.norm1(&pen.m), pen.norm1(&pen.c));
+    let (norm_m, norm_c) = (pattern.norm1(pen.m), pattern.norm1(pen.c));
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
     let mut basis: Vec<Vec<f64>> = Vec::new(); // C-orthonormal
     let mut cbasis: Vec<Vec<f64>> = Vec::new(); // C · basis
@@ -217,18 +188,18 @@ pub fn smallest_eigenpairs(
     let orthonormalise =
         |v: &mut Vec<f64>, done: &[Vec<f64>], cdone: &[Vec<f64>], fresh: &[Vec<f64>], buf: &mut Vec<f64>| -> bool {
             let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
-            pen.mul(&pen.c, v, buf);
+            pen.mul(pen.c, v, buf);
             let n0 = dot(v, buf).sqrt();
             for _ in 0..2 {
                 // ⟨q, v⟩_C = (Cq)·v for the basis, q·(Cv) for the fresh block.
                 let a: Vec<f64> = cdone.iter().map(|cq| dot(cq, v)).collect();
-                pen.mul(&pen.c, v, buf);
+                pen.mul(pen.c, v, buf);
                 let b: Vec<f64> = fresh.iter().map(|q| dot(q, buf)).collect();
                 for (q, x) in done.iter().zip(a).chain(fresh.iter().zip(b)) {
                     v.iter_mut().zip(q).for_each(|(y, z)| *y -= x * z);
                 }
             }
-            pen.mul(&pen.c, v, buf);
+            pen.mul(pen.c, v, buf);
             let nv = dot(v, buf).sqrt();
             if !(nv > 1e-10 * n0) {
                 return false;
@@ -247,6 +218,7 @@ pub fn smallest_eigenpairs(
         values: Vec::new(),
         vectors: Vec::new(),
         backward_errors: Vec::new(),
+        residuals: Vec::new(),
         certificate_shift: f64::NAN,
         below_shift: 0,
         certified: false,
@@ -256,7 +228,7 @@ pub fn smallest_eigenpairs(
         // T applied to the new block.
         let mut rhs = Mat::<f64>::zeros(n, block.len());
         for (j, q) in block.iter().enumerate() {
-            pen.mul(&pen.c, q, &mut buf);
+            pen.mul(pen.c, q, &mut buf);
             for i in 0..n {
                 rhs[(i, j)] = buf[i];
             }
@@ -265,7 +237,7 @@ pub fn smallest_eigenpairs(
         let d0 = basis.len();
         for (j, q) in block.drain(..).enumerate() {
             let mut cq = vec![0.0; n];
-            pen.mul(&pen.c, &q, &mut cq);
+            pen.mul(pen.c, &q, &mut cq);
             basis.push(q);
             cbasis.push(cq);
             tbasis.push((0..n).map(|i| rhs[(i, j)]).collect());
@@ -294,7 +266,7 @@ pub fn smallest_eigenpairs(
         let mut order: Vec<usize> = (0..d).filter(|&j| theta[j] > 0.0).collect();
         order.sort_by(|&a, &b| theta[b].total_cmp(&theta[a]));
         let want = (k + 1).min(order.len());
-        let (mut values, mut vectors, mut errors) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut values, mut vectors, mut errors, mut residuals) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for &j in order.iter().take(want) {
             let lambda = 1.0 / theta[j] - delta;
             let mut y = vec![0.0; n];
@@ -303,15 +275,16 @@ pub fn smallest_eigenpairs(
                 y.iter_mut().zip(q).for_each(|(x, v)| *x += s * v);
             }
             let (mut my, mut cy) = (vec![0.0; n], vec![0.0; n]);
-            pen.mul(&pen.m, &y, &mut my);
-            pen.mul(&pen.c, &y, &mut cy);
+            pen.mul(pen.m, &y, &mut my);
+            pen.mul(pen.c, &y, &mut cy);
             let r = my.iter().zip(&cy).map(|(a, b)| (a - lambda * b).powi(2)).sum::<f64>().sqrt();
             let ny = y.iter().map(|x| x * x).sum::<f64>().sqrt();
             errors.push(r / ((norm_m + lambda.abs() * norm_c) * ny));
+            residuals.push(relative_residual(r, &my, norm_m * ny));
             values.push(lambda);
             vectors.push(y);
         }
-        let converged = values.len() > k && errors[..k].iter().all(|&e| e < p.tolerance);
+        let converged = values.len() > k && residuals[..k].iter().all(|&e| e < p.tolerance);
         if converged {
             // The shift: midway to the next distinct Ritz value.
             let next = values[k];
@@ -323,6 +296,7 @@ pub fn smallest_eigenpairs(
                     values: values[..k].to_vec(),
                     vectors: vectors[..k].to_vec(),
                     backward_errors: errors[..k].to_vec(),
+                    residuals: residuals[..k].to_vec(),
                     certificate_shift: s,
                     below_shift: below,
                     certified: below == k,
@@ -338,6 +312,7 @@ pub fn smallest_eigenpairs(
             if last.values.is_empty() {
                 last.values = values.iter().take(k).copied().collect();
                 last.backward_errors = errors.iter().take(k).copied().collect();
+                last.residuals = residuals.iter().take(k).copied().collect();
                 last.vectors = vectors.into_iter().take(k).collect();
                 last.basis = d;
             }

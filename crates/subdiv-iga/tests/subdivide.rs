@@ -288,15 +288,8 @@ fn cotan_baseline_on_a_sphere() {
     let m = icosphere(2);
     let n = m.num_vertices();
     let cot = subdiv_iga::cotan::cotan_laplacian(&m).unwrap();
-    let lumped = cot.mass;
-    let mut k = vec![0.0; n * n];
-    for (i, j, w) in cot.stiffness {
-        k[i as usize * n + j as usize] += w;
-    }
-    let mut c = vec![0.0; n * n];
-    for i in 0..n {
-        c[i * n + i] = lumped[i];
-    }
+    let k = cot.pattern.dense(&cot.stiffness);
+    let c = cot.pattern.dense(&cot.mass_values());
     let (cot, _) = subdiv_iga::dense_eigen::generalised_eigen(&c, &k, n).unwrap();
     let ops = assemble(&m, &AssemblyParams::default()).unwrap();
     let (ci, ki) = ops.dense();
@@ -341,7 +334,7 @@ fn sparse_eigensolver_matches_dense_and_certifies() {
     let (c, k) = ops.dense();
     let (dense, _) = subdiv_iga::dense_eigen::generalised_eigen(&c, &k, ops.n).unwrap();
     let p = EigenParams { modes: 16, ..Default::default() };
-    let sparse = smallest_eigenpairs(ops.n, &ops.index, &ops.mass, &ops.stiffness, &p).unwrap();
+    let sparse = smallest_eigenpairs(&ops.pattern, &ops.mass, &ops.stiffness, &p).unwrap();
     assert!(sparse.certified, "{} below {}", sparse.below_shift, sparse.certificate_shift);
     for j in 0..16 {
         assert!(
@@ -359,12 +352,150 @@ fn sparse_eigensolver_matches_dense_and_certifies() {
     assert!((cdot(&sparse.vectors[5], &sparse.vectors[5]) - 1.0).abs() < 1e-9);
     assert!(cdot(&sparse.vectors[5], &sparse.vectors[6]).abs() < 1e-9);
     let single =
-        smallest_eigenpairs(ops.n, &ops.index, &ops.mass, &ops.stiffness, &EigenParams { modes: 4, block: 1, ..p })
-            .unwrap();
+        smallest_eigenpairs(&ops.pattern, &ops.mass, &ops.stiffness, &EigenParams { modes: 4, block: 1, ..p }).unwrap();
     assert!(single.certified && (single.values[3] - dense[3]).abs() < 1e-9);
     for s in [-0.5, 1.0, 2.00005, 4.0, 6.0006, 13.0, 25.0, 100.0] {
-        let below =
-            subdiv_iga::sparse_eigen::eigenvalues_below(ops.n, &ops.index, &ops.mass, &ops.stiffness, s).unwrap();
+        let below = subdiv_iga::sparse_eigen::eigenvalues_below(&ops.pattern, &ops.mass, &ops.stiffness, s).unwrap();
         assert_eq!(below, dense.iter().filter(|&&l| l < s).count(), "shift {s}");
+    }
+}
+
+/// Where two patches meet (a regular and an irregular one, or two irregular ones along a spoke
+/// of the extraordinary vertex) their evaluations agree: the same point and the same tangent
+/// plane (the limit surface is C¹ away from extraordinary vertices).
+#[test]
+fn patches_agree_on_shared_edges() {
+    use subdiv_iga::evaluate::Evaluator;
+    let m = icosphere(2);
+    let topo = geometry::Topology::new(&m).unwrap();
+    let ev = Evaluator::new(&m).unwrap();
+    let irregular = |f: u32| m.triangles[f as usize].iter().any(|&v| topo.vertex_vertices.row(v as usize).len() != 6);
+    let (mut mixed, mut both) = (0, 0);
+    for (e, &[a, b]) in topo.edges.iter().enumerate() {
+        let faces = topo.edge_faces.row(e);
+        let (f, g) = (faces[0], faces[1]);
+        match (irregular(f), irregular(g)) {
+            (true, true) => both += 1,
+            (false, false) => continue,
+            _ => mixed += 1,
+        }
+        for t in [0.1, 0.37, 0.5, 0.81] {
+            let bary = |face: u32| {
+                let tri = m.triangles[face as usize];
+                tri.map(|v| {
+                    if v == a {
+                        1.0 - t
+                    } else if v == b {
+                        t
+                    } else {
+                        0.0
+                    }
+                })
+            };
+            let (p, q) = (ev.point(f as usize, bary(f)).unwrap(), ev.point(g as usize, bary(g)).unwrap());
+            assert!((0..3).all(|k| (p.point[k] - q.point[k]).abs() < 1e-12), "edge {e} at {t}");
+            let c = geometry::vec3::dot(p.normal, q.normal);
+            assert!(c > 1.0 - 1e-12, "edge {e} at {t}: normals differ, cos {c}");
+        }
+    }
+    assert!(mixed > 0 && both > 0);
+}
+
+/// Differential geometry of the fitted limit sphere: κ₁κ₂ = K, κ₁ ≥ κ₂, outward normals, and
+/// the mean curvature converges to 1 under refinement of the control icosphere (mean |H − 1|
+/// over the regular patches measured 0.066, 0.039, 0.024 at levels 3–5: first order, as an
+/// interpolating fit of a non-uniform mesh gives; the largest errors stay near the
+/// extraordinary vertices). Towards a vertex of valence 5, K tends to a finite limit: Loop's
+/// α_n makes the radial eigenvalue 5/8 − nα_n equal to the square of the subdominant one, so
+/// the curvature at an extraordinary vertex is bounded (not continuous there) — the evaluation
+/// must show the approach, not blow up or vanish.
+#[test]
+fn curvatures_of_the_limit_sphere() {
+    use subdiv_iga::evaluate::Evaluator;
+    let mut means = Vec::new();
+    for level in 3..=5 {
+        let m = icosphere(level);
+        let topo = geometry::Topology::new(&m).unwrap();
+        let fitted = subdiv_iga::fit::fit_limit(&m).unwrap();
+        let ev = Evaluator::new(&fitted).unwrap();
+        let (mut sum, mut count) = (0.0, 0);
+        for f in 0..m.num_faces() {
+            if m.triangles[f].iter().any(|&v| topo.vertex_vertices.row(v as usize).len() != 6) {
+                continue;
+            }
+            for w in [[1.0 / 3.0; 3], [0.6, 0.2, 0.2], [0.2, 0.6, 0.2], [0.2, 0.2, 0.6]] {
+                let p = ev.point(f, w).unwrap();
+                let r = geometry::vec3::norm(p.point);
+                assert!(geometry::vec3::dot(p.normal, p.point) > 0.99 * r);
+                assert!((p.principal[0] * p.principal[1] - p.gaussian_curvature).abs() < 1e-9);
+                assert!(p.principal[0] >= p.principal[1]);
+                assert!((p.principal[0] + p.principal[1] - 2.0 * p.mean_curvature).abs() < 1e-9);
+                sum += (p.mean_curvature * r - 1.0).abs();
+                count += 1;
+            }
+        }
+        means.push(sum / count as f64);
+        if level == 3 {
+            // Along a ray into a valence-5 vertex, K settles: ever smaller changes.
+            let (f, corner) = (0..m.num_faces())
+                .find_map(|f| {
+                    (0..3).find(|&c| topo.vertex_vertices.row(m.triangles[f][c] as usize).len() == 5).map(|c| (f, c))
+                })
+                .unwrap();
+            let k_at = |d: f64| {
+                let mut w = [0.5 * d; 3];
+                w[corner] = 1.0 - d;
+                ev.point(f, w).unwrap().gaussian_curvature
+            };
+            let ks: Vec<f64> = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5].iter().map(|&d| k_at(d)).collect();
+            let steps: Vec<f64> = ks.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+            assert!(steps.windows(2).all(|s| s[1] < s[0]) && ks.iter().all(|k| k.is_finite() && *k > 0.0), "{ks:?}");
+        }
+    }
+    assert!(means.windows(2).all(|w| w[1] < 0.75 * w[0]) && means[2] < 0.03, "mean |H − 1|: {means:?}");
+}
+
+/// Gauss–Bonnet on limit surfaces: ∫K dA = 2πχ whatever the geometry — 4π on a sphere, 0 on a
+/// torus (whose ∫|K| dA is not small), −4π on the genus-2 fixture — a check of the curvature
+/// formulae and of the sub-patch quadrature together. And ∫1 dA is the mass matrix's area.
+#[test]
+fn gauss_bonnet_on_limit_surfaces() {
+    use subdiv_iga::evaluate::Evaluator;
+    let tau = 2.0 * std::f64::consts::PI;
+    let sphere = icosphere(2);
+    let ev = Evaluator::new(&sphere).unwrap();
+    let k = ev.integrate(16, 12, |_, p| p.gaussian_curvature).unwrap();
+    assert!((k - 2.0 * tau).abs() < 1e-5 * tau, "sphere ∫K = {k}");
+    let area = ev.integrate(16, 12, |_, _| 1.0).unwrap();
+    let ops = subdiv_iga::assemble::assemble(
+        &sphere,
+        &subdiv_iga::assemble::AssemblyParams { quadrature_points: 16, levels: 12, slo: None },
+    )
+    .unwrap();
+    assert!((area - ops.area).abs() < 1e-12 * area);
+    let torus = geometry::generate::torus(2.0, 0.7, 24, 12);
+    let ev = Evaluator::new(&torus).unwrap();
+    let k = ev.integrate(16, 12, |_, p| p.gaussian_curvature).unwrap();
+    let abs = ev.integrate(16, 12, |_, p| p.gaussian_curvature.abs()).unwrap();
+    assert!(abs > 2.0 * tau && k.abs() < 1e-9 * abs, "torus ∫K = {k}, ∫|K| = {abs}");
+    let Some(dir) = fixtures() else { return };
+    let eight = geometry::io::read_mesh(&dir.join("meshes/higher_genus/eight.off")).unwrap();
+    let refined = subdivide(&eight).unwrap().mesh;
+    let k = Evaluator::new(&refined).unwrap().integrate(16, 12, |_, p| p.gaussian_curvature).unwrap();
+    assert!((k + 2.0 * tau).abs() < 1e-4 * tau, "genus-2 ∫K = {k}");
+}
+
+/// The shared fixtures, or `None` (printed as skipped) when absent outside CI.
+fn fixtures() -> Option<std::path::PathBuf> {
+    let dir = std::env::var_os("CVTMESH_FIXTURES")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/fixtures"));
+    if dir.is_dir() {
+        Some(dir)
+    } else if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("fixtures not found at {} (CI=true)", dir.display());
+    } else {
+        println!("skipped: fixtures not found");
+        None
     }
 }

@@ -158,6 +158,36 @@ pub fn write_mesh_coloured(path: &Path, mesh: &TriMesh, colours: &Colours) -> Re
     }
 }
 
+/// Writes a binary PLY with colours and extra per-vertex scalar properties (e.g. the modes of
+/// an operator, `mode_1 … mode_k`), which viewers such as ParaView and MeshLab can show.
+pub fn write_ply_with_scalars(
+    path: &Path,
+    mesh: &TriMesh,
+    colours: &Colours,
+    scalars: &[(String, Vec<f64>)],
+) -> Result<()> {
+    check_colours(mesh, colours)?;
+    if extension(path) != "ply" {
+        return Err(GeometryError::Unsupported(format!(
+            "per-vertex scalars need a .ply file, not '{}'",
+            path.display()
+        )));
+    }
+    for (name, values) in scalars {
+        if name.is_empty() || name.contains(char::is_whitespace) {
+            return Err(GeometryError::Unsupported(format!("PLY property name '{name}'")));
+        }
+        if values.len() != mesh.num_vertices() {
+            return Err(GeometryError::SizeMismatch {
+                what: "vertex scalars",
+                expected: mesh.num_vertices(),
+                got: values.len(),
+            });
+        }
+    }
+    atomic::write_atomic(path, |w| ply::write_with_scalars(w, mesh, colours, scalars))
+}
+
 fn check_colours(mesh: &TriMesh, colours: &Colours) -> Result<()> {
     match colours {
         Colours::None => Ok(()),

@@ -138,6 +138,15 @@ pub fn read(bytes: &[u8]) -> Result<TriMesh> {
 /// `red green blue`, else per-face (one colour per triangle, repeated over a fan-triangulated
 /// polygon) when the face element has them, else [`Colours::None`].
 pub fn read_coloured(bytes: &[u8]) -> Result<(TriMesh, Colours)> {
+    read_with_scalars(bytes).map(|(mesh, colours, _)| (mesh, colours))
+}
+
+/// A named per-vertex property: one value per vertex.
+pub type VertexScalar = (String, Vec<f64>);
+
+/// Parses PLY bytes with their colours and every other scalar property of the vertex element
+/// (name, one value per vertex), in header order.
+pub fn read_with_scalars(bytes: &[u8]) -> Result<(TriMesh, Colours, Vec<VertexScalar>)> {
     if bytes.is_empty() {
         return Err(GeometryError::parse(FORMAT, Location::File, "empty file"));
     }
@@ -168,7 +177,7 @@ pub fn read_coloured(bytes: &[u8]) -> Result<(TriMesh, Colours)> {
     } else {
         Colours::None
     };
-    Ok((TriMesh::new(out.positions, out.triangles), colours))
+    Ok((TriMesh::new(out.positions, out.triangles), colours, out.vertex_scalars))
 }
 
 fn parse_header(t: &mut Tokens<'_>, len: usize) -> Result<Header> {
@@ -393,6 +402,7 @@ struct Collected {
     triangles: Vec<[u32; 3]>,
     vertex_colours: Option<Vec<[u8; 3]>>,
     face_colours: Option<Vec<[u8; 3]>>,
+    vertex_scalars: Vec<(String, Vec<f64>)>,
     saw_vertex: bool,
     saw_face: bool,
 }
@@ -433,9 +443,17 @@ fn read_vertices(src: &mut dyn Source, e: &Element, cap: usize, out: &mut Collec
     let colour = e.colour();
     out.positions.reserve(cap);
     let mut colours = colour.map(|_| Vec::with_capacity(cap));
+    let mut used: Vec<usize> = axes.iter().flatten().copied().collect();
+    used.extend(colour.iter().flatten().map(|&(i, _)| i));
+    let extra: Vec<usize> =
+        (0..e.props.len()).filter(|i| !used.contains(i) && matches!(e.props[*i].kind, Kind::Scalar(_))).collect();
+    let mut scalars: Vec<Vec<f64>> = extra.iter().map(|_| Vec::with_capacity(cap)).collect();
     let mut values = vec![0.0; e.props.len()];
     for v in 0..e.count {
         read_item(src, e, v, &mut values, None, &mut Vec::new())?;
+        for (s, &i) in scalars.iter_mut().zip(&extra) {
+            s.push(values[i]);
+        }
         let mut p = [0.0; 3];
         for (k, axis) in axes.iter().enumerate() {
             p[k] = axis.map_or(0.0, |i| values[i]);
@@ -446,6 +464,7 @@ fn read_vertices(src: &mut dyn Source, e: &Element, cap: usize, out: &mut Collec
         }
     }
     out.vertex_colours = colours;
+    out.vertex_scalars = extra.iter().map(|&i| e.props[i].name.clone()).zip(scalars).collect();
     Ok(())
 }
 
@@ -551,12 +570,21 @@ fn skip_element(src: &mut dyn Source, e: &Element) -> Result<()> {
     Ok(())
 }
 
-fn write_header(w: &mut dyn Write, mesh: &TriMesh, colours: &Colours, format: &str) -> std::io::Result<()> {
+fn write_header(
+    w: &mut dyn Write,
+    mesh: &TriMesh,
+    colours: &Colours,
+    scalars: &[(String, Vec<f64>)],
+    format: &str,
+) -> std::io::Result<()> {
     writeln!(w, "ply\nformat {format} 1.0\ncomment written by cvtmesh")?;
     writeln!(w, "element vertex {}", mesh.num_vertices())?;
     writeln!(w, "property double x\nproperty double y\nproperty double z")?;
     if matches!(colours, Colours::PerVertex(_)) {
         writeln!(w, "property uchar red\nproperty uchar green\nproperty uchar blue")?;
+    }
+    for (name, _) in scalars {
+        writeln!(w, "property double {name}")?;
     }
     writeln!(w, "element face {}", mesh.num_faces())?;
     writeln!(w, "property list uchar uint vertex_indices")?;
@@ -576,13 +604,27 @@ fn colour_at(colours: &Colours, vertex: bool, i: usize) -> Option<[u8; 3]> {
 
 /// Writes binary little-endian PLY (positions as `double`, colours as `uchar`).
 pub fn write(w: &mut dyn Write, mesh: &TriMesh, colours: &Colours) -> std::io::Result<()> {
-    write_header(w, mesh, colours, "binary_little_endian")?;
+    write_with_scalars(w, mesh, colours, &[])
+}
+
+/// Writes binary little-endian PLY with extra per-vertex `double` properties (name, one value
+/// per vertex; names must be single words, and every list as long as the vertices).
+pub fn write_with_scalars(
+    w: &mut dyn Write,
+    mesh: &TriMesh,
+    colours: &Colours,
+    scalars: &[(String, Vec<f64>)],
+) -> std::io::Result<()> {
+    write_header(w, mesh, colours, scalars, "binary_little_endian")?;
     for (v, p) in mesh.positions.iter().enumerate() {
         for c in p {
             w.write_all(&c.to_le_bytes())?;
         }
         if let Some(c) = colour_at(colours, true, v) {
             w.write_all(&c)?;
+        }
+        for (_, values) in scalars {
+            w.write_all(&values.get(v).copied().unwrap_or(0.0).to_le_bytes())?;
         }
     }
     for (f, tri) in mesh.triangles.iter().enumerate() {
@@ -599,7 +641,7 @@ pub fn write(w: &mut dyn Write, mesh: &TriMesh, colours: &Colours) -> std::io::R
 
 /// Writes ASCII PLY (coordinates with full f64 precision).
 pub fn write_ascii(w: &mut dyn Write, mesh: &TriMesh, colours: &Colours) -> std::io::Result<()> {
-    write_header(w, mesh, colours, "ascii")?;
+    write_header(w, mesh, colours, &[], "ascii")?;
     for (v, p) in mesh.positions.iter().enumerate() {
         write!(w, "{} {} {}", p[0], p[1], p[2])?;
         if let Some(c) = colour_at(colours, true, v) {
@@ -632,6 +674,22 @@ element vertex 4\r\nproperty float z\r\nproperty short y\r\nproperty double x\r\
 2 0.5 0.25 7\r\n0 1\r\n\
 -1 4 0 1 2 3 1 0.5 0\r\n\
 0 0 0 0\r\n0 0 1 2 9 9\r\n0 1 1 0\r\n0 1 0 1 3\r\n";
+
+    #[test]
+    fn vertex_scalars_round_trip() {
+        let m = TriMesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]]);
+        let scalars =
+            vec![("mode_1".to_string(), vec![0.5, -1e-300, 3.0]), ("mode_2".to_string(), vec![1.0, 2.0, 3.0])];
+        let mut bytes = Vec::new();
+        write_with_scalars(&mut bytes, &m, &Colours::PerVertex(vec![[1, 2, 3]; 3]), &scalars).unwrap();
+        let (back, colours, got) = read_with_scalars(&bytes).unwrap();
+        assert_eq!(back, m);
+        assert_eq!(colours, Colours::PerVertex(vec![[1, 2, 3]; 3]));
+        assert_eq!(got, scalars);
+        // Other readers' files: properties that are not positions or colours come back by name.
+        let (_, _, got) = read_with_scalars(ASCII.as_bytes()).unwrap();
+        assert!(got.is_empty(), "{got:?}");
+    }
 
     #[test]
     fn any_order_unknown_elements_and_lists() {
