@@ -6,7 +6,6 @@
 //! checks the residual; the limit surface of X then passes through every input vertex.
 
 use faer::Mat;
-use faer::prelude::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use geometry::{Topology, TriMesh};
 
@@ -48,9 +47,8 @@ pub fn fit_limit(mesh: &TriMesh) -> Result<TriMesh, SubdivError> {
     let singular =
         || SubdivError::InvalidParameter { name: "mesh", message: "the limit-stencil system is singular".into() };
     let lim = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trips).map_err(|_| singular())?;
-    let lu = lim.sp_lu().map_err(|_| singular())?;
     let mut x = Mat::<f64>::from_fn(n, 3, |i, k| mesh.positions[i][k]);
-    lu.solve_in_place(x.as_mut());
+    crate::seq::sparse_lu_solve(&lim, x.as_mut(), "limit-stencil system")?;
     let positions: Vec<[f64; 3]> = (0..n).map(|i| [x[(i, 0)], x[(i, 1)], x[(i, 2)]]).collect();
     let fitted = TriMesh::new(positions, mesh.triangles.clone());
     // The limit must come back to the input.

@@ -14,7 +14,6 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::{LdltParams, LdltRegularization};
-use faer::prelude::Solve;
 use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
@@ -170,10 +169,7 @@ pub fn smallest_eigenpairs(
     // A shift well below the mean eigenvalue keeps M + δC positive definite and the small
     // eigenvalues of T well separated.
     let delta = 1e-4 * trace(pen.m) / trace(pen.c);
-    let llt = pattern
-        .faer(|q| pen.m[q] + delta * pen.c[q])?
-        .sp_cholesky(Side::Lower)
-        .map_err(|_| SubdivError::NotPositiveDefinite { what: "shifted stiffness M + δC" })?;
+    let llt = crate::seq::SparseLlt::new(&pattern.faer(|q| pen.m[q] + delta * pen.c[q])?, "shifted stiffness M + δC")?;
     let (norm_m, norm_c) = (pattern.norm1(pen.m), pattern.norm1(pen.c));
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
     let mut basis: Vec<Vec<f64>> = Vec::new(); // C-orthonormal
@@ -259,9 +255,7 @@ pub fn smallest_eigenpairs(
             hmat.push((0..d).map(|a| if a < d0 { hmat[a][b] } else { hdot(a, b) }).collect());
         }
         let h = Mat::<f64>::from_fn(d, d, |a, b| hmat[a][b]);
-        let e =
-            h.self_adjoint_eigen(Side::Lower).map_err(|_| SubdivError::NotPositiveDefinite { what: "Ritz matrix" })?;
-        let theta = e.S().column_vector();
+        let (theta, ritz) = crate::seq::symmetric_eigen(h.as_ref())?;
         // Largest θ first = smallest λ.
         let mut order: Vec<usize> = (0..d).filter(|&j| theta[j] > 0.0).collect();
         order.sort_by(|&a, &b| theta[b].total_cmp(&theta[a]));
@@ -271,7 +265,7 @@ pub fn smallest_eigenpairs(
             let lambda = 1.0 / theta[j] - delta;
             let mut y = vec![0.0; n];
             for (a, q) in basis.iter().enumerate() {
-                let s = e.U()[(a, j)];
+                let s = ritz[(a, j)];
                 y.iter_mut().zip(q).for_each(|(x, v)| *x += s * v);
             }
             let (mut my, mut cy) = (vec![0.0; n], vec![0.0; n]);
