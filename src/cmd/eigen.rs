@@ -74,6 +74,10 @@ pub struct Args {
     /// the first non-constant mode) or .json (eigenvalues and the modes' values per vertex).
     #[arg(long)]
     pub output: PathBuf,
+    /// A picture out (.png): the first non-constant mode (blue negative, red positive) from the
+    /// front and the back.
+    #[arg(long)]
+    pub render: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -84,6 +88,8 @@ struct Report<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     fit: Option<FitArg>,
     vertices: usize,
+    /// The largest of `residuals`.
+    max_residual: f64,
     #[serde(flatten)]
     spectrum: &'a Spectrum,
     seconds: f64,
@@ -105,6 +111,11 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     }
     if !(a.epsilon > 0.0 && a.epsilon.is_finite()) {
         return Err(input(format!("--epsilon {}: must be positive", a.epsilon)));
+    }
+    if let Some(f) = &a.render
+        && io::extension(f) != "png"
+    {
+        return Err(input(format!("--render {}: use .png", f.display())));
     }
     let name = a.input.display().to_string();
     let mesh = io::read_mesh(&a.input).with_context(|| format!("reading {name}"))?;
@@ -135,6 +146,13 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         ));
     }
     write_modes(&a.output, &mesh, &s).with_context(|| format!("writing {}", a.output.display()))?;
+    if let Some(f) = &a.render
+        && let Some(j) = first_varying(&s)
+    {
+        let per_face: Vec<f64> =
+            mesh.triangles.iter().map(|t| t.iter().map(|&v| s.at_vertices[j][v as usize]).sum::<f64>() / 3.0).collect();
+        super::render_views(f, &mesh, &diverging(&per_face))?;
+    }
     ctx.say(format!(
         "{name}: {} modes of {:?} on {} unknowns ({} solver, certified {}) in {:.2} s",
         s.eigenvalues.len(),
@@ -153,6 +171,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         phi: (a.operator == OperatorArg::Slo).then_some(a.phi),
         fit: curved.then_some(a.fit),
         vertices: mesh.num_vertices(),
+        max_residual: s.residuals.iter().copied().fold(0.0, f64::max),
         spectrum: &s,
         seconds: t0.elapsed().as_secs_f64(),
     })
@@ -166,14 +185,17 @@ fn write_modes(path: &std::path::Path, mesh: &geometry::TriMesh, s: &Spectrum) -
     }
     let scalars: Vec<(String, Vec<f64>)> =
         s.at_vertices.iter().enumerate().map(|(j, m)| (format!("mode_{}", j + 1), m.clone())).collect();
-    // Colour by the first mode that is not the constant one.
-    let shown = s.eigenvalues.iter().position(|&l| l.abs() > 1e-9 * s.eigenvalues.last().copied().unwrap_or(1.0));
-    let colours = match shown {
+    let colours = match first_varying(s) {
         Some(j) => Colours::PerVertex(diverging(&s.at_vertices[j])),
         None => Colours::None,
     };
     io::write_ply_with_scalars(path, mesh, &colours, &scalars)?;
     Ok(())
+}
+
+/// The first mode that is not the constant one.
+fn first_varying(s: &Spectrum) -> Option<usize> {
+    s.eigenvalues.iter().position(|&l| l.abs() > 1e-9 * s.eigenvalues.last().copied().unwrap_or(1.0))
 }
 
 /// Blue (negative) – white (zero) – red (positive), scaled by the largest magnitude.

@@ -2,7 +2,7 @@
 
 mod convert;
 mod demo;
-mod eigen;
+pub(crate) mod eigen;
 mod eval_seg;
 mod eval_superpixels;
 mod image_info;
@@ -10,6 +10,7 @@ mod labels_io;
 mod mesh_info;
 mod polycube;
 mod segment;
+mod segment_mesh;
 mod superpixels;
 mod tetmesh;
 
@@ -60,6 +61,9 @@ pub enum Command {
     /// Smallest eigenpairs of the Laplace–Beltrami operator or the shape operator's Laplacian on
     /// the Loop limit surface (isogeometric, thesis 6.1), or of the cotangent Laplacian.
     Eigen(eigen::Args),
+    /// Segment a closed surface in the space of its SLO/LBO eigenfunctions by harmonic
+    /// boundary-enhanced CVT, L2 or L∞ (thesis 5.1.1, 6.2.1), with its feature lines.
+    SegmentMesh(segment_mesh::Args),
     /// Run the main jobs on built-in generated inputs.
     Demo(demo::Args),
 }
@@ -97,6 +101,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Tetmesh(a) => tetmesh::run(&a, &ctx)?,
         Command::Polycube(a) => polycube::run(&a, &ctx)?,
         Command::Eigen(a) => eigen::run(&a, &ctx)?,
+        Command::SegmentMesh(a) => segment_mesh::run(&a, &ctx)?,
         Command::Demo(a) => demo::run(&a, &ctx)?,
     };
     if let Some(path) = &cli.report {
@@ -122,4 +127,15 @@ fn write_report(path: &Path, report: &serde_json::Value) -> Result<()> {
 /// Fails with an input error unless the path exists, so every subcommand says the same.
 pub fn require_file(path: &Path) -> Result<()> {
     if path.is_file() { Ok(()) } else { Err(crate::outcome::input(format!("{}: no such file", path.display()))) }
+}
+
+/// Writes a picture of `mesh` with face colours from the front and the back, side by side.
+pub fn render_views(path: &Path, mesh: &geometry::TriMesh, face_colours: &[[u8; 3]]) -> Result<()> {
+    use geometry::render::{View, render, side_by_side};
+    let views: Vec<_> = [30.0, 210.0]
+        .iter()
+        .map(|&azimuth| render(mesh, face_colours, &View { azimuth, ..Default::default() }))
+        .collect();
+    geometry::io::image::write_png_rgb8(path, &side_by_side(&views))
+        .with_context(|| format!("writing {}", path.display()))
 }

@@ -30,6 +30,19 @@ pub fn run(root: &Path) -> Result<()> {
     let mut open = icosphere(2);
     open.triangles.pop();
     mesh("open_sphere.off", &open)?;
+    // A closed sphere with one vertex no face uses, and one with a fin (an edge of three faces):
+    // the eigensolver must refuse both by name.
+    let mut isolated = icosphere(1);
+    isolated.positions.push([2.0, 2.0, 2.0]);
+    mesh("isolated_vertex.off", &isolated)?;
+    let mut fin = icosphere(1);
+    let [a, b, _] = fin.triangles[0];
+    fin.positions.push([1.5, 1.5, 1.5]);
+    fin.triangles.push([a, b, fin.positions.len() as u32 - 1]);
+    mesh("nonmanifold_fin.off", &fin)?;
+    // The thesis' L-shape (Fig. 6.9: 538 vertices; this one 506): eigen-space segmentation, L2
+    // against L∞.
+    mesh("l_shape.off", &geometry::generate::l_shape(12, 6, 1.0 / 6.0))?;
     let (img, truth) = two_class_image(SEED + 1);
     io::image::write_png_gray8(&dir.join("two_class_noisy.png"), &img)?;
     io::image::write_png_gray8(&dir.join("two_class_truth.png"), &truth)?;

@@ -39,9 +39,16 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
 
     let generated = root.join("fixtures/generated");
     // The newest generated fixtures: an older directory lacking them is regenerated.
-    if !["label_300.nii.gz", "rgba_gradient.png", "one_pixel.png", "open_sphere.off"]
-        .iter()
-        .all(|f| generated.join(f).is_file())
+    if ![
+        "label_300.nii.gz",
+        "rgba_gradient.png",
+        "one_pixel.png",
+        "open_sphere.off",
+        "nonmanifold_fin.off",
+        "l_shape.off",
+    ]
+    .iter()
+    .all(|f| generated.join(f).is_file())
     {
         println!("generating fixtures first (cargo xtask fixtures)");
         crate::fixtures::run(root)?;

@@ -394,32 +394,44 @@ impl State<'_> {
                 (hi - lo).max(1e-12)
             })
             .fold(0.0, f64::max);
-        let f = |c: &[f64]| -> f64 {
-            if harmonic {
-                // E_H as a function of c_k: Σ_i w_i L / (Σ_{l≠k} 1/D_l + 1/D_k(c)), over all
-                // points or (HarmonicSum::Cluster) over cluster k's members.
-                let mut e = 0.0;
-                let over: Box<dyn Iterator<Item = usize>> =
-                    if own_cluster { Box::new(members.iter().copied()) } else { Box::new(0..n) };
-                for i in over {
+        // The harmonic energy as a function of c_k changes only through D_k: the other
+        // clusters' Σ_{l≠k} 1/D_l and cluster k's edge term are fixed during the search, so
+        // they are summed once (a point with some D_l = 0, l ≠ k, contributes nothing).
+        let over: Vec<usize> = if !harmonic || own_cluster { members.clone() } else { (0..n).collect() };
+        let fixed: Vec<(f64, f64)> = if harmonic {
+            over.iter()
+                .map(|&i| {
                     let mut s = 0.0;
-                    let mut zero = false;
-                    for l in 0..self.l {
-                        let dl = if l == k { metric_sq_dist(self.points, Metric::LInf, i, c) } else { self.d2(i, l) }
-                            + two_lambda * self.outside(i, l);
+                    for l in (0..self.l).filter(|&l| l != k) {
+                        let dl = self.d2(i, l) + two_lambda * self.outside(i, l);
                         if dl <= 0.0 {
-                            zero = true;
-                            break;
+                            return (f64::NAN, 0.0);
                         }
                         s += 1.0 / dl;
                     }
-                    if !zero {
-                        e += self.points.weight(i) * self.l as f64 / s;
+                    (s, two_lambda * self.outside(i, k))
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let f = |c: &[f64]| -> f64 {
+            if harmonic {
+                // E_H(c_k) = Σ_i w_i L / (Σ_{l≠k} 1/D_l + 1/D_k(c)), over all points or
+                // (HarmonicSum::Cluster) over cluster k's members.
+                let mut e = 0.0;
+                for (&i, &(rest, edge)) in over.iter().zip(&fixed) {
+                    if rest.is_nan() {
+                        continue;
+                    }
+                    let dk = metric_sq_dist(self.points, Metric::LInf, i, c) + edge;
+                    if dk > 0.0 {
+                        e += self.points.weight(i) * self.l as f64 / (rest + 1.0 / dk);
                     }
                 }
                 e
             } else {
-                members.iter().map(|&i| self.points.weight(i) * metric_sq_dist(self.points, Metric::LInf, i, c)).sum()
+                over.iter().map(|&i| self.points.weight(i) * metric_sq_dist(self.points, Metric::LInf, i, c)).sum()
             }
         };
         powell(

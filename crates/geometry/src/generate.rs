@@ -153,6 +153,23 @@ pub fn transform(mesh: &mut TriMesh, s: f64, t: [f64; 3]) {
     }
 }
 
+/// An L-shaped block (the thesis' L-shape, Fig. 6.9): an n × n × h slab of voxels of side s
+/// without its x, y ≥ n/2 quarter, as a closed voxel surface — two convex blocks meeting at a
+/// concave crease.
+pub fn l_shape(n: usize, h: usize, s: f64) -> TriMesh {
+    let mut g = crate::Grid3::filled([n, n, h], true);
+    g.spacing = [s; 3];
+    for z in 0..h {
+        for y in n / 2..n {
+            for x in n / 2..n {
+                let i = g.index(x, y, z);
+                g.data[i] = false;
+            }
+        }
+    }
+    voxel_surface(&g)
+}
+
 /// The boundary surface of a set of voxels (`true` cells of `solid`, unit cubes at integer
 /// coordinates scaled by the grid's spacing and shifted by its origin): two triangles per
 /// exposed voxel face, outward-oriented, vertices shared. The surface is a 2-manifold when no

@@ -36,6 +36,7 @@ pub mod grid;
 pub mod info;
 pub mod io;
 pub mod quality;
+pub mod render;
 pub mod rings;
 pub mod sym3;
 pub mod topology;

@@ -17,11 +17,29 @@
 //! assert_eq!(seg.opposite_contacts, 0);
 //! ```
 //!
-//! Eigen-space CVT on SLO eigenfunctions (ch. 5.1, 6.2.1) and skeleton-based CVT (ch. 5.2)
-//! land with the subdivision issue.
+//! [`eigen_space`]: the segmentation of a closed surface in the space of chosen SLO or LBO
+//! eigenfunctions (thesis 5.1.1, 6.2.1, (5.5)–(5.7), (6.14)–(6.15)) by harmonic
+//! boundary-enhanced CVT with the L2 or L∞ norm, its cluster boundaries traced into feature
+//! lines ([`features`]). The modes come from `subdiv-iga`:
+//!
+//! ```
+//! use geometry::generate::icosphere;
+//! use mesh_seg::{EigenSegParams, segment_eigen};
+//! // The sphere's first mode (∝ z): two clusters split along the equator, one loop.
+//! let sphere = icosphere(3);
+//! let z: Vec<f64> = sphere.positions.iter().map(|p| p[2]).collect();
+//! let seg = segment_eigen(&sphere, &[z], &EigenSegParams { clusters: 2, ..Default::default() }).unwrap();
+//! assert_eq!((seg.regions, seg.feature_lines, seg.junctions), (2, 1, 0));
+//! ```
+//!
+//! Skeleton-based CVT (ch. 5.2) is still to come.
 
+pub mod eigen_space;
 pub mod error;
+pub mod features;
 pub mod normal_space;
+
+pub use eigen_space::{EigenInit, EigenSegParams, EigenSegmentation, FeatureScale, segment_eigen};
 
 pub use error::MeshSegError;
 pub use normal_space::{

@@ -286,6 +286,32 @@ pub fn write_polygons(path: &Path, positions: &[[f64; 3]], polygons: &[Vec<u32>]
     })
 }
 
+/// Writes polylines (OBJ `l` elements, e.g. feature lines) over `positions`, atomically.
+pub fn write_polylines(path: &Path, positions: &[[f64; 3]], lines: &[Vec<u32>]) -> Result<()> {
+    if let Some((i, l)) =
+        lines.iter().enumerate().find(|(_, l)| l.len() < 2 || l.iter().any(|&v| v as usize >= positions.len()))
+    {
+        return Err(GeometryError::InvalidParameter {
+            name: "polyline",
+            message: format!("line {i} has {} vertices or an index out of range", l.len()),
+        });
+    }
+    atomic::write_atomic(path, |w| {
+        writeln!(w, "# written by cvtmesh: {} vertices, {} lines", positions.len(), lines.len())?;
+        for p in positions {
+            writeln!(w, "v {} {} {}", p[0], p[1], p[2])?;
+        }
+        for line in lines {
+            write!(w, "l")?;
+            for &v in line {
+                write!(w, " {}", u64::from(v) + 1)?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)] // a failing unwrap is a failing test
 mod tests {
