@@ -244,3 +244,90 @@ fn eval_superpixels_of_a_bsds_truth_against_itself_is_perfect() {
     let asa = r["asa"].as_f64().expect("asa");
     assert!(asa > 0.5 && asa < 1.0, "{r}");
 }
+
+/// `eigen` on a generated sphere: certified modes with small residuals, a PLY whose
+/// `mode_k` properties read back with one value per vertex and a constant first mode, the JSON
+/// form, and one-line refusals of bad input (no partial output).
+#[test]
+fn eigen_writes_modes_and_refuses_bad_input() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let sphere = dir.path().join("s.off");
+    geometry::io::write_mesh(&sphere, &geometry::generate::icosphere(3)).expect("write");
+    let s = sphere.to_str().expect("utf-8");
+    let ply = dir.path().join("m.ply");
+    let r = report(&["eigen", s, "--modes", "4", "--output", ply.to_str().expect("utf-8")], dir.path());
+    assert_eq!((r["dofs"].as_u64(), r["certified"].as_bool()), (Some(642), Some(true)));
+    let values: Vec<f64> = r["eigenvalues"].as_array().expect("array").iter().filter_map(|v| v.as_f64()).collect();
+    assert!(values[0].abs() < 1e-9 && (values[1] - 2.0).abs() < 1e-3 && (values[3] - 2.0).abs() < 1e-3, "{values:?}");
+    assert!(r["max_residual"].as_f64().expect("residual") < 1e-8);
+    let (_, _, props) = geometry::io::ply::read_with_scalars(&std::fs::read(&ply).expect("ply")).expect("parse");
+    assert_eq!(props.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), ["mode_1", "mode_2", "mode_3", "mode_4"]);
+    let c = &props[0].1;
+    assert!(c.len() == 642 && c.iter().all(|x| (x - c[0]).abs() < 1e-9), "the first mode is constant");
+    let json = dir.path().join("m.json");
+    report(&["eigen", s, "--operator", "cotan", "--modes", "3", "--output", json.to_str().expect("utf-8")], dir.path());
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
+    assert_eq!(m["modes"].as_array().map(|a| a.len()), Some(3));
+    let bad = dir.path().join("bad.ply");
+    let b = bad.to_str().expect("utf-8");
+    let mut open = geometry::generate::icosphere(1);
+    open.triangles.pop();
+    let open_path = dir.path().join("open.off");
+    geometry::io::write_mesh(&open_path, &open).expect("write");
+    let mut lonely = geometry::generate::icosphere(1);
+    lonely.positions.push([3.0; 3]);
+    let lonely_path = dir.path().join("lonely.off");
+    geometry::io::write_mesh(&lonely_path, &lonely).expect("write");
+    for (args, what) in [
+        (vec!["eigen", open_path.to_str().expect("utf-8"), "--output", b], "open"),
+        (vec!["eigen", lonely_path.to_str().expect("utf-8"), "--output", b], "isolated vertex"),
+        (vec!["eigen", s, "--modes", "642", "--output", b], "modes ≥ unknowns"),
+        (vec!["eigen", s, "--output", dir.path().join("m.txt").to_str().expect("utf-8")], "output format"),
+    ] {
+        assert_one_line_error(&run(&args), 2, what);
+        assert!(!bad.exists(), "{what}: no partial output");
+    }
+}
+
+/// `segment-mesh` of a generated torus in its first SLO modes: the requested clusters, a PLY
+/// with per-face colours and per-vertex `cluster`, feature lines as OBJ polylines, the same
+/// result on one and two threads, and refusals of a bad mode list.
+#[test]
+fn segment_mesh_writes_segments_and_feature_lines() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let torus = dir.path().join("t.off");
+    geometry::io::write_mesh(&torus, &geometry::generate::torus(2.0, 0.7, 32, 16)).expect("write");
+    let t = torus.to_str().expect("utf-8");
+    let (seg, lines) = (dir.path().join("seg.ply"), dir.path().join("lines.obj"));
+    let args = [
+        "segment-mesh",
+        t,
+        "--modes",
+        "1-2",
+        "--clusters",
+        "4",
+        "--operator",
+        "lbo",
+        "--output",
+        seg.to_str().expect("utf-8"),
+        "--features",
+        lines.to_str().expect("utf-8"),
+    ];
+    let r = report(&args, dir.path());
+    assert_eq!(r["cluster_sizes"].as_array().map(|a| a.len()), Some(4));
+    assert!(r["feature_edges"].as_u64().expect("edges") > 0 && r["converged"].as_bool() == Some(true));
+    let (_, colours, props) = geometry::io::ply::read_with_scalars(&std::fs::read(&seg).expect("ply")).expect("parse");
+    assert!(matches!(colours, geometry::io::Colours::PerFace(_)));
+    assert_eq!(props[0].0, "cluster");
+    let obj = std::fs::read_to_string(&lines).expect("obj");
+    assert!(obj.lines().any(|l| l.starts_with("l ")));
+    let again = dir.path().join("again");
+    std::fs::create_dir_all(&again).expect("dir");
+    let mut two = args.to_vec();
+    two.extend(["--threads", "1"]);
+    let r1 = report(&two, &again);
+    assert_eq!(r["energy"], r1["energy"]);
+    assert_eq!(r["cluster_sizes"], r1["cluster_sizes"]);
+    let out = run(&["segment-mesh", t, "--modes", "0-2", "--output", seg.to_str().expect("utf-8")]);
+    assert_one_line_error(&out, 2, "mode 0");
+}

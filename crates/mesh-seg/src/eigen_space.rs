@@ -21,7 +21,7 @@ use geometry::TriMesh;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{MeshSegError, invalid};
-use crate::features::{FeatureLines, count_regions, feature_lines};
+use crate::features::{FeatureLines, count_regions, edge_bending, feature_lines};
 
 /// How the eigenfunction values are scaled before clustering.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -124,6 +124,12 @@ pub struct EigenSegmentation {
     pub feature_lines: usize,
     /// Vertices where three or more feature edges meet.
     pub junctions: usize,
+    /// Mean signed bending of the feature edges, degrees (positive: concave; see
+    /// [`crate::features::edge_bending`]) — how well the boundaries follow the creases where
+    /// parts meet.
+    pub boundary_bending_deg: f64,
+    /// The same over every edge of the mesh, for reference.
+    pub mesh_bending_deg: f64,
 }
 
 /// Segments the closed surface `mesh` in the space of `modes` (each: one eigenfunction's values
@@ -223,6 +229,13 @@ pub fn segment_eigen(
         })
         .collect();
     let features = feature_lines(&topo, &face_labels);
+    let bending = edge_bending(mesh, &topo);
+    let mean = |it: &mut dyn Iterator<Item = f64>| {
+        let (s, c) = it.fold((0.0, 0usize), |(s, c), x| (s + x, c + 1));
+        if c > 0 { s / c as f64 } else { 0.0 }
+    };
+    let boundary_bending_deg = mean(&mut features.edges.iter().map(|&e| bending[e as usize]));
+    let mesh_bending_deg = mean(&mut bending.iter().copied());
     let mut cluster_sizes = vec![0usize; p.clusters];
     out.labels.iter().for_each(|&l| cluster_sizes[l as usize] += 1);
     Ok(EigenSegmentation {
@@ -237,6 +250,8 @@ pub fn segment_eigen(
         feature_edges: features.edges.len(),
         feature_lines: features.lines.len(),
         junctions: features.junctions,
+        boundary_bending_deg,
+        mesh_bending_deg,
         vertex_labels: out.labels,
         face_labels,
         features,

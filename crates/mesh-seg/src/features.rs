@@ -2,7 +2,8 @@
 //! traced into chains between junctions (vertices where three or more such edges meet) and
 //! closed loops, in a fixed order.
 
-use geometry::Topology;
+use geometry::vec3::{cross, dot, norm, sub};
+use geometry::{Topology, TriMesh};
 
 /// Feature lines of a labelled closed surface.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -102,4 +103,32 @@ pub fn count_regions(topo: &Topology, face_labels: &[u32]) -> usize {
         }
     }
     regions
+}
+
+/// Signed bending angle of every interior edge in degrees: positive where the surface folds
+/// inwards (a concave crease, where parts meet), negative on convex ridges, 0 where flat.
+pub fn edge_bending(mesh: &TriMesh, topo: &Topology) -> Vec<f64> {
+    let normal = |f: u32| {
+        let t = mesh.triangles[f as usize].map(|v| mesh.positions[v as usize]);
+        let n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+        let l = norm(n);
+        if l > 0.0 { n.map(|x| x / l) } else { [0.0; 3] }
+    };
+    let centre = |f: u32| {
+        let t = mesh.triangles[f as usize].map(|v| mesh.positions[v as usize]);
+        [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0)
+    };
+    (0..topo.edges.len())
+        .map(|e| {
+            let faces = topo.edge_faces.row(e);
+            if faces.len() != 2 {
+                return 0.0;
+            }
+            let (f, g) = (faces[0], faces[1]);
+            let (nf, ng) = (normal(f), normal(g));
+            let angle = dot(nf, ng).clamp(-1.0, 1.0).acos().to_degrees();
+            // g's centre above f's plane: the surface turns towards its outside, a concave fold.
+            if dot(nf, sub(centre(g), centre(f))) > 0.0 { angle } else { -angle }
+        })
+        .collect()
 }

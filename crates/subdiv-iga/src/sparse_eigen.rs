@@ -6,10 +6,14 @@
 //! largest, which a Krylov basis finds first. Blocks of `block` vectors (seeded) let a multiplet
 //! of up to that size appear at once; every new block is C-orthogonalised against the whole
 //! basis twice (classical Gram–Schmidt, two passes). Rayleigh–Ritz on the basis gives the Ritz
-//! pairs; a pair is accepted when its backward error ‖Mw − λCw‖ / ((‖M‖₁ + |λ|‖C‖₁)‖w‖) is below
-//! the tolerance. **Certificate**: with s between the k-th and the next Ritz value, the number of
-//! negative pivots of the LDLᵀ factorisation of M − sC is the number of eigenvalues below s; it
-//! must equal k, or an eigenvalue (a copy of a multiplet) was skipped and the basis grows further.
+//! pairs; a pair is accepted when its relative residual ‖Mw − λCw‖ / ‖Mw‖ is below the
+//! tolerance (the backward error ‖Mw − λCw‖ / ((‖M‖₁ + |λ|‖C‖₁)‖w‖) is reported too).
+//! **Certificate**: with s in the first gap of the Ritz values after the k-th
+//! (between the k-th and the next, or past the end of a multiplet the k-th is part of), the
+//! number of negative pivots of the LDLᵀ factorisation of M − sC is the number of eigenvalues
+//! below s; it must equal the Ritz values found below s, or an eigenvalue (a copy of a
+//! multiplet) was skipped and the basis grows further.
+//!
 //! The LLᵀ and LDLᵀ are faer's (sequential: the same result on any thread count).
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -60,9 +64,10 @@ pub struct Eigenpairs {
     pub residuals: Vec<f64>,
     /// The shift s of the inertia check (between the last value and the next).
     pub certificate_shift: f64,
-    /// Eigenvalues below s by the inertia of M − sC.
+    /// Eigenvalues below s by the inertia of M − sC (more than the values returned when a
+    /// multiplet straddles the last one: s sits in the first gap after it).
     pub below_shift: usize,
-    /// True when `below_shift` equals the number of values: none was skipped.
+    /// True when `below_shift` equals the number of Ritz values below s: none was skipped.
     pub certified: bool,
     /// Krylov basis size at the end.
     pub basis: usize,
@@ -259,10 +264,14 @@ pub fn smallest_eigenpairs(
         // Largest θ first = smallest λ.
         let mut order: Vec<usize> = (0..d).filter(|&j| theta[j] > 0.0).collect();
         order.sort_by(|&a, &b| theta[b].total_cmp(&theta[a]));
-        let want = (k + 1).min(order.len());
+        // Certifying k values needs a gap after them: when a multiplet straddles the k-th
+        // value, the first gap after it (m ≥ k values below the shift), up to a block further.
+        let lambdas: Vec<f64> =
+            order.iter().take((k + p.block + 1).min(order.len())).map(|&j| 1.0 / theta[j] - delta).collect();
+        let gap = (k..lambdas.len()).find(|&m| lambdas[m] - lambdas[m - 1] > 1e-6 * lambdas[m].abs() + 1e-12);
+        let want = gap.unwrap_or(k).min(lambdas.len());
         let (mut values, mut vectors, mut errors, mut residuals) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for &j in order.iter().take(want) {
-            let lambda = 1.0 / theta[j] - delta;
+        for (&j, &lambda) in order.iter().zip(&lambdas).take(want) {
             let mut y = vec![0.0; n];
             for (a, q) in basis.iter().enumerate() {
                 let s = ritz[(a, j)];
@@ -278,27 +287,24 @@ pub fn smallest_eigenpairs(
             values.push(lambda);
             vectors.push(y);
         }
-        let converged = values.len() > k && residuals[..k].iter().all(|&e| e < p.tolerance);
-        if converged {
-            // The shift: midway to the next distinct Ritz value.
-            let next = values[k];
-            let gap_ok = next - values[k - 1] > 1e-6 * next.abs() + 1e-12;
-            if gap_ok {
-                let s = 0.5 * (values[k - 1] + next);
-                let below = count_below(&pen, s)?;
-                last = Eigenpairs {
-                    values: values[..k].to_vec(),
-                    vectors: vectors[..k].to_vec(),
-                    backward_errors: errors[..k].to_vec(),
-                    residuals: residuals[..k].to_vec(),
-                    certificate_shift: s,
-                    below_shift: below,
-                    certified: below == k,
-                    basis: d,
-                };
-                if below == k {
-                    return Ok(last);
-                }
+        if let Some(m) = gap
+            && values.len() == m
+            && residuals.iter().all(|&e| e < p.tolerance)
+        {
+            let s = 0.5 * (lambdas[m - 1] + lambdas[m]);
+            let below = count_below(&pen, s)?;
+            last = Eigenpairs {
+                values: values[..k].to_vec(),
+                vectors: vectors[..k].to_vec(),
+                backward_errors: errors[..k].to_vec(),
+                residuals: residuals[..k].to_vec(),
+                certificate_shift: s,
+                below_shift: below,
+                certified: below == m,
+                basis: d,
+            };
+            if below == m {
+                return Ok(last);
             }
         }
         if d + p.block > max_dim {

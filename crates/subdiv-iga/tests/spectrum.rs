@@ -81,6 +81,21 @@ fn same_modes_on_one_and_two_threads() {
     assert!(a.at_vertices.iter().flatten().all(|x| x.is_finite()));
 }
 
+/// Asking for a number of modes that ends inside a multiplet (2 or 3 of the sphere's l = 1
+/// triplet, 6 inside the l = 2 quintet) still certifies: the inertia shift goes past the
+/// multiplet, and the values returned are the smallest ones.
+#[test]
+fn modes_ending_inside_a_multiplet_are_certified() {
+    let mesh = icosphere(4);
+    for k in [2, 3, 6] {
+        let s = spectrum(&mesh, &params(Operator::Lbo, k)).unwrap();
+        assert_eq!((s.solver, s.eigenvalues.len()), ("sparse", k));
+        assert!(s.certified, "{k} modes: {:?} below {:?}", s.below_shift, s.certificate_shift);
+        assert_eq!(s.below_shift, Some(if k == 6 { 9 } else { 4 }));
+        assert!(s.eigenvalues[1..].iter().zip([2.0, 2.0, 2.0, 6.0, 6.0]).all(|(a, b)| (a - b).abs() < 1e-3 * b));
+    }
+}
+
 /// Open and non-manifold surfaces, isolated vertices, and more modes than unknowns are refused
 /// with errors that say so.
 #[test]
