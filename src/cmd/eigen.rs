@@ -23,6 +23,17 @@ pub enum OperatorArg {
     Cotan,
 }
 
+impl OperatorArg {
+    /// The operator's name in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            OperatorArg::Lbo => "LBO",
+            OperatorArg::Slo => "SLO",
+            OperatorArg::Cotan => "cotangent",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PhiArg {
@@ -136,7 +147,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         assembly: AssemblyParams { quadrature_points: a.quadrature, ..Default::default() },
         eigen: EigenParams { modes: a.modes, tolerance: a.tolerance, seed: a.seed, ..Default::default() },
     };
-    let s = spectrum(&mesh, &p).with_context(|| format!("the {:?} modes of {name}", a.operator))?;
+    let s = spectrum(&mesh, &p).with_context(|| format!("the {} modes of {name}", a.operator.name()))?;
     if !s.certified {
         return Err(anyhow::anyhow!(
             "the eigensolver could not certify {} modes of {name} (residuals {:?}, {} eigenvalues below the shift)",
@@ -154,9 +165,9 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         super::render_views(f, &mesh, &diverging(&per_face))?;
     }
     ctx.say(format!(
-        "{name}: {} modes of {:?} on {} unknowns ({} solver, certified {}) in {:.2} s",
+        "{name}: {} modes of the {} on {} unknowns ({} solver, certified {}) in {:.2} s",
         s.eigenvalues.len(),
-        a.operator,
+        a.operator.name(),
         s.dofs,
         s.solver,
         s.certified,

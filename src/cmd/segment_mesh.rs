@@ -187,7 +187,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         assembly: AssemblyParams::default(),
         eigen: EigenParams { modes: highest + 1, ..Default::default() },
     };
-    let s = spectrum(&mesh, &sp).with_context(|| format!("the {:?} modes of {name}", a.operator))?;
+    let s = spectrum(&mesh, &sp).with_context(|| format!("the {} modes of {name}", a.operator.name()))?;
     if !s.certified {
         return Err(anyhow::anyhow!("the eigensolver could not certify the {} modes of {name}", highest + 1));
     }

@@ -7,7 +7,8 @@
 //! of up to that size appear at once; every new block is C-orthogonalised against the whole
 //! basis twice (classical Gram–Schmidt, two passes). Rayleigh–Ritz on the basis gives the Ritz
 //! pairs; a pair is accepted when its relative residual ‖Mw − λCw‖ / ‖Mw‖ is below the
-//! tolerance (the backward error ‖Mw − λCw‖ / ((‖M‖₁ + |λ|‖C‖₁)‖w‖) is reported too).
+//! tolerance, or its backward error ‖Mw − λCw‖ / ((‖M‖₁ + |λ|‖C‖₁)‖w‖) is at rounding level
+//! (1000 ε), where the relative residual cannot improve further.
 //! **Certificate**: with s in the first gap of the Ritz values after the k-th
 //! (between the k-th and the next, or past the end of a multiplet the k-th is part of), the
 //! number of negative pivots of the LDLᵀ factorisation of M − sC is the number of eigenvalues
@@ -97,6 +98,11 @@ impl Pencil<'_> {
     }
 }
 
+/// A backward error this small is rounding: the pair is as accurate as f64 allows, whatever
+/// the relative residual (which, for the smallest eigenvalues of a fine mesh, cannot go below
+/// about ε·λ_max/λ).
+const ROUNDING: f64 = 1000.0 * f64::EPSILON;
+
 /// ‖r‖ / ‖Mw‖, or ‖r‖ / (‖M‖₁‖w‖) when ‖Mw‖ is at rounding level (a zero eigenvalue).
 pub(crate) fn relative_residual(r: f64, mw: &[f64], scale: f64) -> f64 {
     let nmw = mw.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -173,7 +179,7 @@ pub fn smallest_eigenpairs(
     let trace = |v: &[f64]| pattern.diag(v).iter().sum::<f64>();
     // A shift well below the mean eigenvalue keeps M + δC positive definite and the small
     // eigenvalues of T well separated.
-    let delta = 1e-4 * trace(pen.m) / trace(pen.c);
+    let delta = 1e-5 * trace(pen.m) / trace(pen.c);
     let llt = crate::seq::SparseLlt::new(&pattern.faer(|q| pen.m[q] + delta * pen.c[q])?, "shifted stiffness M + δC")?;
     let (norm_m, norm_c) = (pattern.norm1(pen.m), pattern.norm1(pen.c));
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
@@ -289,7 +295,7 @@ pub fn smallest_eigenpairs(
         }
         if let Some(m) = gap
             && values.len() == m
-            && residuals.iter().all(|&e| e < p.tolerance)
+            && residuals.iter().zip(&errors).all(|(&r, &b)| r < p.tolerance || b < ROUNDING)
         {
             let s = 0.5 * (lambdas[m - 1] + lambdas[m]);
             let below = count_below(&pen, s)?;
