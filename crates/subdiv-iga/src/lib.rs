@@ -1,9 +1,9 @@
 //! # subdiv-iga — Loop-subdivision isogeometric analysis
 //!
-//! Thesis ch. 6.1: the Loop subdivision surface of a closed triangle mesh, its basis functions
-//! and (to come) the LBO/SLO operators and their eigenfunctions.
+//! Thesis ch. 6.1: the Loop subdivision surface of a closed triangle mesh, its basis functions,
+//! the LBO/SLO operators on it and their eigenfunctions.
 //!
-//! Here now: one step of Loop subdivision with its sparse matrix ([`subdivide`], thesis
+//! One step of Loop subdivision with its sparse matrix ([`subdivide`], thesis
 //! (6.8)–(6.9)), the twelve quartic box-spline basis functions of a regular patch with first and
 //! second derivatives ([`box_spline`], Stam 1998), patches with one extraordinary vertex by
 //! repeated local subdivision ([`irregular`], thesis (6.11)), and the control nets of patches
@@ -24,14 +24,22 @@
 //! assert!((0..3).all(|k| (p[k] - q[k]).abs() < 1e-12));
 //! ```
 //!
-//! Also: Gauss rules ([`quadrature`]), assembly of the mass matrix C and the LBO and SLO
+//! Also: Gauss rules ([`quadrature`]); assembly of the mass matrix C and the LBO and SLO
 //! stiffness on the limit surface ([`assemble`], directly or through one refinement and
-//! C₀ = SᵀC₁S), the fitted geometry whose limit interpolates the input ([`fit`]), a dense
-//! generalised eigensolver ([`dense_eigen`]) and the cotangent baseline ([`cotan`]).
+//! C₀ = SᵀC₁S, on one shared CSR pattern, [`sparse`]); limit-surface differential geometry —
+//! normal, fundamental forms, H, K, principal curvatures — and integration over the limit
+//! surface ([`evaluate`]); the fitted geometry whose limit interpolates the input ([`fit`]); a
+//! dense generalised eigensolver ([`dense_eigen`]) and a certified sparse one (block
+//! shift-invert Lanczos with an inertia check, [`sparse_eigen`]); the cotangent baseline
+//! ([`cotan`]); and [`spectrum`], from a mesh to its checked modes:
 //!
-//! Still to come (the subdivision issue): the sparse shift-invert eigensolver with its inertia
-//! check, limit-surface differential geometry (H, K, principal curvatures), the eigen-space
-//! CVT of mesh-seg, the CLI, benches and docs.
+//! ```
+//! use subdiv_iga::spectrum::{SpectrumParams, spectrum};
+//! // The unit sphere's LBO: 0, then l(l+1) = 2 three times.
+//! let s = spectrum(&geometry::generate::icosphere(2), &SpectrumParams::default()).unwrap();
+//! assert!(s.certified && s.eigenvalues[0].abs() < 1e-9);
+//! assert!(s.eigenvalues[1..4].iter().all(|l| (l - 2.0).abs() < 1e-2));
+//! ```
 
 pub mod assemble;
 pub mod box_spline;

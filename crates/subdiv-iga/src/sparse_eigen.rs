@@ -7,8 +7,8 @@
 //! of up to that size appear at once; every new block is C-orthogonalised against the whole
 //! basis twice (classical Gram–Schmidt, two passes). Rayleigh–Ritz on the basis gives the Ritz
 //! pairs; a pair is accepted when its relative residual ‖Mw − λCw‖ / ‖Mw‖ is below the
-//! tolerance, or its backward error ‖Mw − λCw‖ / ((‖M‖₁ + |λ|‖C‖₁)‖w‖) is at rounding level
-//! (1000 ε), where the relative residual cannot improve further.
+//! tolerance or within 10× of its f64 floor ε‖(|M| + |λ||C|)|w|‖ / ‖Mw‖, where it cannot
+//! improve further (the backward error ‖Mw − λCw‖ / ((‖M‖₁ + |λ|‖C‖₁)‖w‖) is reported too).
 //! **Certificate**: with s in the first gap of the Ritz values after the k-th
 //! (between the k-th and the next, or past the end of a multiplet the k-th is part of), the
 //! number of negative pivots of the LDLᵀ factorisation of M − sC is the number of eigenvalues
@@ -98,10 +98,24 @@ impl Pencil<'_> {
     }
 }
 
-/// A backward error this small is rounding: the pair is as accurate as f64 allows, whatever
-/// the relative residual (which, for the smallest eigenvalues of a fine mesh, cannot go below
-/// about ε·λ_max/λ).
-const ROUNDING: f64 = 1000.0 * f64::EPSILON;
+/// A pair whose relative residual is within this factor of the f64 floor
+/// ε‖(|M| + |λ||C|)|w|‖ / ‖Mw‖ is as accurate as f64 allows, whatever the tolerance.
+const AT_FLOOR: f64 = 10.0;
+
+/// The relative residual that rounding w to f64 alone can cause (see [`relative_residual`]).
+pub(crate) fn residual_floor(pattern: &Pattern, c: &[f64], m: &[f64], lambda: f64, w: &[f64], mw: &[f64]) -> f64 {
+    let bound: Vec<f64> = (0..pattern.n)
+        .map(|i| {
+            pattern
+                .row(i)
+                .map(|k| (m[k].abs() + lambda.abs() * c[k].abs()) * w[pattern.cols[k] as usize].abs())
+                .sum::<f64>()
+        })
+        .collect();
+    let nb = bound.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let nw = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+    f64::EPSILON * relative_residual(nb, mw, pattern.norm1(m) * nw)
+}
 
 /// ‖r‖ / ‖Mw‖, or ‖r‖ / (‖M‖₁‖w‖) when ‖Mw‖ is at rounding level (a zero eigenvalue).
 pub(crate) fn relative_residual(r: f64, mw: &[f64], scale: f64) -> f64 {
@@ -188,7 +202,9 @@ pub fn smallest_eigenpairs(
     let mut tbasis: Vec<Vec<f64>> = Vec::new(); // T · basis
     let mut hmat: Vec<Vec<f64>> = Vec::new(); // H = Vᵀ C (T V), grown a block at a time
     let mut buf = vec![0.0; n];
-    let max_dim = n.min((4 * k).max(k + 80) + 4 * p.block);
+    // Room for the last wanted pairs to converge: on fine meshes and stiff SLOs the k-th takes
+    // up to ~200 vectors (measured: 118 left the sixth SLO mode of a 9k-vertex CAD part at 1e-8).
+    let max_dim = n.min((8 * k).max(k + 200) + 4 * p.block);
     // C-orthonormalises `v` against the C-orthonormal `done` (with their C-images `cdone`) and
     // `fresh` (two classical Gram–Schmidt passes, one product with C per pass); false when it
     // vanishes.
@@ -277,6 +293,7 @@ pub fn smallest_eigenpairs(
         let gap = (k..lambdas.len()).find(|&m| lambdas[m] - lambdas[m - 1] > 1e-6 * lambdas[m].abs() + 1e-12);
         let want = gap.unwrap_or(k).min(lambdas.len());
         let (mut values, mut vectors, mut errors, mut residuals) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut floors = Vec::new();
         for (&j, &lambda) in order.iter().zip(&lambdas).take(want) {
             let mut y = vec![0.0; n];
             for (a, q) in basis.iter().enumerate() {
@@ -290,12 +307,13 @@ pub fn smallest_eigenpairs(
             let ny = y.iter().map(|x| x * x).sum::<f64>().sqrt();
             errors.push(r / ((norm_m + lambda.abs() * norm_c) * ny));
             residuals.push(relative_residual(r, &my, norm_m * ny));
+            floors.push(residual_floor(pattern, pen.c, pen.m, lambda, &y, &my));
             values.push(lambda);
             vectors.push(y);
         }
         if let Some(m) = gap
             && values.len() == m
-            && residuals.iter().zip(&errors).all(|(&r, &b)| r < p.tolerance || b < ROUNDING)
+            && residuals.iter().zip(&floors).all(|(&r, &f)| r < p.tolerance || r < AT_FLOOR * f)
         {
             let s = 0.5 * (lambdas[m - 1] + lambdas[m]);
             let below = count_below(&pen, s)?;

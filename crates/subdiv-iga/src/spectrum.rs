@@ -73,6 +73,10 @@ pub struct Spectrum {
     pub residuals: Vec<f64>,
     /// ‖MW − λCW‖ / ((‖M‖₁ + |λ|‖C‖₁)‖W‖) per mode.
     pub backward_errors: Vec<f64>,
+    /// The smallest relative residual f64 allows per mode, ε‖(|M| + |λ||C|)|W|‖ / ‖MW‖: rounding
+    /// W to f64 alone moves MW − λCW by that much (large where λ is small against the largest
+    /// eigenvalue, as on fine meshes and stiff SLOs).
+    pub residual_floors: Vec<f64>,
     /// Unknowns (control vertices).
     pub dofs: usize,
     /// "dense" or "sparse".
@@ -144,6 +148,8 @@ pub fn spectrum(mesh: &TriMesh, p: &SpectrumParams) -> Result<Spectrum, SubdivEr
     for w in &mut out.coefficients {
         orient(w);
     }
+    out.residual_floors =
+        out.eigenvalues.iter().zip(&out.coefficients).map(|(&l, w)| residual_floor(&pattern, &c, &m, l, w)).collect();
     out.at_vertices = if limit {
         out.coefficients.iter().map(|w| limit_values(&topo, w)).collect()
     } else {
@@ -170,6 +176,7 @@ fn dense(pattern: &Pattern, c: &[f64], m: &[f64], k: usize) -> Result<Spectrum, 
         eigenvalues: values[..k].to_vec(),
         residuals,
         backward_errors: backward,
+        residual_floors: Vec::new(),
         dofs: n,
         solver: "dense",
         certified: true,
@@ -189,6 +196,7 @@ fn sparse(pattern: &Pattern, c: &[f64], m: &[f64], p: &EigenParams) -> Result<Sp
         eigenvalues: e.values,
         residuals: e.residuals,
         backward_errors: e.backward_errors,
+        residual_floors: Vec::new(),
         dofs: pattern.n,
         solver: "sparse",
         certified: e.certified,
@@ -200,6 +208,13 @@ fn sparse(pattern: &Pattern, c: &[f64], m: &[f64], p: &EigenParams) -> Result<Sp
         coefficients: e.vectors,
         at_vertices: Vec::new(),
     })
+}
+
+/// The floor of the relative residual for one pair ([`crate::sparse_eigen`]).
+fn residual_floor(pattern: &Pattern, c: &[f64], m: &[f64], lambda: f64, w: &[f64]) -> f64 {
+    let mut mw = vec![0.0; pattern.n];
+    pattern.mul(m, w, &mut mw);
+    crate::sparse_eigen::residual_floor(pattern, c, m, lambda, w, &mw)
 }
 
 /// A mode's sign is arbitrary: make its largest-magnitude entry positive, so that outputs
