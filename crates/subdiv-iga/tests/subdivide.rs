@@ -499,3 +499,66 @@ fn fixtures() -> Option<std::path::PathBuf> {
         None
     }
 }
+
+/// At random dyadic parameters of every face (k = 3 levels deep) the evaluated limit point is
+/// the limit position of the vertex three Loop steps put there, and the basis sums to one —
+/// on every patch type the meshes hold (the genus-2 fixture refined once has valences 4–9;
+/// without fixtures, a refined icosahedron's 5 and 6).
+#[test]
+fn basis_reproduces_limit_positions_at_random_parameters() {
+    use rand::{Rng, SeedableRng};
+    use subdiv_iga::evaluate::Evaluator;
+    let base = match fixtures() {
+        Some(dir) => geometry::io::read_mesh(&dir.join("meshes/higher_genus/eight.off")).unwrap(),
+        None => icosphere(0),
+    };
+    let mesh = subdivide(&base).unwrap().mesh;
+    let topo = geometry::Topology::new(&mesh).unwrap();
+    let valences: std::collections::BTreeSet<usize> =
+        (0..mesh.num_vertices()).map(|v| topo.vertex_vertices.row(v).len()).collect();
+    assert!(valences.len() >= 2, "{valences:?}");
+    let mut levels = vec![mesh.clone()];
+    for _ in 0..3 {
+        let next = subdivide(levels.last().unwrap()).unwrap().mesh;
+        levels.push(next);
+    }
+    let finest = levels.last().unwrap();
+    let limit = subdiv_iga::fit::limit_positions(finest, &geometry::Topology::new(finest).unwrap());
+    let ev = Evaluator::new(&mesh).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut checked = 0;
+    for f in 0..mesh.num_faces() {
+        // A random lattice point (i, j) of the face at spacing 1/8, as barycentrics.
+        let (i, j) = loop {
+            let (i, j) = (rng.random_range(0..=8u32), rng.random_range(0..=8u32));
+            if i + j <= 8 {
+                break (i, j);
+            }
+        };
+        let w = [(8 - i - j) as f64 / 8.0, i as f64 / 8.0, j as f64 / 8.0];
+        // Follow the point down three levels to the corner it becomes (children of face g are
+        // 4g … 4g+3: the three corners, then the middle one).
+        let (mut g, mut b) = (f, w);
+        for _ in 0..3 {
+            let (child, nb) = if b[0] >= 0.5 {
+                (0, [2.0 * b[0] - 1.0, 2.0 * b[1], 2.0 * b[2]])
+            } else if b[1] >= 0.5 {
+                (1, [2.0 * b[0], 2.0 * b[1] - 1.0, 2.0 * b[2]])
+            } else if b[2] >= 0.5 {
+                (2, [2.0 * b[0], 2.0 * b[1], 2.0 * b[2] - 1.0])
+            } else {
+                (3, [1.0 - 2.0 * b[2], 1.0 - 2.0 * b[0], 1.0 - 2.0 * b[1]])
+            };
+            g = 4 * g + child;
+            b = nb;
+        }
+        let corner = (0..3).find(|&c| (b[c] - 1.0).abs() < 1e-12).unwrap();
+        let v = finest.triangles[g][corner] as usize;
+        let Some((net, basis)) = ev.basis(f, w) else { continue }; // the extraordinary vertex itself
+        assert!((basis.value.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        let p = subdiv_iga::patch::point(&mesh.positions, net, &basis)[0];
+        assert!((0..3).all(|k| (p[k] - limit[v][k]).abs() < 1e-10), "face {f} at {w:?}: {p:?} vs {:?}", limit[v]);
+        checked += 1;
+    }
+    assert!(checked > mesh.num_faces() * 9 / 10);
+}
