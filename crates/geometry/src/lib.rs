@@ -28,6 +28,7 @@
 //! ```
 
 pub mod cells;
+pub mod closest;
 pub mod colour;
 pub mod csr;
 pub mod error;
