@@ -53,6 +53,11 @@ fn demo_runs_and_writes_viewable_meshes() {
     let steps = r["steps"].as_array().expect("steps");
     assert_eq!(steps[0]["info"]["genus"], 0);
     assert_eq!(steps[1]["info"]["genus"], 1);
+    // The eigen step: the sphere's spectrum, isogeometric far better than cotangent.
+    let (iga, cot) =
+        (r["eigen"]["sphere_error"].as_f64().expect("error"), r["eigen"]["cotan_error"].as_f64().expect("error"));
+    assert!(iga < 1e-3 && cot > 10.0 * iga, "{iga} {cot}");
+    assert_eq!(r["eigen"]["torus_regions"], 4);
     // what demo wrote reads back with the same topology
     let r = report(&["mesh-info", out.join("torus.ply").to_str().expect("utf-8")], dir.path());
     assert_eq!((r["genus"].as_i64(), r["closed"].as_bool()), (Some(1), Some(true)));

@@ -63,7 +63,90 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     }
     let segmentations = segment_demo(a, ctx)?;
     let superpixels = superpixel_demo(a, ctx)?;
-    super::to_report(&serde_json::json!({ "steps": steps, "segmentations": segmentations, "superpixels": superpixels }))
+    let eigen = eigen_demo(a, ctx)?;
+    super::to_report(
+        &serde_json::json!({ "steps": steps, "segmentations": segmentations, "superpixels": superpixels, "eigen": eigen }),
+    )
+}
+
+#[derive(Serialize)]
+struct EigenStep {
+    /// The sphere's LBO eigenvalues 1–15 (Loop-IGA, fitted limit surface).
+    sphere_eigenvalues: Vec<f64>,
+    /// Their largest relative error against l(l+1).
+    sphere_error: f64,
+    /// The same for the cotangent Laplacian.
+    cotan_error: f64,
+    /// Eigen-space CVT of the torus in its LBO modes 1–2: clusters and feature lines.
+    torus_regions: usize,
+    torus_feature_lines: usize,
+    outputs: Vec<String>,
+}
+
+/// The unit sphere's Laplace–Beltrami spectrum, isogeometric against cotangent, and an
+/// eigen-space segmentation of the torus (thesis 6.1, 6.2.1).
+fn eigen_demo(a: &Args, ctx: &super::Ctx) -> Result<EigenStep> {
+    use subdiv_iga::sparse_eigen::EigenParams;
+    use subdiv_iga::spectrum::{Operator, SpectrumParams, spectrum};
+    let sphere = icosphere(3);
+    let modes = |operator| SpectrumParams {
+        operator,
+        eigen: EigenParams { modes: 16, ..Default::default() },
+        ..Default::default()
+    };
+    let error = |values: &[f64]| {
+        (1..16)
+            .map(|j| {
+                let l = (j as f64).sqrt().floor();
+                (values[j] - l * (l + 1.0)).abs() / (l * (l + 1.0))
+            })
+            .fold(0.0, f64::max)
+    };
+    let iga = spectrum(&sphere, &modes(Operator::Lbo))?;
+    let cot = spectrum(&sphere, &modes(Operator::Cotan))?;
+    let (sphere_error, cotan_error) = (error(&iga.eigenvalues), error(&cot.eigenvalues));
+    ctx.say(format!(
+        "sphere LBO (642 unknowns): eigenvalues 2–16 within {sphere_error:.2e} of l(l+1) (cotangent {cotan_error:.2e}, {:.0}× worse)",
+        cotan_error / sphere_error
+    ));
+    let donut = torus(2.0, 0.6, 48, 24);
+    let t = spectrum(
+        &donut,
+        &SpectrumParams { eigen: EigenParams { modes: 3, ..Default::default() }, ..Default::default() },
+    )?;
+    let seg = mesh_seg::segment_eigen(
+        &donut,
+        &t.at_vertices[1..3],
+        &mesh_seg::EigenSegParams { clusters: 4, ..Default::default() },
+    )?;
+    ctx.say(format!(
+        "torus in its LBO modes 1–2: {} clusters, {} regions, {} feature lines",
+        4, seg.regions, seg.feature_lines
+    ));
+    let mut outputs = Vec::new();
+    if let Some(dir) = &a.out {
+        let scalars: Vec<(String, Vec<f64>)> =
+            iga.at_vertices.iter().enumerate().map(|(j, m)| (format!("mode_{}", j + 1), m.clone())).collect();
+        let path = dir.join("sphere_modes.ply");
+        io::write_ply_with_scalars(&path, &sphere, &Colours::None, &scalars)?;
+        outputs.push(path.display().to_string());
+        let colours: Vec<[u8; 3]> = seg.face_labels.iter().map(|&l| image_seg::render::label_colour(l)).collect();
+        let path = dir.join("torus_segments.ply");
+        io::write_mesh_coloured(&path, &donut, &Colours::PerFace(colours.clone()))?;
+        outputs.push(path.display().to_string());
+        let path = dir.join("torus_segments.png");
+        super::render_views(&path, &donut, &colours)?;
+        outputs.push(path.display().to_string());
+        outputs.iter().for_each(|o| ctx.say(format!("  wrote {o}")));
+    }
+    Ok(EigenStep {
+        sphere_eigenvalues: iga.eigenvalues[1..].to_vec(),
+        sphere_error,
+        cotan_error,
+        torus_regions: seg.regions,
+        torus_feature_lines: seg.feature_lines,
+        outputs,
+    })
 }
 
 #[derive(Serialize)]

@@ -24,6 +24,18 @@ pub enum OperatorArg {
 }
 
 impl OperatorArg {
+    /// The library's operator, with the SLO's weight Φ and regularisation ε.
+    pub fn with(self, phi: PhiArg, epsilon: f64) -> Operator {
+        match self {
+            OperatorArg::Lbo => Operator::Lbo,
+            OperatorArg::Cotan => Operator::Cotan,
+            OperatorArg::Slo => Operator::Slo(match phi {
+                PhiArg::One => SloWeight::One { epsilon_rel: epsilon },
+                PhiArg::Gauss => SloWeight::Curvature,
+            }),
+        }
+    }
+
     /// The operator's name in messages.
     pub fn name(self) -> &'static str {
         match self {
@@ -130,14 +142,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     }
     let name = a.input.display().to_string();
     let mesh = io::read_mesh(&a.input).with_context(|| format!("reading {name}"))?;
-    let operator = match a.operator {
-        OperatorArg::Lbo => Operator::Lbo,
-        OperatorArg::Cotan => Operator::Cotan,
-        OperatorArg::Slo => Operator::Slo(match a.phi {
-            PhiArg::One => SloWeight::One { epsilon_rel: a.epsilon },
-            PhiArg::Gauss => SloWeight::Curvature,
-        }),
-    };
+    let operator = a.operator.with(a.phi, a.epsilon);
     let p = SpectrumParams {
         operator,
         fit: match a.fit {

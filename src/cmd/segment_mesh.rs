@@ -8,9 +8,9 @@ use cvt_core::Metric;
 use geometry::io::{self, Colours};
 use mesh_seg::{EigenInit, EigenSegParams, EigenSegmentation, FeatureScale, segment_eigen};
 use serde::Serialize;
-use subdiv_iga::assemble::{AssemblyParams, SloWeight};
+use subdiv_iga::assemble::AssemblyParams;
 use subdiv_iga::sparse_eigen::EigenParams;
-use subdiv_iga::spectrum::{Fit, Operator, SpectrumParams, spectrum};
+use subdiv_iga::spectrum::{Fit, SpectrumParams, spectrum};
 
 use super::eigen::{FitArg, OperatorArg, PhiArg};
 use crate::outcome::input;
@@ -169,14 +169,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     }
     let name = a.input.display().to_string();
     let mesh = io::read_mesh(&a.input).with_context(|| format!("reading {name}"))?;
-    let operator = match a.operator {
-        OperatorArg::Lbo => Operator::Lbo,
-        OperatorArg::Cotan => Operator::Cotan,
-        OperatorArg::Slo => Operator::Slo(match a.phi {
-            PhiArg::One => SloWeight::One { epsilon_rel: a.epsilon },
-            PhiArg::Gauss => SloWeight::Curvature,
-        }),
-    };
+    let operator = a.operator.with(a.phi, a.epsilon);
     let highest = a.modes.0.last().copied().unwrap_or(1);
     let sp = SpectrumParams {
         operator,

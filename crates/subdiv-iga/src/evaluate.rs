@@ -81,19 +81,7 @@ impl<'a> Evaluator<'a> {
         let (r, net) = self.nets.get(f)?;
         let (u, v) = (w[(r + 1) % 3], w[(r + 2) % 3]);
         let n = net.len() - 6;
-        let b = if n == 6 {
-            let b = regular_basis(u, v);
-            PatchBasis {
-                value: b.value.to_vec(),
-                du: b.du.to_vec(),
-                dv: b.dv.to_vec(),
-                duu: b.duu.to_vec(),
-                duv: b.duv.to_vec(),
-                dvv: b.dvv.to_vec(),
-            }
-        } else {
-            self.patches.get(&n)?.basis(u, v)?
-        };
+        let b = if n == 6 { PatchBasis::from(regular_basis(u, v)) } else { self.patches.get(&n)?.basis(u, v)? };
         Some((net, b))
     }
 

@@ -33,6 +33,19 @@ pub struct PatchBasis {
     pub dvv: Vec<f64>,
 }
 
+impl From<crate::box_spline::RegularBasis> for PatchBasis {
+    fn from(b: crate::box_spline::RegularBasis) -> Self {
+        PatchBasis {
+            value: b.value.to_vec(),
+            du: b.du.to_vec(),
+            dv: b.dv.to_vec(),
+            duu: b.duu.to_vec(),
+            duv: b.duv.to_vec(),
+            dvv: b.dvv.to_vec(),
+        }
+    }
+}
+
 /// Subdivision matrices of the K = N + 6 net of valence N: A (K×K, row-major) and Ā ((N+12)×K).
 #[derive(Debug, Clone)]
 pub struct IrregularPatch {
