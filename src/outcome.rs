@@ -32,6 +32,14 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
                 _ => 2,
             };
         }
+        if let Some(e) = cause.downcast_ref::<geoflow::GeoflowError>() {
+            return match e {
+                geoflow::GeoflowError::Diverged { .. } => 1,
+                geoflow::GeoflowError::Geometry(g) if !g.is_input_error() => 1,
+                geoflow::GeoflowError::Subdiv(subdiv_iga::SubdivError::NotPositiveDefinite { .. }) => 1,
+                _ => 2,
+            };
+        }
         // Segmentation and CVT errors are all about the input or the parameters.
         if cause.is::<image_seg::SegError>()
             || cause.is::<cvt_core::CvtError>()

@@ -11,6 +11,7 @@ mod mesh_info;
 mod polycube;
 mod segment;
 mod segment_mesh;
+mod smooth;
 mod superpixels;
 mod tetmesh;
 
@@ -64,6 +65,10 @@ pub enum Command {
     /// Segment a closed surface in the space of its SLO/LBO eigenfunctions by harmonic
     /// boundary-enhanced CVT, L2 or L∞ (thesis 5.1.1, 6.2.1), with its feature lines.
     SegmentMesh(segment_mesh::Args),
+    /// Smooth a surface: the Giaquinta–Hildebrandt operator flows on the Loop limit surface
+    /// (thesis 7.3) or a baseline (Laplacian, Taubin, mean-curvature flow, bilateral normal
+    /// filtering), measured against a reference when given.
+    Smooth(smooth::Args),
     /// Run the main jobs on built-in generated inputs.
     Demo(demo::Args),
 }
@@ -102,6 +107,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Polycube(a) => polycube::run(&a, &ctx)?,
         Command::Eigen(a) => eigen::run(&a, &ctx)?,
         Command::SegmentMesh(a) => segment_mesh::run(&a, &ctx)?,
+        Command::Smooth(a) => smooth::run(&a, &ctx)?,
         Command::Demo(a) => demo::run(&a, &ctx)?,
     };
     if let Some(path) = &cli.report {

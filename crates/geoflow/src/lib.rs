@@ -22,8 +22,17 @@
 //! assert!(ml.volume_change_rel.unwrap() < -0.02 && mt.volume_change_rel.unwrap().abs() < 0.01);
 //! ```
 
+pub mod bilateral;
+pub mod discrete;
 pub mod error;
+pub mod gho;
+pub mod krylov;
+pub mod mcf;
 pub mod metrics;
+pub mod operator;
+pub mod smooth;
 pub mod umbrella;
+pub mod weight;
 
 pub use error::GeoflowError;
+pub use smooth::{Flow, SmoothParams, Smoothed, smooth};

@@ -33,6 +33,11 @@ fn check(mesh: &TriMesh, p: &UmbrellaParams, taubin: bool) -> Result<Topology, G
     if taubin && !(p.mu < -p.lambda && p.mu.is_finite()) {
         return Err(invalid("mu", format!("{} (below −λ = {})", p.mu, -p.lambda)));
     }
+    check_manifold(mesh)
+}
+
+/// The topology of a finite, edge-manifold mesh (open boundaries allowed).
+pub(crate) fn check_manifold(mesh: &TriMesh) -> Result<Topology, GeoflowError> {
     geometry::validate::check_finite(&mesh.positions)?;
     let topo = Topology::new(mesh)?;
     if let Some(&e) = topo.nonmanifold_edges.first() {
@@ -43,7 +48,7 @@ fn check(mesh: &TriMesh, p: &UmbrellaParams, taubin: bool) -> Result<Topology, G
 }
 
 /// Vertices that move: referenced, not on a boundary, not fixed by the caller.
-fn movable(mesh: &TriMesh, topo: &Topology, fixed: Option<&[bool]>) -> Vec<bool> {
+pub(crate) fn movable(mesh: &TriMesh, topo: &Topology, fixed: Option<&[bool]>) -> Vec<bool> {
     let mut free: Vec<bool> = (0..mesh.num_vertices()).map(|v| topo.vertex_vertices.row_len(v) > 0).collect();
     for l in &topo.boundary_loops {
         for &v in l {

@@ -71,10 +71,83 @@ pub struct Operators {
     pub mass: Vec<f64>,
     /// LBO stiffness values.
     pub stiffness: Vec<f64>,
-    /// SLO stiffness values, when asked for (empty otherwise).
+    /// The third stiffness — the SLO's, or an [`Integrand`]'s — when asked for (empty otherwise).
     pub slo: Vec<f64>,
+    /// An [`Integrand`]'s loads ∫ φ_i f_k dA, n × k row-major (empty without one).
+    pub loads: Vec<f64>,
     /// Area of the limit surface, Σ C_ij.
     pub area: f64,
+}
+
+/// The limit surface's first and second fundamental forms at a quadrature point, in the
+/// (sub-)patch's coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointForms {
+    /// First form [g11, g12, g22].
+    pub g: [f64; 3],
+    /// det G.
+    pub det: f64,
+    /// G⁻¹ as [g^11, g^12, g^22].
+    pub ginv: [f64; 3],
+    /// Unit normal xu × xv / |xu × xv|.
+    pub normal: [f64; 3],
+    /// Second form [b11, b12, b22] = n · [xuu, xuv, xvv].
+    pub b: [f64; 3],
+}
+
+impl PointForms {
+    /// Mean curvature, Gaussian curvature and principal curvatures κ₁ ≥ κ₂ of the shape
+    /// operator −G⁻¹B (the [`crate::evaluate`] convention: 1/R on an outward sphere).
+    pub fn curvatures(&self) -> (f64, f64, [f64; 2]) {
+        let [i11, i12, i22] = self.ginv;
+        let [b11, b12, b22] = self.b;
+        let h = -0.5 * (i11 * b11 + 2.0 * i12 * b12 + i22 * b22);
+        let k = (b11 * b22 - b12 * b12) / self.det;
+        let d = (h * h - k).max(0.0).sqrt();
+        (h, k, [h + d, h - d])
+    }
+}
+
+/// What a caller integrates over the limit surface besides C and M^L: a third stiffness
+/// ∫ ∂φ_iᵀ M ∂φ_j √g du dv with its 2×2 metric M, and loads ∫ φ_i f_k dA. M must transform like
+/// G⁻¹ under a change of patch coordinates (sub-patches of an irregular patch have their own).
+pub trait Integrand: Sync {
+    /// Loads per basis function.
+    fn loads(&self) -> usize;
+    /// The metric [m11, m12, m22] at a point, writing the load integrands f_k into `loads`.
+    fn eval(&self, p: &PointForms, loads: &mut [f64]) -> [f64; 3];
+}
+
+/// The SLO as an [`Integrand`].
+struct Slo {
+    weight: SloWeight,
+    epsilon: f64,
+}
+
+impl Integrand for Slo {
+    fn loads(&self) -> usize {
+        0
+    }
+
+    fn eval(&self, p: &PointForms, _: &mut [f64]) -> [f64; 3] {
+        let [b11, b12, b22] = p.b;
+        match self.weight {
+            SloWeight::Curvature => {
+                // adj(B) G adj(B) / g², adj(B) = [[b22, −b12], [−b12, b11]].
+                let t = sandwich([b22, -b12, b11], p.g);
+                t.map(|x| x / (p.det * p.det))
+            }
+            SloWeight::One { .. } => {
+                // (B G⁻¹ B + ε² G)⁻¹.
+                let t = sandwich(p.b, p.ginv);
+                let e2 = self.epsilon * self.epsilon;
+                let [g11, g12, g22] = p.g;
+                let (q11, q12, q22) = (t[0] + e2 * g11, t[1] + e2 * g12, t[2] + e2 * g22);
+                let dq = q11 * q22 - q12 * q12;
+                [q22 / dq, -q12 / dq, q11 / dq]
+            }
+        }
+    }
 }
 
 /// One quadrature point's basis over a net: values and first derivatives in the (sub-)patch's
@@ -151,18 +224,19 @@ fn samples(n: usize, p: &AssemblyParams, cache: &mut HashMap<usize, Vec<Sample>>
 }
 
 /// A·S·A for symmetric 2×2 matrices stored as [x11, x12, x22].
-fn sandwich(a: [f64; 3], m: [f64; 3]) -> [f64; 3] {
+pub fn sandwich(a: [f64; 3], m: [f64; 3]) -> [f64; 3] {
     let (a11, a12, a22) = (a[0], a[1], a[2]);
     let (t11, t12, t21, t22) =
         (a11 * m[0] + a12 * m[1], a11 * m[1] + a12 * m[2], a12 * m[0] + a22 * m[1], a12 * m[1] + a22 * m[2]);
     [t11 * a11 + t12 * a12, t11 * a12 + t12 * a22, t21 * a12 + t22 * a22]
 }
 
-/// One face's element matrices (K × K over its net, row-major) and its area.
+/// One face's element matrices (K × K over its net, row-major), loads (K × k) and area.
 struct Element {
     mass: Vec<f64>,
     stiffness: Vec<f64>,
     slo: Vec<f64>,
+    loads: Vec<f64>,
     area: f64,
 }
 
@@ -175,13 +249,15 @@ fn element(
     f: usize,
     net: &[u32],
     samples: &[Sample],
-    slo: Option<SloWeight>,
-    epsilon: f64,
+    extra: Option<&dyn Integrand>,
 ) -> Result<Element, SubdivError> {
     let kk = net.len();
+    let nl = extra.map_or(0, |e| e.loads());
     let mut cl = vec![0.0; kk * kk];
     let mut ml = vec![0.0; kk * kk];
-    let mut sl = vec![0.0; if slo.is_some() { kk * kk } else { 0 }];
+    let mut sl = vec![0.0; if extra.is_some() { kk * kk } else { 0 }];
+    let mut loads = vec![0.0; kk * nl];
+    let mut point_loads = vec![0.0; nl];
     let mut area = 0.0;
     for s in samples {
         let (mut xu, mut xv, mut xuu, mut xuv, mut xvv) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
@@ -190,9 +266,11 @@ fn element(
             for k in 0..3 {
                 xu[k] += s.du[i] * x[k];
                 xv[k] += s.dv[i] * x[k];
-                xuu[k] += s.duu[i] * x[k];
-                xuv[k] += s.duv[i] * x[k];
-                xvv[k] += s.dvv[i] * x[k];
+                if extra.is_some() {
+                    xuu[k] += s.duu[i] * x[k];
+                    xuv[k] += s.duv[i] * x[k];
+                    xvv[k] += s.dvv[i] * x[k];
+                }
             }
         }
         let (g11, g12, g22) = (dot(xu, xu), dot(xu, xv), dot(xv, xv));
@@ -204,31 +282,25 @@ fn element(
         let wq = s.w * sqrt_g;
         area += wq;
         let (i11, i12, i22) = (g22 / det, -g12 / det, g11 / det);
-        // The SLO's metric H (symmetric 2×2), when asked for.
-        let h = slo.map(|weight| {
-            let nrm = cross(xu, xv).map(|x| x / sqrt_g);
-            let (b11, b12, b22) = (dot(nrm, xuu), dot(nrm, xuv), dot(nrm, xvv));
-            match weight {
-                SloWeight::Curvature => {
-                    // adj(B) G adj(B) / g², adj(B) = [[b22, −b12], [−b12, b11]].
-                    let t = sandwich([b22, -b12, b11], [g11, g12, g22]);
-                    t.map(|x| x / (det * det))
+        // The third stiffness' metric, when asked for.
+        let h = match extra {
+            Some(e) => {
+                let normal = cross(xu, xv).map(|x| x / sqrt_g);
+                let forms = PointForms {
+                    g: [g11, g12, g22],
+                    det,
+                    ginv: [i11, i12, i22],
+                    normal,
+                    b: [dot(normal, xuu), dot(normal, xuv), dot(normal, xvv)],
+                };
+                let m = e.eval(&forms, &mut point_loads);
+                if !m.iter().chain(&point_loads).all(|x| x.is_finite()) {
+                    return Err(SubdivError::DegenerateLimitSurface { face: f });
                 }
-                SloWeight::One { .. } => {
-                    // (B G⁻¹ B + ε² G)⁻¹.
-                    let t = sandwich([b11, b12, b22], [i11, i12, i22]);
-                    let e2 = epsilon * epsilon;
-                    let (q11, q12, q22) = (t[0] + e2 * g11, t[1] + e2 * g12, t[2] + e2 * g22);
-                    let dq = q11 * q22 - q12 * q12;
-                    [q22 / dq, -q12 / dq, q11 / dq]
-                }
+                Some(m)
             }
-        });
-        if let Some(hm) = h
-            && !hm.iter().all(|x| x.is_finite())
-        {
-            return Err(SubdivError::DegenerateLimitSurface { face: f });
-        }
+            None => None,
+        };
         // The upper triangle (j ≥ i) only; mirrored below.
         for i in 0..kk {
             let (ci, ui, vi) = (wq * s.value[i], wq * s.du[i], wq * s.dv[i]);
@@ -247,6 +319,9 @@ fn element(
                 for (m, (&a, &b)) in sl[r].iter_mut().zip(du.iter().zip(dv)) {
                     *m += hi1 * a + hi2 * b;
                 }
+                for (l, &f) in loads[i * nl..(i + 1) * nl].iter_mut().zip(&point_loads) {
+                    *l += ci * f;
+                }
             }
         }
     }
@@ -259,75 +334,207 @@ fn element(
             }
         }
     }
-    Ok(Element { mass: cl, stiffness: ml, slo: sl, area })
+    Ok(Element { mass: cl, stiffness: ml, slo: sl, loads, area })
 }
 
-/// Assembles C and M^L (and M^S when asked) of the Loop limit surface of `mesh` (the control
-/// mesh), in parallel over faces.
-pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivError> {
-    if p.levels == 0 || p.levels > 30 {
-        return Err(SubdivError::InvalidParameter { name: "levels", message: format!("{} (1 to 30)", p.levels) });
+/// The topology half of assembly, built once per mesh connectivity: every face's patch net, the
+/// quadrature samples per valence and the CSR pattern — or, when some face has two or three
+/// extraordinary vertices, the once-refined connectivity with its subdivision matrix S and its
+/// own plan. A flow that moves the vertices reassembles from the same plan.
+#[derive(Debug)]
+pub struct Plan {
+    n: usize,
+    nets: Vec<Vec<u32>>,
+    samples: HashMap<usize, Vec<Sample>>,
+    pattern: Pattern,
+    /// Per face, the pattern slot of every (i, j) pair of its net, row-major: the scatter of
+    /// the element matrices without a search.
+    slots: Vec<Vec<u32>>,
+    refined: Option<(crate::subdivide::SparseRows, Box<Plan>)>,
+}
+
+impl std::fmt::Debug for Sample {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Sample").field("w", &self.w).field("basis", &self.value.len()).finish()
     }
-    let topo = geometry::Topology::new(mesh)?;
-    topo.require_closed_manifold(mesh)?;
-    crate::error::require_no_isolated(&topo)?;
-    geometry::validate::check_finite(&mesh.positions)?;
-    let he = HalfEdges::new(mesh);
-    let valence = |v: u32| topo.vertex_vertices.row(v as usize).len();
-    let epsilon = match p.slo {
-        Some(SloWeight::One { epsilon_rel }) => {
+}
+
+impl Plan {
+    /// The plan of `mesh`'s connectivity, refining once when a patch has two or more
+    /// extraordinary vertices and `refine` allows it (otherwise that is an error naming the face).
+    pub fn new(mesh: &TriMesh, p: &AssemblyParams, refine: bool) -> Result<Plan, SubdivError> {
+        if p.levels == 0 || p.levels > 30 {
+            return Err(SubdivError::InvalidParameter { name: "levels", message: format!("{} (1 to 30)", p.levels) });
+        }
+        let topo = geometry::Topology::new(mesh)?;
+        topo.require_closed_manifold(mesh)?;
+        crate::error::require_no_isolated(&topo)?;
+        let he = HalfEdges::new(mesh);
+        let valence = |v: u32| topo.vertex_vertices.row(v as usize).len();
+        let mut nets = Vec::with_capacity(mesh.num_faces());
+        for (f, &[a, b, c]) in mesh.triangles.iter().enumerate() {
+            let rots = [[a, b, c], [b, c, a], [c, a, b]];
+            let extraordinary: Vec<usize> = (0..3).filter(|&i| valence(rots[i][0]) != 6).collect();
+            let net = if extraordinary.len() > 1 {
+                None
+            } else {
+                he.net(rots[extraordinary.first().copied().unwrap_or(0)])
+            };
+            match net {
+                Some(net) => nets.push(net),
+                None if refine => {
+                    let r = crate::subdivide::subdivide(mesh)?;
+                    let fine = Plan::new(&r.mesh, p, false)?;
+                    return Ok(Plan {
+                        n: mesh.num_vertices(),
+                        nets: Vec::new(),
+                        samples: HashMap::new(),
+                        pattern: Pattern::diagonal(0),
+                        slots: Vec::new(),
+                        refined: Some((r.matrix, Box::new(fine))),
+                    });
+                }
+                None => return Err(SubdivError::TwoExtraordinary { face: f }),
+            }
+        }
+        let mut cache = HashMap::new();
+        for net in &nets {
+            samples(net.len() - 6, p, &mut cache)?;
+        }
+        let pattern = Pattern::from_cliques(mesh.num_vertices(), &nets);
+        // Every pair of a net is in the pattern by construction.
+        let slots = nets
+            .iter()
+            .map(|net| {
+                net.iter()
+                    .flat_map(|&a| net.iter().map(move |&b| (a, b)))
+                    .map(|(a, b)| pattern.find(a, b).map_or(u32::MAX, |k| k as u32))
+                    .collect()
+            })
+            .collect();
+        Ok(Plan { n: mesh.num_vertices(), nets, samples: cache, pattern, slots, refined: None })
+    }
+
+    /// Whether the plan assembles on the once-refined connectivity.
+    pub fn is_refined(&self) -> bool {
+        self.refined.is_some()
+    }
+
+    /// The subdivision matrix S (fine × coarse) when the plan works on the refined connectivity.
+    pub fn refinement(&self) -> Option<&crate::subdivide::SparseRows> {
+        self.refined.as_ref().map(|(s, _)| s)
+    }
+
+    /// Like [`Plan::assemble`] but without the projection: on a refined plan, the operators of
+    /// the refined connectivity at S·`positions` (its loads on the fine vertices too). A solver
+    /// that only needs products applies A₀x = Sᵀ(A₁(Sx)), cheaper than forming SᵀA₁S.
+    pub fn assemble_fine(&self, positions: &[[f64; 3]], extra: Option<&dyn Integrand>) -> Result<Operators, SubdivError> {
+        match &self.refined {
+            Some((s, fine)) => {
+                if positions.len() != self.n {
+                    return Err(SubdivError::InvalidParameter {
+                        name: "positions",
+                        message: format!("{} points for a plan of {} vertices", positions.len(), self.n),
+                    });
+                }
+                geometry::validate::check_finite(positions)?;
+                fine.assemble(&s.apply(positions), extra)
+            }
+            None => self.assemble(positions, extra),
+        }
+    }
+
+    /// Assembles C, M^L and, with an integrand, its stiffness and loads at the control points
+    /// `positions` (the connectivity of [`Plan::new`]); through the refined connectivity the
+    /// matrices are projected, C₀ = SᵀC₁S, and the loads, b₀ = Sᵀb₁ (exact: φ⁰ = Sᵀφ¹).
+    pub fn assemble(&self, positions: &[[f64; 3]], extra: Option<&dyn Integrand>) -> Result<Operators, SubdivError> {
+        if positions.len() != self.n {
+            return Err(SubdivError::InvalidParameter {
+                name: "positions",
+                message: format!("{} points for a plan of {} vertices", positions.len(), self.n),
+            });
+        }
+        geometry::validate::check_finite(positions)?;
+        if let Some((s, fine)) = &self.refined {
+            let fine_ops = fine.assemble(&s.apply(positions), extra)?;
+            let mut values: Vec<&[f64]> = vec![&fine_ops.mass, &fine_ops.stiffness];
+            if !fine_ops.slo.is_empty() {
+                values.push(&fine_ops.slo);
+            }
+            let (pattern, mut out) = fine_ops.pattern.project(&values, s);
+            let slo = if out.len() == 3 { out.pop().unwrap_or_default() } else { Vec::new() };
+            let stiffness = out.pop().unwrap_or_default();
+            let mass = out.pop().unwrap_or_default();
+            let nl = extra.map_or(0, |e| e.loads());
+            let mut loads = vec![0.0; self.n * nl];
+            for i in 0..s.rows() {
+                for (a, w) in s.row(i) {
+                    for k in 0..nl {
+                        loads[a as usize * nl + k] += w * fine_ops.loads[i * nl + k];
+                    }
+                }
+            }
+            return Ok(Operators { n: self.n, pattern, mass, stiffness, slo, loads, area: fine_ops.area });
+        }
+        let pattern = self.pattern.clone();
+        let nnz = pattern.nnz();
+        let nl = extra.map_or(0, |e| e.loads());
+        let (mut mass, mut stiffness) = (vec![0.0; nnz], vec![0.0; nnz]);
+        let mut slo = vec![0.0; if extra.is_some() { nnz } else { 0 }];
+        let mut loads = vec![0.0; self.n * nl];
+        let mut area = 0.0;
+        for (c, chunk) in self.nets.chunks(CHUNK).enumerate() {
+            let elements: Vec<Element> = chunk
+                .par_iter()
+                .enumerate()
+                .map(|(k, net)| element(positions, c * CHUNK + k, net, &self.samples[&(net.len() - 6)], extra))
+                .collect::<Result<_, _>>()?;
+            for (k, (net, e)) in chunk.iter().zip(elements).enumerate() {
+                area += e.area;
+                for (i, &a) in net.iter().enumerate() {
+                    for l in 0..nl {
+                        loads[a as usize * nl + l] += e.loads[i * nl + l];
+                    }
+                }
+                let slots = &self.slots[c * CHUNK + k];
+                for (ij, &slot) in slots.iter().enumerate() {
+                    let slot = slot as usize;
+                    mass[slot] += e.mass[ij];
+                    stiffness[slot] += e.stiffness[ij];
+                }
+                if !slo.is_empty() {
+                    for (ij, &slot) in slots.iter().enumerate() {
+                        slo[slot as usize] += e.slo[ij];
+                    }
+                }
+            }
+        }
+        Ok(Operators { n: self.n, pattern, mass, stiffness, slo, loads, area })
+    }
+}
+
+/// The SLO integrand of `p`, if any, with ε scaled to the mesh.
+fn slo_integrand(mesh: &TriMesh, p: &AssemblyParams) -> Result<Option<Slo>, SubdivError> {
+    Ok(match p.slo {
+        Some(weight @ SloWeight::One { epsilon_rel }) => {
             if !(epsilon_rel > 0.0) || !epsilon_rel.is_finite() {
                 return Err(SubdivError::InvalidParameter {
                     name: "epsilon_rel",
                     message: format!("{epsilon_rel} (positive: Φ = 1 needs a regularisation where K = 0)"),
                 });
             }
-            epsilon_rel / (mesh.area() / (4.0 * std::f64::consts::PI)).sqrt()
+            Some(Slo { weight, epsilon: epsilon_rel / (mesh.area() / (4.0 * std::f64::consts::PI)).sqrt() })
         }
-        _ => 0.0,
-    };
-    let mut nets = Vec::with_capacity(mesh.num_faces());
-    for (f, &[a, b, c]) in mesh.triangles.iter().enumerate() {
-        let rots = [[a, b, c], [b, c, a], [c, a, b]];
-        let extraordinary: Vec<usize> = (0..3).filter(|&i| valence(rots[i][0]) != 6).collect();
-        if extraordinary.len() > 1 {
-            return Err(SubdivError::TwoExtraordinary { face: f });
-        }
-        let tri = rots[extraordinary.first().copied().unwrap_or(0)];
-        nets.push(he.net(tri).ok_or(SubdivError::TwoExtraordinary { face: f })?);
-    }
-    let mut cache = HashMap::new();
-    for net in &nets {
-        samples(net.len() - 6, p, &mut cache)?;
-    }
-    let pattern = Pattern::from_cliques(mesh.num_vertices(), &nets);
-    let nnz = pattern.nnz();
-    let (mut mass, mut stiffness) = (vec![0.0; nnz], vec![0.0; nnz]);
-    let mut slo = vec![0.0; if p.slo.is_some() { nnz } else { 0 }];
-    let mut area = 0.0;
-    for (c, chunk) in nets.chunks(CHUNK).enumerate() {
-        let elements: Vec<Element> = chunk
-            .par_iter()
-            .enumerate()
-            .map(|(k, net)| element(&mesh.positions, c * CHUNK + k, net, &cache[&(net.len() - 6)], p.slo, epsilon))
-            .collect::<Result<_, _>>()?;
-        for (net, e) in chunk.iter().zip(elements) {
-            let kk = net.len();
-            area += e.area;
-            for (i, &a) in net.iter().enumerate() {
-                for (j, &b) in net.iter().enumerate() {
-                    // Every pair of a net is in the pattern by construction.
-                    let Some(slot) = pattern.find(a, b) else { continue };
-                    mass[slot] += e.mass[i * kk + j];
-                    stiffness[slot] += e.stiffness[i * kk + j];
-                    if !slo.is_empty() {
-                        slo[slot] += e.slo[i * kk + j];
-                    }
-                }
-            }
-        }
-    }
-    Ok(Operators { n: mesh.num_vertices(), pattern, mass, stiffness, slo, area })
+        Some(weight) => Some(Slo { weight, epsilon: 0.0 }),
+        None => None,
+    })
+}
+
+/// Assembles C and M^L (and M^S when asked) of the Loop limit surface of `mesh` (the control
+/// mesh), in parallel over faces.
+pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivError> {
+    let slo = slo_integrand(mesh, p)?;
+    Plan::new(mesh, p, false)?.assemble(&mesh.positions, slo.as_ref().map(|s| s as &dyn Integrand))
 }
 
 /// Assembles C and M^L over the control vertices of `mesh` when patches may have two or three
@@ -336,21 +543,8 @@ pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivE
 /// functions are φ⁰ = Sᵀ φ¹ on the same limit surface). Meshes that need no refinement are
 /// assembled directly.
 pub fn assemble_any(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivError> {
-    match assemble(mesh, p) {
-        Err(SubdivError::TwoExtraordinary { .. }) => {}
-        other => return other,
-    }
-    let refined = crate::subdivide::subdivide(mesh)?;
-    let fine = assemble(&refined.mesh, p)?;
-    let mut values: Vec<&[f64]> = vec![&fine.mass, &fine.stiffness];
-    if !fine.slo.is_empty() {
-        values.push(&fine.slo);
-    }
-    let (pattern, mut out) = fine.pattern.project(&values, &refined.matrix);
-    let slo = if out.len() == 3 { out.pop().unwrap_or_default() } else { Vec::new() };
-    let stiffness = out.pop().unwrap_or_default();
-    let mass = out.pop().unwrap_or_default();
-    Ok(Operators { n: mesh.num_vertices(), pattern, mass, stiffness, slo, area: fine.area })
+    let slo = slo_integrand(mesh, p)?;
+    Plan::new(mesh, p, true)?.assemble(&mesh.positions, slo.as_ref().map(|s| s as &dyn Integrand))
 }
 
 impl Operators {

@@ -51,7 +51,7 @@ pub mod fit;
 pub mod irregular;
 pub mod patch;
 pub mod quadrature;
-mod seq;
+pub mod seq;
 pub mod sparse;
 pub mod sparse_eigen;
 pub mod spectrum;

@@ -13,15 +13,15 @@ use faer::{Conj, Mat, MatMut, MatRef, Par, Side, Spec};
 
 use crate::error::SubdivError;
 
-/// A sparse LLᵀ factorisation.
-pub(crate) struct SparseLlt {
+/// A sparse LLᵀ factorisation (AMD ordering, sequential: the same digits on any thread count).
+pub struct SparseLlt {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
 }
 
 impl SparseLlt {
     /// Factorises the symmetric positive definite `a` (its lower triangle is read).
-    pub(crate) fn new(a: &SparseColMat<usize, f64>, what: &'static str) -> Result<SparseLlt, SubdivError> {
+    pub fn new(a: &SparseColMat<usize, f64>, what: &'static str) -> Result<SparseLlt, SubdivError> {
         let symbolic = factorize_symbolic_cholesky(
             a.symbolic(),
             Side::Lower,
@@ -47,7 +47,7 @@ impl SparseLlt {
     }
 
     /// Overwrites `rhs` with A⁻¹ rhs.
-    pub(crate) fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+    pub fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
         let mut buf = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq));
         LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
             Conj::No,
@@ -55,6 +55,22 @@ impl SparseLlt {
             Par::Seq,
             MemStack::new(&mut buf),
         );
+    }
+}
+
+impl SparseLlt {
+    /// Factorises the symmetric positive definite matrix with values `vals` on `pattern`.
+    pub fn of(pattern: &crate::sparse::Pattern, vals: &[f64], what: &'static str) -> Result<SparseLlt, SubdivError> {
+        SparseLlt::new(&pattern.faer(|k| vals[k])?, what)
+    }
+
+    /// Overwrites the points `b` (three right-hand sides) with A⁻¹ b.
+    pub fn solve_points(&self, b: &mut [[f64; 3]]) {
+        let mut m = Mat::<f64>::from_fn(b.len(), 3, |i, k| b[i][k]);
+        self.solve_in_place(m.as_mut());
+        for (i, p) in b.iter_mut().enumerate() {
+            *p = [m[(i, 0)], m[(i, 1)], m[(i, 2)]];
+        }
     }
 }
 

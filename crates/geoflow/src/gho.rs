@@ -1,0 +1,369 @@
+//! The GHO flows (thesis (7.5) and (7.11)) on the Loop limit surface, semi-implicit in time.
+//!
+//! State: control points X whose limit surface interpolates the input (so zero steps return the
+//! input), in units of the mean edge length h̄ — □H scales as length⁻⁴, so Δt and T only mean
+//! what the thesis means (its meshes are in voxels, h̄ ≈ 1) after this normalisation. A step,
+//! with the normal speed w in the basis, nodal normals n_i = ∫φ_i n / |∫φ_i n|, the lumped
+//! mass D_i = ∫φ_i, the mean curvature's L2 projection h = C⁻¹∫φH and X = diag(χ):
+//!
+//!   D w = −X P h(x + Δt w n),   h(x + Δt w n) ≈ h + (Δt/2) D⁻¹ M^L w   (δH = −½Δ(δx·n)),
+//!   ⇒ (D + (Δt/2) X P D⁻¹ M^L) w = −X P h,
+//!
+//! solved by BiCGSTAB. For the rectified P ([`crate::operator`]) and χ ≥ 0 the iteration
+//! matrix X P D⁻¹ M^L is a product of positive semi-definite matrices, its eigenvalues real and
+//! ≥ 0: the step is stable for any Δt. Then the speed's mean is removed (∫w dA = 0, which the
+//! unweighted flow has exactly and χ breaks), X_i += Δt w_i n_i + vΔt T_i with T_i the tangent
+//! part of the pull toward the area-weighted centroid of the incident faces (thesis (7.11)'s
+//! regularisation), and, by default, the enclosed volume of the output mesh is restored by a
+//! normal offset (a few Newton steps on V). A step is rejected — and retried at Δt/2 — if the
+//! solve fails, a vertex moves more than h̄/2 or a triangle of the output turns over; Δt grows
+//! back after three accepted steps. The flow runs for the time `steps · dt`.
+
+use geometry::vec3::{add, cross, dot, norm, scale, sub};
+use geometry::{Topology, TriMesh};
+use serde::{Deserialize, Serialize};
+use subdiv_iga::assemble::{AssemblyParams, Plan};
+
+use crate::discrete::{Discrete, Which};
+use crate::error::{GeoflowError, invalid};
+use crate::krylov::{bicgstab, cg};
+use crate::operator::{Gho, LOAD_H, LOAD_K1, LOAD_K2, LOAD_N, LOADS, Metric};
+use crate::weight::chi;
+
+/// Parameters of the GHO flows (thesis defaults where it gives them).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GhoParams {
+    /// Steps of `dt` (the thesis: 100 on tet meshes, 150 on hex meshes).
+    pub steps: usize,
+    /// The time step in h̄ units (the thesis: 0.02).
+    pub dt: f64,
+    /// The anisotropic weight's threshold T on |κ|, in 1/h̄ (the thesis: 0.01).
+    pub threshold: f64,
+    /// The tangential speed v of (7.11) (the thesis leaves it open; 0 turns it off).
+    pub tangent_speed: f64,
+    /// Rectified (default) or the literal sign(K)·□.
+    pub literal: bool,
+    /// Restore the enclosed volume after every step.
+    pub volume_restore: bool,
+    /// Sub-patch levels of irregular patches (the spectrum uses 10; the flow needs less).
+    pub levels: u32,
+    /// Gauss points per patch: 6, 12 or 16.
+    pub quadrature_points: usize,
+    /// How many times a step may be halved in a row before the flow gives up.
+    pub max_halvings: u32,
+}
+
+impl Default for GhoParams {
+    fn default() -> Self {
+        GhoParams {
+            steps: 100,
+            dt: 0.02,
+            threshold: 0.01,
+            tangent_speed: 1.0,
+            literal: false,
+            volume_restore: true,
+            levels: 4,
+            quadrature_points: 6,
+            max_halvings: 10,
+        }
+    }
+}
+
+impl GhoParams {
+    fn validate(&self) -> Result<(), GeoflowError> {
+        if !(self.dt > 0.0 && self.dt.is_finite()) {
+            return Err(invalid("dt", format!("{} (positive and finite)", self.dt)));
+        }
+        if self.steps > 1_000_000 {
+            return Err(invalid("steps", format!("{} (at most 1e6)", self.steps)));
+        }
+        if !(self.threshold > 0.0 && self.threshold.is_finite()) {
+            return Err(invalid("threshold", format!("{} (positive and finite)", self.threshold)));
+        }
+        if !(self.tangent_speed >= 0.0 && self.tangent_speed.is_finite()) {
+            return Err(invalid("tangent_speed", format!("{} (non-negative and finite)", self.tangent_speed)));
+        }
+        Ok(())
+    }
+}
+
+/// What a GHO run did.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct GhoStats {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected attempts (each halved Δt).
+    pub dt_halvings: usize,
+    /// The smallest Δt used.
+    pub dt_min: f64,
+    /// The largest BiCGSTAB iteration count of an accepted step.
+    pub solver_iterations_max: usize,
+    /// The largest relative volume drift of one step before the restore.
+    pub volume_drift_raw_max: f64,
+    /// Vertices per case of χ (1–5) at the last step (anisotropic flow only).
+    pub chi_cases: [usize; 5],
+    /// Whether the mesh was operated on a refined connectivity (patches with two extraordinary
+    /// vertices).
+    pub refined: bool,
+}
+
+/// Runs the isotropic (7.5) or anisotropic (7.11) flow on a closed, oriented 2-manifold;
+/// vertices marked in `fixed` do not move.
+pub fn gho_flow(
+    mesh: &TriMesh,
+    fixed: Option<&[bool]>,
+    anisotropic: bool,
+    p: &GhoParams,
+) -> Result<(TriMesh, GhoStats), GeoflowError> {
+    p.validate()?;
+    geometry::validate::check_finite(&mesh.positions)?;
+    let topo = Topology::new(mesh)?;
+    topo.require_closed_manifold(mesh)?;
+    if let Some(f) = fixed
+        && f.len() != mesh.num_vertices()
+    {
+        return Err(invalid("fixed", format!("{} flags for {} vertices", f.len(), mesh.num_vertices())));
+    }
+    let n = mesh.num_vertices();
+    let free: Vec<bool> = (0..n).map(|v| !fixed.is_some_and(|f| f[v])).collect();
+    // Outward orientation (the literal operator's sign depends on it), unit mean edge length.
+    let flip = mesh.signed_volume() < 0.0;
+    let triangles: Vec<[u32; 3]> =
+        if flip { mesh.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect() } else { mesh.triangles.clone() };
+    let h_bar = mesh.mean_edge_length();
+    if !(h_bar > 0.0) {
+        return Err(invalid("mesh", "all edges have zero length"));
+    }
+    let centre = scale(mesh.positions.iter().fold([0.0; 3], |a, &x| add(a, x)), 1.0 / n as f64);
+    let unit = TriMesh::new(mesh.positions.iter().map(|&x| scale(sub(x, centre), 1.0 / h_bar)).collect(), triangles);
+    let control = subdiv_iga::fit::fit_limit(&unit)?;
+    let plan = Plan::new(
+        &control,
+        &AssemblyParams { quadrature_points: p.quadrature_points, levels: p.levels, slo: None },
+        true,
+    )?;
+    let mut x = control.positions;
+    let mut y = unit.positions.clone();
+    let ctx = Context { v0: unit.signed_volume(), unit: &unit, topo: &topo, free: &free, anisotropic, p };
+    let op = Gho { metric: if p.literal { Metric::Literal } else { Metric::Rectified } };
+    let mut stats = GhoStats { dt_min: p.dt, refined: plan.is_refined(), ..Default::default() };
+    let t_end = p.dt * p.steps as f64;
+    let (mut t, mut dt, mut good, mut halvings_in_row) = (0.0, p.dt, 0usize, 0u32);
+    while t < t_end * (1.0 - 1e-12) {
+        let dt_try = dt.min(t_end - t);
+        let ops = Discrete::new(&plan, &x, &op)?;
+        match ctx.try_step(&ops, &x, &y, dt_try) {
+            Ok((x1, y1, info)) => {
+                x = x1;
+                y = y1;
+                t += dt_try;
+                stats.steps += 1;
+                stats.solver_iterations_max = stats.solver_iterations_max.max(info.iterations);
+                stats.volume_drift_raw_max = stats.volume_drift_raw_max.max(info.drift.abs());
+                stats.chi_cases = info.cases;
+                halvings_in_row = 0;
+                good += 1;
+                if good >= 3 && dt < p.dt {
+                    dt = (2.0 * dt).min(p.dt);
+                    good = 0;
+                }
+            }
+            Err(reason) => {
+                if std::env::var_os("GEOFLOW_TRACE").is_some() {
+                    eprintln!("step {} t {t:.4} dt {dt_try:.2e}: {reason}", stats.steps);
+                }
+                stats.dt_halvings += 1;
+                halvings_in_row += 1;
+                if halvings_in_row > p.max_halvings {
+                    return Err(GeoflowError::Diverged { step: stats.steps, reason });
+                }
+                dt = 0.5 * dt_try;
+                stats.dt_min = stats.dt_min.min(dt);
+                good = 0;
+            }
+        }
+    }
+    let out = y
+        .iter()
+        .zip(&mesh.positions)
+        .zip(&free)
+        .map(|((&q, &orig), &f)| if f { add(scale(q, h_bar), centre) } else { orig })
+        .collect();
+    Ok((TriMesh::new(out, mesh.triangles.clone()), stats))
+}
+
+struct StepInfo {
+    iterations: usize,
+    drift: f64,
+    cases: [usize; 5],
+}
+
+/// An accepted step: the control points, the output positions, what it took.
+type Accepted = (Vec<[f64; 3]>, Vec<[f64; 3]>, StepInfo);
+
+/// What every step of one run shares.
+struct Context<'a> {
+    /// The input in h̄ units (outward).
+    unit: &'a TriMesh,
+    topo: &'a Topology,
+    free: &'a [bool],
+    anisotropic: bool,
+    p: &'a GhoParams,
+    /// The enclosed volume to keep.
+    v0: f64,
+}
+
+impl Context<'_> {
+    fn limit(&self, x: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        subdiv_iga::fit::limit_positions(&TriMesh::new(x.to_vec(), self.unit.triangles.clone()), self.topo)
+    }
+
+    fn volume(&self, y: &[[f64; 3]]) -> f64 {
+        TriMesh::new(y.to_vec(), self.unit.triangles.clone()).signed_volume()
+    }
+
+    fn try_step(&self, ops: &Discrete<'_>, x: &[[f64; 3]], y: &[[f64; 3]], dt: f64) -> Result<Accepted, String> {
+        let (unit, topo, free, anisotropic, p, v0) =
+            (self.unit, self.topo, self.free, self.anisotropic, self.p, self.v0);
+        let n = x.len();
+        let d = &ops.lumped;
+        let load = |i: usize, k: usize| ops.loads[i * LOADS + k];
+        let normals: Vec<[f64; 3]> = (0..n)
+            .map(|i| {
+                let v = [load(i, LOAD_N), load(i, LOAD_N + 1), load(i, LOAD_N + 2)];
+                scale(v, 1.0 / norm(v).max(f64::MIN_POSITIVE))
+            })
+            .collect();
+        let b_h: Vec<f64> = (0..n).map(|i| load(i, LOAD_H)).collect();
+        let mass_diag = ops.diag(Which::Mass);
+        // h needs far less than the solver's default accuracy: 1e-8 (the step's own tolerance).
+        let (h, s) = cg(|v, out| ops.mul(Which::Mass, v, out), &mass_diag, &b_h, 1e-8, 1000);
+        let h_iterations = s.iterations;
+        if !s.converged {
+            return Err(format!("the mean-curvature projection did not converge ({:.1e})", s.relative_residual));
+        }
+        // Row weights: χ (and the literal flow's sign K), zero where fixed.
+        let mut cases = [0usize; 5];
+        let rows: Vec<f64> = (0..n)
+            .map(|i| {
+                if !free[i] {
+                    return 0.0;
+                }
+                let (k1, k2) = (load(i, LOAD_K1) / d[i], load(i, LOAD_K2) / d[i]);
+                let c = if anisotropic {
+                    let (c, case) = chi(k1, k2, p.threshold);
+                    cases[case.number() - 1] += 1;
+                    if p.literal { c } else { c.abs() }
+                } else {
+                    1.0
+                };
+                if p.literal { c * (k1 * k2).signum() } else { c }
+            })
+            .collect();
+        let pl = ops.diag_product(Which::Extra, Which::Stiffness);
+        let precond: Vec<f64> = (0..n).map(|i| d[i] + 0.5 * dt * (rows[i] * pl[i]).max(0.0)).collect();
+        let mut ph = vec![0.0; n];
+        ops.mul(Which::Extra, &h, &mut ph);
+        let rhs: Vec<f64> = (0..n).map(|i| -rows[i] * ph[i]).collect();
+        let apply = |v: &[f64], out: &mut [f64]| {
+            let mut lv = vec![0.0; n];
+            ops.mul(Which::Stiffness, v, &mut lv);
+            for (l, di) in lv.iter_mut().zip(d) {
+                *l /= di;
+            }
+            let mut plv = vec![0.0; n];
+            ops.mul(Which::Extra, &lv, &mut plv);
+            for i in 0..n {
+                out[i] = d[i] * v[i] + 0.5 * dt * rows[i] * plv[i];
+            }
+        };
+        let (mut w, s) = bicgstab(apply, &precond, &rhs, 1e-8, 1000);
+        if std::env::var_os("GEOFLOW_TRACE").is_some() {
+            eprintln!("  cg {} bicgstab {}", h_iterations, s.iterations);
+        }
+        if !s.converged || w.iter().any(|v| !v.is_finite()) {
+            return Err(format!("the step's solve did not converge ({:.1e})", s.relative_residual));
+        }
+        // ∫ w dA = 0 over the moving vertices.
+        let moving: Vec<bool> = (0..n).map(|i| rows[i] != 0.0).collect();
+        let (num, den) = (0..n).filter(|&i| moving[i]).fold((0.0, 0.0), |(a, b), i| (a + d[i] * w[i], b + d[i]));
+        if den > 0.0 {
+            for i in (0..n).filter(|&i| moving[i]) {
+                w[i] -= num / den;
+            }
+        }
+        let max_move = w.iter().map(|v| (dt * v).abs()).fold(0.0, f64::max);
+        if max_move > 1.0 {
+            return Err(format!("a vertex would move {max_move:.2} h̄ in one step"));
+        }
+        let tau = p.tangent_speed * dt;
+        let tangent = if tau > 0.0 { tangential(unit, topo, y) } else { vec![[0.0; 3]; n] };
+        let mut x1 = x.to_vec();
+        for i in (0..n).filter(|&i| free[i]) {
+            x1[i] = add(add(x1[i], scale(normals[i], dt * w[i])), scale(tangent[i], tau));
+        }
+        let mut y1 = self.hold(&mut x1);
+        let drift = (self.volume(&y1) - v0) / v0.abs();
+        if p.volume_restore {
+            let area: f64 = (0..n).filter(|&i| free[i]).map(|i| d[i]).sum();
+            for _ in 0..3 {
+                let dv = v0 - self.volume(&y1);
+                if area <= 0.0 || dv.abs() <= 1e-13 * v0.abs() {
+                    break;
+                }
+                let delta = dv / area;
+                for i in (0..n).filter(|&i| free[i]) {
+                    x1[i] = add(x1[i], scale(normals[i], delta));
+                }
+                y1 = self.hold(&mut x1);
+            }
+        }
+        Ok((x1, y1, StepInfo { iterations: s.iterations, drift, cases }))
+    }
+
+    /// The output of control points `x`, with the fixed vertices held where they were: their own
+    /// control points are corrected so that their limit positions stay (Jacobi passes on the limit
+    /// stencil, whose diagonal 1 − nχ_n dominates), and the positions are then set exactly.
+    fn hold(&self, x: &mut [[f64; 3]]) -> Vec<[f64; 3]> {
+        let (unit, topo, free) = (self.unit, self.topo, self.free);
+        let mut y = self.limit(x);
+        if free.iter().all(|&f| f) {
+            return y;
+        }
+        for _ in 0..4 {
+            for v in (0..x.len()).filter(|&v| !free[v]) {
+                let nv = topo.vertex_vertices.row(v).len();
+                let c = 1.0 - nv as f64 * subdiv_iga::subdivide::limit_weight(nv);
+                x[v] = add(x[v], scale(sub(unit.positions[v], y[v]), 1.0 / c));
+            }
+            y = self.limit(x);
+        }
+        for v in (0..x.len()).filter(|&v| !free[v]) {
+            y[v] = unit.positions[v];
+        }
+        y
+    }
+}
+
+/// Tangent part of the pull of each vertex toward the area-weighted centroid of its faces.
+fn tangential(unit: &TriMesh, topo: &Topology, y: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let m = TriMesh::new(y.to_vec(), unit.triangles.clone());
+    let normals = m.vertex_normals();
+    (0..y.len())
+        .map(|v| {
+            let (mut c, mut a) = ([0.0; 3], 0.0);
+            for &f in topo.vertex_faces.row(v) {
+                let t = m.corners(f as usize);
+                let area = 0.5 * norm(cross(sub(t[1], t[0]), sub(t[2], t[0])));
+                c = add(c, scale(add(add(t[0], t[1]), t[2]), area / 3.0));
+                a += area;
+            }
+            if a <= 0.0 {
+                return [0.0; 3];
+            }
+            let pull = sub(scale(c, 1.0 / a), y[v]);
+            let nv = normals[v];
+            sub(pull, scale(nv, dot(pull, nv)))
+        })
+        .collect()
+}

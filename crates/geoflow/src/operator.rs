@@ -1,0 +1,140 @@
+//! The Giaquinta–Hildebrandt operator □ (thesis (7.3)) in weak form on the Loop limit surface.
+//!
+//! □f = div(♦f) with the second tangential operator ♦f = [x_u, x_v] K B⁻¹ ∇f (7.4), and
+//! K B⁻¹ = adj(B)/g — regular where K = 0. Green's formula (7.7) moves one derivative onto the
+//! test function: ∫ φ_i □f dA = −∫ ∂φ_iᵀ (adj(B)/g) ∂f √g du dv, so with the outward normal
+//! (B negative definite on a convex part) the stiffness
+//!
+//!   A_ij = ∫ ∂φ_iᵀ M ∂φ_j √g du dv,   M = −adj(B)/g = adj(S) G⁻¹,  S = −G⁻¹B the shape operator,
+//!
+//! gives ∫ φ_i □f = (A f)_i. On a sphere of radius R, A = M^L / R. Where K < 0, A is indefinite:
+//! □ is then a backward diffusion in one principal direction, and the thesis' sign(K) factor
+//! flips the whole operator rather than that direction. The default here ([`Metric::Rectified`])
+//! takes |S| — the shape operator with |κ₁|, |κ₂| — in its place, M⁺ = adj(|S|) G⁻¹: diffusion
+//! along the first principal direction at rate |κ₂| and along the second at |κ₁|. It equals A
+//! wherever the surface is convex, is positive semi-definite everywhere and is orientation-free;
+//! its rows sum to zero (Σφ_i ≡ 1), so the flow it drives keeps the enclosed volume. In closed
+//! form, with s = |κ₁| + |κ₂|,
+//!
+//!   M⁺ = [(s² − |K|) G⁻¹ − G⁻¹ B G⁻¹ B G⁻¹] / s.
+//!
+//! [`Metric::Literal`] keeps M = −adj(B)/g (the flow multiplies rows by the nodal sign of K).
+//! Both integrands also carry the loads the flow needs: ∫φ_i H, ∫φ_i κ₁, ∫φ_i κ₂, ∫φ_i n.
+
+use subdiv_iga::assemble::{Integrand, PointForms, sandwich};
+
+/// Which metric the operator's stiffness uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    /// adj(|S|) G⁻¹: positive semi-definite, = the thesis' □ on convex parts.
+    Rectified,
+    /// −adj(B)/g: the thesis' □ as written, indefinite where K < 0.
+    Literal,
+}
+
+/// Loads, per basis function, in this order.
+pub const LOAD_H: usize = 0;
+/// ∫ φ κ₁.
+pub const LOAD_K1: usize = 1;
+/// ∫ φ κ₂.
+pub const LOAD_K2: usize = 2;
+/// ∫ φ n (three components from here).
+pub const LOAD_N: usize = 3;
+/// Loads per basis function.
+pub const LOADS: usize = 6;
+
+/// The GHO stiffness and the flow's loads as a subdiv-iga integrand.
+#[derive(Debug, Clone, Copy)]
+pub struct Gho {
+    /// The metric.
+    pub metric: Metric,
+}
+
+impl Integrand for Gho {
+    fn loads(&self) -> usize {
+        LOADS
+    }
+
+    fn eval(&self, p: &PointForms, loads: &mut [f64]) -> [f64; 3] {
+        let (h, k, [k1, k2]) = p.curvatures();
+        loads[LOAD_H] = h;
+        loads[LOAD_K1] = k1;
+        loads[LOAD_K2] = k2;
+        loads[LOAD_N..LOAD_N + 3].copy_from_slice(&p.normal);
+        match self.metric {
+            Metric::Literal => {
+                let [b11, b12, b22] = p.b;
+                [-b22 / p.det, b12 / p.det, -b11 / p.det]
+            }
+            Metric::Rectified => {
+                let s = k1.abs() + k2.abs();
+                if s == 0.0 {
+                    return [0.0; 3];
+                }
+                let gbgbg = sandwich(p.ginv, sandwich(p.b, p.ginv));
+                let c = s * s - k.abs();
+                [0, 1, 2].map(|i| (c * p.ginv[i] - gbgbg[i]) / s)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Forms at a point with the principal curvatures κ₁, κ₂ along tangents rotated by θ and
+    /// stretched (a non-orthonormal parametrisation), outward normal.
+    fn forms(k1: f64, k2: f64, theta: f64) -> PointForms {
+        // Tangents x_u, x_v in the principal frame (e1, e2).
+        let (c, s) = (theta.cos(), theta.sin());
+        let xu = [2.0 * c, 2.0 * s];
+        let xv = [-0.5 * s + 0.3 * c, 0.5 * c + 0.3 * s];
+        let g = [xu[0] * xu[0] + xu[1] * xu[1], xu[0] * xv[0] + xu[1] * xv[1], xv[0] * xv[0] + xv[1] * xv[1]];
+        // b_ab = −x_aᵀ diag(κ) x_b (outward normal: B = −G S).
+        let bf = |a: [f64; 2], b: [f64; 2]| -(k1 * a[0] * b[0] + k2 * a[1] * b[1]);
+        let b = [bf(xu, xu), bf(xu, xv), bf(xv, xv)];
+        let det = g[0] * g[2] - g[1] * g[1];
+        PointForms { g, det, ginv: [g[2] / det, -g[1] / det, g[0] / det], normal: [0.0, 0.0, 1.0], b }
+    }
+
+    /// The metric pushed to the principal frame: J M Jᵀ with J = [x_u x_v].
+    fn principal(p: &PointForms, m: [f64; 3], theta: f64) -> [f64; 3] {
+        let (c, s) = (theta.cos(), theta.sin());
+        let j = [[2.0 * c, -0.5 * s + 0.3 * c], [2.0 * s, 0.5 * c + 0.3 * s]];
+        let mm = [[m[0], m[1]], [m[1], m[2]]];
+        let mut out = [[0.0; 2]; 2];
+        for a in 0..2 {
+            for b in 0..2 {
+                for k in 0..2 {
+                    for l in 0..2 {
+                        out[a][b] += j[a][k] * mm[k][l] * j[b][l];
+                    }
+                }
+            }
+        }
+        let _ = p;
+        [out[0][0], out[0][1], out[1][1]]
+    }
+
+    #[test]
+    fn rectified_metric_is_diag_abs_k2_abs_k1_in_the_principal_frame() {
+        let mut loads = [0.0; LOADS];
+        for (k1, k2) in [(1.0, 0.5), (0.7, -1.3), (-0.2, -0.9), (2.0, 0.0)] {
+            for theta in [0.0, 0.4, 2.1] {
+                let p = forms(k1, k2, theta);
+                let (_, k, [a, b]) = p.curvatures();
+                assert!((k - k1 * k2).abs() < 1e-12);
+                assert!((a - k1.max(k2)).abs() < 1e-12 && (b - k1.min(k2)).abs() < 1e-12);
+                let m = principal(&p, Gho { metric: Metric::Rectified }.eval(&p, &mut loads), theta);
+                assert!(
+                    (m[0] - k2.abs()).abs() < 1e-12 && m[1].abs() < 1e-12 && (m[2] - k1.abs()).abs() < 1e-12,
+                    "{m:?}"
+                );
+                // The literal metric is adj(S): diag(κ₂, κ₁), indefinite at the saddle.
+                let l = principal(&p, Gho { metric: Metric::Literal }.eval(&p, &mut loads), theta);
+                assert!((l[0] - k2).abs() < 1e-12 && l[1].abs() < 1e-12 && (l[2] - k1).abs() < 1e-12, "{l:?}");
+            }
+        }
+    }
+}
