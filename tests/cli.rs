@@ -336,3 +336,52 @@ fn segment_mesh_writes_segments_and_feature_lines() {
     let out = run(&["segment-mesh", t, "--modes", "0-2", "--output", seg.to_str().expect("utf-8")]);
     assert_one_line_error(&out, 2, "mode 0");
 }
+
+/// `smooth --noise` on a generated cube: every flow writes a mesh with the input's triangles and
+/// reports the metrics against the clean cube; the GHO flow keeps the volume and lowers the
+/// normal error; an open surface (GHO), a non-positive --dt and a bad output format are
+/// refused in one line, with no partial output.
+#[test]
+fn smooth_reports_metrics_and_refuses_bad_input() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let cube = dir.path().join("cube.off");
+    geometry::io::write_mesh(&cube, &geometry::generate::box_mesh([2.0, 2.0, 2.0], 16)).expect("write");
+    let c = cube.to_str().expect("utf-8");
+    let out = dir.path().join("s.obj");
+    let o = out.to_str().expect("utf-8");
+    for flow in ["gho-aniso", "gho-iso", "laplacian", "mcf", "taubin", "bilateral"] {
+        let mut args = vec!["smooth", c, "--flow", flow, "--noise", "0.2", "-o", o];
+        if flow.starts_with("gho") {
+            args.extend(["--steps", "10", "--threshold", "1"]);
+        }
+        let r = report(&args, dir.path());
+        for key in
+            ["volume_change_rel", "mean_dist_rel", "max_dist_rel", "normal_error_deg", "min_angle_deg", "seconds"]
+        {
+            assert!(r[key].is_number(), "{flow}: {key} in {r}");
+        }
+        let before = r["input"]["normal_error_deg"].as_f64().expect("input error");
+        assert!(r["normal_error_deg"].as_f64().expect("error") < before, "{flow}: {r}");
+        if flow.starts_with("gho") {
+            assert!(r["volume_change_rel"].as_f64().expect("volume").abs() < 1e-6, "{r}");
+            assert!(r["gho"]["steps"].as_u64().expect("steps") >= 10, "{r}");
+        }
+        let m = geometry::io::read_mesh(&out).expect("read");
+        assert_eq!(m.num_faces(), 16 * 16 * 12);
+    }
+    let mut open = geometry::generate::icosphere(2);
+    open.triangles.pop();
+    let open_path = dir.path().join("open.off");
+    geometry::io::write_mesh(&open_path, &open).expect("write");
+    let bad = dir.path().join("bad.obj");
+    let b = bad.to_str().expect("utf-8");
+    for (args, what) in [
+        (vec!["smooth", open_path.to_str().expect("utf-8"), "-o", b], "open surface"),
+        (vec!["smooth", c, "--dt", "0", "-o", b], "dt 0"),
+        (vec!["smooth", c, "--dt=-1", "-o", b], "dt < 0"),
+        (vec!["smooth", c, "-o", dir.path().join("s.txt").to_str().expect("utf-8")], "output format"),
+    ] {
+        assert_one_line_error(&run(&args), 2, what);
+        assert!(!bad.exists(), "{what}: no partial output");
+    }
+}

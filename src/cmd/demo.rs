@@ -64,9 +64,61 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     let segmentations = segment_demo(a, ctx)?;
     let superpixels = superpixel_demo(a, ctx)?;
     let eigen = eigen_demo(a, ctx)?;
-    super::to_report(
-        &serde_json::json!({ "steps": steps, "segmentations": segmentations, "superpixels": superpixels, "eigen": eigen }),
-    )
+    let smoothing = smooth_demo(a, ctx)?;
+    super::to_report(&serde_json::json!({
+        "steps": steps, "segmentations": segmentations, "superpixels": superpixels, "eigen": eigen,
+        "smoothing": smoothing,
+    }))
+}
+
+#[derive(Serialize)]
+struct SmoothStep {
+    flow: &'static str,
+    normal_error_deg: Option<f64>,
+    volume_change_rel: Option<f64>,
+    min_angle_deg: f64,
+    output: Option<String>,
+}
+
+/// The noisy cube (normal noise 0.2 × the mean edge) smoothed by the anisotropic GHO flow and
+/// by the uniform Laplacian, against the clean cube (thesis 7.3).
+fn smooth_demo(a: &Args, ctx: &super::Ctx) -> Result<Vec<SmoothStep>> {
+    use geoflow::metrics::Metrics;
+    use geoflow::{Flow, SmoothParams, smooth};
+    let clean = geometry::generate::box_mesh([2.0, 2.0, 2.0], 16);
+    let noisy = geometry::generate::noisy_cube(1);
+    let before = Metrics::of(&noisy, &noisy, Some(&clean));
+    ctx.say(format!("noisy cube: normal error {:.2}°", before.normal_error_deg.unwrap_or(f64::NAN)));
+    let mut out = Vec::new();
+    for (flow, name) in [(Flow::GhoAniso, "gho-aniso"), (Flow::Laplacian, "laplacian")] {
+        let mut p = SmoothParams { flow, ..Default::default() };
+        p.gho.threshold = 1.0;
+        let s = smooth(&noisy, None, &p)?;
+        let m = Metrics::of(&noisy, &s.mesh, Some(&clean));
+        ctx.say(format!(
+            "  {name}: normal error {:.2}°, volume change {:+.4} %, smallest angle {:.1}°",
+            m.normal_error_deg.unwrap_or(f64::NAN),
+            100.0 * m.volume_change_rel.unwrap_or(f64::NAN),
+            m.min_angle_deg
+        ));
+        let output = match &a.out {
+            Some(dir) => {
+                let path = dir.join(format!("cube_{name}.obj"));
+                io::write_mesh(&path, &s.mesh)?;
+                ctx.say(format!("  wrote {}", path.display()));
+                Some(path.display().to_string())
+            }
+            None => None,
+        };
+        out.push(SmoothStep {
+            flow: name,
+            normal_error_deg: m.normal_error_deg,
+            volume_change_rel: m.volume_change_rel,
+            min_angle_deg: m.min_angle_deg,
+            output,
+        });
+    }
+    Ok(out)
 }
 
 #[derive(Serialize)]

@@ -54,7 +54,7 @@ pub struct Args {
     #[arg(long)]
     pub steps: Option<usize>,
     /// Time step: GHO in mean-edge-length units (default 0.02, the thesis'), MCF over the
-    /// squared mean edge length (default 1).
+    /// squared mean edge length (default 0.2).
     #[arg(long)]
     pub dt: Option<f64>,
     /// The anisotropic weight's threshold T on |κ|, per mean edge length (thesis: 0.01).
@@ -66,6 +66,10 @@ pub struct Args {
     /// GHO with the thesis' literal sign(K)·□ instead of the rectified operator.
     #[arg(long)]
     pub literal: bool,
+    /// GHO curvature floor ε (per mean edge length) of the rectified operator: flat regions
+    /// diffuse at ε instead of not at all (0: the thesis' operator).
+    #[arg(long, default_value_t = 0.0)]
+    pub floor: f64,
     /// GHO without the per-step volume restore.
     #[arg(long)]
     pub no_volume_restore: bool,
@@ -141,6 +145,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         threshold: a.threshold,
         tangent_speed: a.tangent,
         literal: a.literal,
+        floor: a.floor,
         volume_restore: !a.no_volume_restore,
         ..p.gho
     };

@@ -43,6 +43,9 @@ pub struct GhoParams {
     pub tangent_speed: f64,
     /// Rectified (default) or the literal sign(K)·□.
     pub literal: bool,
+    /// The rectified operator's curvature floor ε in 1/h̄ ([`crate::operator::Gho::floor`];
+    /// 0: the thesis' operator).
+    pub floor: f64,
     /// Restore the enclosed volume after every step.
     pub volume_restore: bool,
     /// Sub-patch levels of irregular patches (the spectrum uses 10; the flow needs less).
@@ -61,6 +64,7 @@ impl Default for GhoParams {
             threshold: 0.01,
             tangent_speed: 1.0,
             literal: false,
+            floor: 0.0,
             volume_restore: true,
             levels: 4,
             quadrature_points: 6,
@@ -79,6 +83,9 @@ impl GhoParams {
         }
         if !(self.threshold > 0.0 && self.threshold.is_finite()) {
             return Err(invalid("threshold", format!("{} (positive and finite)", self.threshold)));
+        }
+        if !(self.floor >= 0.0 && self.floor.is_finite()) {
+            return Err(invalid("floor", format!("{} (non-negative and finite)", self.floor)));
         }
         if !(self.tangent_speed >= 0.0 && self.tangent_speed.is_finite()) {
             return Err(invalid("tangent_speed", format!("{} (non-negative and finite)", self.tangent_speed)));
@@ -107,89 +114,164 @@ pub struct GhoStats {
     pub refined: bool,
 }
 
-/// Runs the isotropic (7.5) or anisotropic (7.11) flow on a closed, oriented 2-manifold;
-/// vertices marked in `fixed` do not move.
+/// Runs the isotropic (7.5) or anisotropic (7.11) flow on a closed, oriented 2-manifold for
+/// the time `p.steps · p.dt`; vertices marked in `fixed` do not move.
 pub fn gho_flow(
     mesh: &TriMesh,
     fixed: Option<&[bool]>,
     anisotropic: bool,
     p: &GhoParams,
 ) -> Result<(TriMesh, GhoStats), GeoflowError> {
-    p.validate()?;
-    geometry::validate::check_finite(&mesh.positions)?;
-    let topo = Topology::new(mesh)?;
-    topo.require_closed_manifold(mesh)?;
-    if let Some(f) = fixed
-        && f.len() != mesh.num_vertices()
-    {
-        return Err(invalid("fixed", format!("{} flags for {} vertices", f.len(), mesh.num_vertices())));
+    let mut run = GhoRun::new(mesh, fixed, anisotropic, p)?;
+    while !run.done() {
+        run.step()?;
     }
-    let n = mesh.num_vertices();
-    let free: Vec<bool> = (0..n).map(|v| !fixed.is_some_and(|f| f[v])).collect();
-    // Outward orientation (the literal operator's sign depends on it), unit mean edge length.
-    let flip = mesh.signed_volume() < 0.0;
-    let triangles: Vec<[u32; 3]> =
-        if flip { mesh.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect() } else { mesh.triangles.clone() };
-    let h_bar = mesh.mean_edge_length();
-    if !(h_bar > 0.0) {
-        return Err(invalid("mesh", "all edges have zero length"));
+    Ok((run.output(), run.stats().clone()))
+}
+
+/// A GHO flow in progress: set up once (the fit, the assembly plan), then advanced a step at a
+/// time.
+pub struct GhoRun {
+    ctx: Context,
+    plan: Plan,
+    op: Gho,
+    /// The input's positions and triangles, the normalisation.
+    original: TriMesh,
+    h_bar: f64,
+    centre: [f64; 3],
+    x: Vec<[f64; 3]>,
+    y: Vec<[f64; 3]>,
+    stats: GhoStats,
+    t: f64,
+    t_end: f64,
+    dt: f64,
+    good: usize,
+}
+
+impl GhoRun {
+    /// Checks the input and sets up the flow.
+    pub fn new(
+        mesh: &TriMesh,
+        fixed: Option<&[bool]>,
+        anisotropic: bool,
+        p: &GhoParams,
+    ) -> Result<GhoRun, GeoflowError> {
+        p.validate()?;
+        geometry::validate::check_finite(&mesh.positions)?;
+        let topo = Topology::new(mesh)?;
+        topo.require_closed_manifold(mesh)?;
+        if let Some(f) = fixed
+            && f.len() != mesh.num_vertices()
+        {
+            return Err(invalid("fixed", format!("{} flags for {} vertices", f.len(), mesh.num_vertices())));
+        }
+        let n = mesh.num_vertices();
+        let free: Vec<bool> = (0..n).map(|v| !fixed.is_some_and(|f| f[v])).collect();
+        // Outward orientation (the literal operator's sign depends on it), unit mean edge length.
+        let flip = mesh.signed_volume() < 0.0;
+        let triangles: Vec<[u32; 3]> =
+            if flip { mesh.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect() } else { mesh.triangles.clone() };
+        let h_bar = mesh.mean_edge_length();
+        if !(h_bar > 0.0) {
+            return Err(invalid("mesh", "all edges have zero length"));
+        }
+        let centre = scale(mesh.positions.iter().fold([0.0; 3], |a, &x| add(a, x)), 1.0 / n as f64);
+        let unit =
+            TriMesh::new(mesh.positions.iter().map(|&x| scale(sub(x, centre), 1.0 / h_bar)).collect(), triangles);
+        let control = subdiv_iga::fit::fit_limit(&unit)?;
+        let plan = Plan::new(
+            &control,
+            &AssemblyParams { quadrature_points: p.quadrature_points, levels: p.levels, slo: None },
+            true,
+        )?;
+        let y = unit.positions.clone();
+        let stats = GhoStats { dt_min: p.dt, refined: plan.is_refined(), ..Default::default() };
+        Ok(GhoRun {
+            ctx: Context { v0: unit.signed_volume(), unit, topo, free, anisotropic, p: *p },
+            plan,
+            op: Gho { metric: if p.literal { Metric::Literal } else { Metric::Rectified }, floor: p.floor },
+            original: mesh.clone(),
+            h_bar,
+            centre,
+            x: control.positions,
+            y,
+            stats,
+            t: 0.0,
+            t_end: p.dt * p.steps as f64,
+            dt: p.dt,
+            good: 0,
+        })
     }
-    let centre = scale(mesh.positions.iter().fold([0.0; 3], |a, &x| add(a, x)), 1.0 / n as f64);
-    let unit = TriMesh::new(mesh.positions.iter().map(|&x| scale(sub(x, centre), 1.0 / h_bar)).collect(), triangles);
-    let control = subdiv_iga::fit::fit_limit(&unit)?;
-    let plan = Plan::new(
-        &control,
-        &AssemblyParams { quadrature_points: p.quadrature_points, levels: p.levels, slo: None },
-        true,
-    )?;
-    let mut x = control.positions;
-    let mut y = unit.positions.clone();
-    let ctx = Context { v0: unit.signed_volume(), unit: &unit, topo: &topo, free: &free, anisotropic, p };
-    let op = Gho { metric: if p.literal { Metric::Literal } else { Metric::Rectified } };
-    let mut stats = GhoStats { dt_min: p.dt, refined: plan.is_refined(), ..Default::default() };
-    let t_end = p.dt * p.steps as f64;
-    let (mut t, mut dt, mut good, mut halvings_in_row) = (0.0, p.dt, 0usize, 0u32);
-    while t < t_end * (1.0 - 1e-12) {
-        let dt_try = dt.min(t_end - t);
-        let ops = Discrete::new(&plan, &x, &op)?;
-        match ctx.try_step(&ops, &x, &y, dt_try) {
-            Ok((x1, y1, info)) => {
-                x = x1;
-                y = y1;
-                t += dt_try;
-                stats.steps += 1;
-                stats.solver_iterations_max = stats.solver_iterations_max.max(info.iterations);
-                stats.volume_drift_raw_max = stats.volume_drift_raw_max.max(info.drift.abs());
-                stats.chi_cases = info.cases;
-                halvings_in_row = 0;
-                good += 1;
-                if good >= 3 && dt < p.dt {
-                    dt = (2.0 * dt).min(p.dt);
-                    good = 0;
+
+    /// Whether the flow has run its time.
+    pub fn done(&self) -> bool {
+        self.t >= self.t_end * (1.0 - 1e-12)
+    }
+
+    /// The flow's time so far (h̄ units; `steps · dt` at the end).
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// What the run did so far.
+    pub fn stats(&self) -> &GhoStats {
+        &self.stats
+    }
+
+    /// One accepted step (retried at half the step until it is accepted, at most
+    /// `max_halvings` times in a row).
+    pub fn step(&mut self) -> Result<(), GeoflowError> {
+        let p = self.ctx.p;
+        let mut halvings = 0;
+        loop {
+            let dt_try = self.dt.min((self.t_end - self.t).max(0.0)).max(f64::MIN_POSITIVE);
+            let ops = Discrete::new(&self.plan, &self.x, &self.op)?;
+            match self.ctx.try_step(&ops, &self.x, &self.y, dt_try) {
+                Ok((x1, y1, info)) => {
+                    self.x = x1;
+                    self.y = y1;
+                    self.t += dt_try;
+                    let st = &mut self.stats;
+                    st.steps += 1;
+                    st.solver_iterations_max = st.solver_iterations_max.max(info.iterations);
+                    st.volume_drift_raw_max = st.volume_drift_raw_max.max(info.drift.abs());
+                    st.chi_cases = info.cases;
+                    self.good += 1;
+                    if self.good >= 3 && self.dt < p.dt {
+                        self.dt = (2.0 * self.dt).min(p.dt);
+                        self.good = 0;
+                    }
+                    return Ok(());
                 }
-            }
-            Err(reason) => {
-                if std::env::var_os("GEOFLOW_TRACE").is_some() {
-                    eprintln!("step {} t {t:.4} dt {dt_try:.2e}: {reason}", stats.steps);
+                Err(reason) => {
+                    if std::env::var_os("GEOFLOW_TRACE").is_some() {
+                        eprintln!("step {} t {:.4} dt {dt_try:.2e}: {reason}", self.stats.steps, self.t);
+                    }
+                    self.stats.dt_halvings += 1;
+                    halvings += 1;
+                    if halvings > p.max_halvings {
+                        return Err(GeoflowError::Diverged { step: self.stats.steps, reason });
+                    }
+                    self.dt = 0.5 * dt_try;
+                    self.stats.dt_min = self.stats.dt_min.min(self.dt);
+                    self.good = 0;
                 }
-                stats.dt_halvings += 1;
-                halvings_in_row += 1;
-                if halvings_in_row > p.max_halvings {
-                    return Err(GeoflowError::Diverged { step: stats.steps, reason });
-                }
-                dt = 0.5 * dt_try;
-                stats.dt_min = stats.dt_min.min(dt);
-                good = 0;
             }
         }
     }
-    let out = y
-        .iter()
-        .zip(&mesh.positions)
-        .zip(&free)
-        .map(|((&q, &orig), &f)| if f { add(scale(q, h_bar), centre) } else { orig })
-        .collect();
-    Ok((TriMesh::new(out, mesh.triangles.clone()), stats))
+
+    /// The current surface, in the input's coordinates and orientation; fixed vertices exactly
+    /// where they were.
+    pub fn output(&self) -> TriMesh {
+        let out = self
+            .y
+            .iter()
+            .zip(&self.original.positions)
+            .zip(&self.ctx.free)
+            .map(|((&q, &orig), &f)| if f { add(scale(q, self.h_bar), self.centre) } else { orig })
+            .collect();
+        TriMesh::new(out, self.original.triangles.clone())
+    }
 }
 
 struct StepInfo {
@@ -202,20 +284,20 @@ struct StepInfo {
 type Accepted = (Vec<[f64; 3]>, Vec<[f64; 3]>, StepInfo);
 
 /// What every step of one run shares.
-struct Context<'a> {
+struct Context {
     /// The input in h̄ units (outward).
-    unit: &'a TriMesh,
-    topo: &'a Topology,
-    free: &'a [bool],
+    unit: TriMesh,
+    topo: Topology,
+    free: Vec<bool>,
     anisotropic: bool,
-    p: &'a GhoParams,
+    p: GhoParams,
     /// The enclosed volume to keep.
     v0: f64,
 }
 
-impl Context<'_> {
+impl Context {
     fn limit(&self, x: &[[f64; 3]]) -> Vec<[f64; 3]> {
-        subdiv_iga::fit::limit_positions(&TriMesh::new(x.to_vec(), self.unit.triangles.clone()), self.topo)
+        subdiv_iga::fit::limit_positions(&TriMesh::new(x.to_vec(), self.unit.triangles.clone()), &self.topo)
     }
 
     fn volume(&self, y: &[[f64; 3]]) -> f64 {
@@ -224,7 +306,7 @@ impl Context<'_> {
 
     fn try_step(&self, ops: &Discrete<'_>, x: &[[f64; 3]], y: &[[f64; 3]], dt: f64) -> Result<Accepted, String> {
         let (unit, topo, free, anisotropic, p, v0) =
-            (self.unit, self.topo, self.free, self.anisotropic, self.p, self.v0);
+            (&self.unit, &self.topo, &self.free[..], self.anisotropic, &self.p, self.v0);
         let n = x.len();
         let d = &ops.lumped;
         let load = |i: usize, k: usize| ops.loads[i * LOADS + k];
@@ -325,7 +407,7 @@ impl Context<'_> {
     /// control points are corrected so that their limit positions stay (Jacobi passes on the limit
     /// stencil, whose diagonal 1 − nχ_n dominates), and the positions are then set exactly.
     fn hold(&self, x: &mut [[f64; 3]]) -> Vec<[f64; 3]> {
-        let (unit, topo, free) = (self.unit, self.topo, self.free);
+        let (unit, topo, free) = (&self.unit, &self.topo, &self.free);
         let mut y = self.limit(x);
         if free.iter().all(|&f| f) {
             return y;

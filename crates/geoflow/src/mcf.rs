@@ -25,8 +25,10 @@ pub struct McfParams {
 }
 
 impl Default for McfParams {
+    /// Three steps of 0.2 h̄²: the best of the sweep on the Fandisk and Twelve pairs (larger
+    /// steps round the features and shrink the volume by several per cent).
     fn default() -> Self {
-        McfParams { steps: 3, dt: 1.0, rescale_volume: false }
+        McfParams { steps: 3, dt: 0.2, rescale_volume: false }
     }
 }
 

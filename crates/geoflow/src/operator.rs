@@ -48,6 +48,10 @@ pub const LOADS: usize = 6;
 pub struct Gho {
     /// The metric.
     pub metric: Metric,
+    /// A curvature floor ε added to |κ₁| and |κ₂| in the rectified metric (M⁺ + εG⁻¹): where
+    /// the surface is flat □ vanishes and noise there decays only as fast as its own curvature;
+    /// the floor adds ε times the bi-Laplacian's rate. 0 is the thesis' operator.
+    pub floor: f64,
 }
 
 impl Integrand for Gho {
@@ -68,12 +72,13 @@ impl Integrand for Gho {
             }
             Metric::Rectified => {
                 let s = k1.abs() + k2.abs();
+                let floor = p.ginv.map(|g| self.floor * g);
                 if s == 0.0 {
-                    return [0.0; 3];
+                    return floor;
                 }
                 let gbgbg = sandwich(p.ginv, sandwich(p.b, p.ginv));
                 let c = s * s - k.abs();
-                [0, 1, 2].map(|i| (c * p.ginv[i] - gbgbg[i]) / s)
+                [0, 1, 2].map(|i| (c * p.ginv[i] - gbgbg[i]) / s + floor[i])
             }
         }
     }
@@ -126,13 +131,13 @@ mod tests {
                 let (_, k, [a, b]) = p.curvatures();
                 assert!((k - k1 * k2).abs() < 1e-12);
                 assert!((a - k1.max(k2)).abs() < 1e-12 && (b - k1.min(k2)).abs() < 1e-12);
-                let m = principal(&p, Gho { metric: Metric::Rectified }.eval(&p, &mut loads), theta);
+                let m = principal(&p, Gho { metric: Metric::Rectified, floor: 0.0 }.eval(&p, &mut loads), theta);
                 assert!(
                     (m[0] - k2.abs()).abs() < 1e-12 && m[1].abs() < 1e-12 && (m[2] - k1.abs()).abs() < 1e-12,
                     "{m:?}"
                 );
                 // The literal metric is adj(S): diag(κ₂, κ₁), indefinite at the saddle.
-                let l = principal(&p, Gho { metric: Metric::Literal }.eval(&p, &mut loads), theta);
+                let l = principal(&p, Gho { metric: Metric::Literal, floor: 0.0 }.eval(&p, &mut loads), theta);
                 assert!((l[0] - k2).abs() < 1e-12 && l[1].abs() < 1e-12 && (l[2] - k1).abs() < 1e-12, "{l:?}");
             }
         }

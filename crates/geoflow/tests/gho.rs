@@ -28,7 +28,7 @@ fn the_operator_on_a_sphere_is_the_lbo_over_the_radius() {
         let control = subdiv_iga::fit::fit_limit(&m).unwrap();
         let plan = Plan::new(&control, &AssemblyParams::default(), true).unwrap();
         for metric in [Metric::Rectified, Metric::Literal] {
-            let ops = plan.assemble(&control.positions, Some(&Gho { metric })).unwrap();
+            let ops = plan.assemble(&control.positions, Some(&Gho { metric, floor: 0.0 })).unwrap();
             let scale = ops.pattern.norm1(&ops.stiffness);
             let form = |vals: &[f64], f: &[f64]| {
                 let mut y = vec![0.0; f.len()];

@@ -375,11 +375,8 @@ impl Plan {
         for (f, &[a, b, c]) in mesh.triangles.iter().enumerate() {
             let rots = [[a, b, c], [b, c, a], [c, a, b]];
             let extraordinary: Vec<usize> = (0..3).filter(|&i| valence(rots[i][0]) != 6).collect();
-            let net = if extraordinary.len() > 1 {
-                None
-            } else {
-                he.net(rots[extraordinary.first().copied().unwrap_or(0)])
-            };
+            let net =
+                if extraordinary.len() > 1 { None } else { he.net(rots[extraordinary.first().copied().unwrap_or(0)]) };
             match net {
                 Some(net) => nets.push(net),
                 None if refine => {
@@ -428,7 +425,11 @@ impl Plan {
     /// Like [`Plan::assemble`] but without the projection: on a refined plan, the operators of
     /// the refined connectivity at S·`positions` (its loads on the fine vertices too). A solver
     /// that only needs products applies A₀x = Sᵀ(A₁(Sx)), cheaper than forming SᵀA₁S.
-    pub fn assemble_fine(&self, positions: &[[f64; 3]], extra: Option<&dyn Integrand>) -> Result<Operators, SubdivError> {
+    pub fn assemble_fine(
+        &self,
+        positions: &[[f64; 3]],
+        extra: Option<&dyn Integrand>,
+    ) -> Result<Operators, SubdivError> {
         match &self.refined {
             Some((s, fine)) => {
                 if positions.len() != self.n {
