@@ -24,16 +24,18 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10).measurement_time(Duration::from_secs(20)).warm_up_time(Duration::from_secs(2));
     g.bench_function("baseline_taubin_pair_torus100k", |b| {
         let p = UmbrellaParams { steps: 1, ..Default::default() };
-        b.iter(|| black_box(taubin(&torus, None, &p).unwrap()))
+        b.iter(|| black_box(taubin(&torus, None, &p).expect("taubin")))
     });
     g.bench_function("baseline_mcf_step_torus100k", |b| {
         let p = McfParams { steps: 1, ..Default::default() };
-        b.iter(|| black_box(mcf(&torus, None, &p).unwrap()))
+        b.iter(|| black_box(mcf(&torus, None, &p).expect("mcf")))
     });
     let p = GhoParams { steps: 1_000_000, threshold: 1.0, ..Default::default() };
-    g.bench_function("gho_setup_torus100k", |b| b.iter(|| black_box(GhoRun::new(&torus, None, true, &p).unwrap())));
-    let mut run = GhoRun::new(&torus, None, true, &p).unwrap();
-    g.bench_function("gho_aniso_step_torus100k", |b| b.iter(|| run.step().unwrap()));
+    g.bench_function("gho_setup_torus100k", |b| {
+        b.iter(|| black_box(GhoRun::new(&torus, None, true, &p).expect("setup")))
+    });
+    let mut run = GhoRun::new(&torus, None, true, &p).expect("setup");
+    g.bench_function("gho_aniso_step_torus100k", |b| b.iter(|| run.step().expect("step")));
     g.finish();
 }
 
