@@ -53,7 +53,7 @@ pub struct Args {
     /// (3), bilateral normal passes (20).
     #[arg(long)]
     pub steps: Option<usize>,
-    /// Time step: GHO in mean-edge-length units (default 0.02, the thesis'), MCF over the
+    /// Time step: GHO in mean-edge-length units (default 0.1; the thesis' 0.02), MCF over the
     /// squared mean edge length (default 0.2).
     #[arg(long)]
     pub dt: Option<f64>,
@@ -70,6 +70,14 @@ pub struct Args {
     /// diffuse at ε instead of not at all (0: the thesis' operator).
     #[arg(long, default_value_t = 0.0)]
     pub floor: f64,
+    /// GHO curvature cap (per mean edge length) of the rectified operator: curvatures above
+    /// it diffuse as if they were this large (default: none, the thesis' operator).
+    #[arg(long)]
+    pub cap: Option<f64>,
+    /// GHO on the limit surface of the input as control mesh (the thesis) instead of the one
+    /// interpolating the input.
+    #[arg(long)]
+    pub control_mesh: bool,
     /// GHO without the per-step volume restore.
     #[arg(long)]
     pub no_volume_restore: bool,
@@ -146,6 +154,8 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         tangent_speed: a.tangent,
         literal: a.literal,
         floor: a.floor,
+        control_mesh: a.control_mesh,
+        cap: a.cap.unwrap_or(f64::INFINITY),
         volume_restore: !a.no_volume_restore,
         ..p.gho
     };

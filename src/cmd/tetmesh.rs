@@ -38,6 +38,10 @@ pub struct Args {
     /// Improve the mesh: interface smoothing, volume correction, optimisation-based smoothing.
     #[arg(long)]
     pub improve: bool,
+    /// With --improve: the interface smoother — Taubin's λ|μ, or the anisotropic GHO flow on
+    /// each material's boundary (thesis 7.3; λ|μ along triple lines and for pinched materials).
+    #[arg(long, value_enum, default_value_t = SmootherArg::Taubin)]
+    pub smoother: SmootherArg,
     /// Resolve pinched material surfaces (voxels of one material touching along an edge or at
     /// a corner) by relabelling tets around them: removes nearly all non-manifold edges, but not
     /// yet every non-manifold vertex (docs/tetmesh.md).
@@ -49,6 +53,14 @@ pub struct Args {
     /// Tet mesh out: .mesh (MEDIT) or .vtk, with material labels.
     #[arg(long, short)]
     pub output: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SmootherArg {
+    /// Taubin's λ|μ.
+    Taubin,
+    /// The anisotropic GHO flow.
+    Gho,
 }
 
 #[derive(Serialize)]
@@ -144,7 +156,11 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         let present: std::collections::BTreeSet<i32> = out.mesh.labels.iter().copied().collect();
         let mut targets = voxel_volumes(&grid);
         targets.retain(|l, _| present.contains(l));
-        let ip = ImproveParams { fix_boundary: a.background, ..ImproveParams::default() };
+        let mut ip = ImproveParams { fix_boundary: a.background, ..ImproveParams::default() };
+        ip.smooth.smoother = match a.smoother {
+            SmootherArg::Taubin => tetmesh::smooth::Smoother::Taubin,
+            SmootherArg::Gho => tetmesh::smooth::Smoother::Gho,
+        };
         improve(&mut out.mesh, &targets, &ip)
     });
     let conf = check_conformity(&out.mesh);

@@ -80,9 +80,7 @@ fn main() {
         }
     }
     let last = *gho_steps.iter().max().unwrap_or(&100);
-    for (label, aniso, threshold) in
-        [("gho-iso", false, 0.01), ("gho-aniso", true, 0.01), ("gho-aniso", true, 0.1), ("gho-aniso", true, 1.0)]
-    {
+    for (label, aniso, threshold) in [("gho-iso", false, 0.01), ("gho-aniso", true, 0.01), ("gho-aniso", true, 1.0)] {
         let p = GhoParams { steps: last, threshold, ..Default::default() };
         let t = std::time::Instant::now();
         let mut r = match GhoRun::new(&noisy, None, aniso, &p) {

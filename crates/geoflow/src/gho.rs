@@ -30,12 +30,17 @@ use crate::krylov::{bicgstab, cg};
 use crate::operator::{Gho, LOAD_H, LOAD_K1, LOAD_K2, LOAD_N, LOADS, Metric};
 use crate::weight::chi;
 
+/// How far (in spans of the ring's lumped means) the mean curvature's L2 projection may leave
+/// that range; see `try_step`.
+const OVERSHOOT: f64 = 1.0;
+
 /// Parameters of the GHO flows (thesis defaults where it gives them).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GhoParams {
     /// Steps of `dt` (the thesis: 100 on tet meshes, 150 on hex meshes).
     pub steps: usize,
-    /// The time step in h̄ units (the thesis: 0.02).
+    /// The time step in h̄ units. The thesis takes 0.02; with the clamped mean-curvature
+    /// projection (see `try_step`) that moves too little in 100 steps, so the default is 0.1.
     pub dt: f64,
     /// The anisotropic weight's threshold T on |κ|, in 1/h̄ (the thesis: 0.01).
     pub threshold: f64,
@@ -46,6 +51,13 @@ pub struct GhoParams {
     /// The rectified operator's curvature floor ε in 1/h̄ ([`crate::operator::Gho::floor`];
     /// 0: the thesis' operator).
     pub floor: f64,
+    /// The rectified operator's curvature cap in 1/h̄ ([`crate::operator::Gho::cap`]; ∞: the
+    /// thesis' operator).
+    pub cap: f64,
+    /// Take the input as the control mesh (the thesis) rather than fitting control points whose
+    /// limit surface interpolates it (default): the limit of a noisy mesh is smoother than the
+    /// interpolating one, at the price of a first smoothing by the limit stencil.
+    pub control_mesh: bool,
     /// Restore the enclosed volume after every step.
     pub volume_restore: bool,
     /// Sub-patch levels of irregular patches (the spectrum uses 10; the flow needs less).
@@ -60,11 +72,13 @@ impl Default for GhoParams {
     fn default() -> Self {
         GhoParams {
             steps: 100,
-            dt: 0.02,
+            dt: 0.1,
             threshold: 0.01,
             tangent_speed: 1.0,
             literal: false,
             floor: 0.0,
+            cap: f64::INFINITY,
+            control_mesh: false,
             volume_restore: true,
             levels: 4,
             quadrature_points: 6,
@@ -86,6 +100,9 @@ impl GhoParams {
         }
         if !(self.floor >= 0.0 && self.floor.is_finite()) {
             return Err(invalid("floor", format!("{} (non-negative and finite)", self.floor)));
+        }
+        if !(self.cap > 0.0) {
+            return Err(invalid("cap", format!("{} (positive; infinite for none)", self.cap)));
         }
         if !(self.tangent_speed >= 0.0 && self.tangent_speed.is_finite()) {
             return Err(invalid("tangent_speed", format!("{} (non-negative and finite)", self.tangent_speed)));
@@ -178,7 +195,9 @@ impl GhoRun {
         let centre = scale(mesh.positions.iter().fold([0.0; 3], |a, &x| add(a, x)), 1.0 / n as f64);
         let unit =
             TriMesh::new(mesh.positions.iter().map(|&x| scale(sub(x, centre), 1.0 / h_bar)).collect(), triangles);
-        let control = subdiv_iga::fit::fit_limit(&unit)?;
+        // The thesis takes the mesh itself as the control mesh; the default fits control points
+        // whose limit passes through the vertices, so that no step is no change.
+        let control = if p.control_mesh { unit.clone() } else { subdiv_iga::fit::fit_limit(&unit)? };
         let plan = Plan::new(
             &control,
             &AssemblyParams { quadrature_points: p.quadrature_points, levels: p.levels, slo: None },
@@ -189,7 +208,7 @@ impl GhoRun {
         Ok(GhoRun {
             ctx: Context { v0: unit.signed_volume(), unit, topo, free, anisotropic, p: *p },
             plan,
-            op: Gho { metric: if p.literal { Metric::Literal } else { Metric::Rectified }, floor: p.floor },
+            op: Gho { metric: if p.literal { Metric::Literal } else { Metric::Rectified }, floor: p.floor, cap: p.cap },
             original: mesh.clone(),
             h_bar,
             centre,
@@ -316,13 +335,23 @@ impl Context {
                 scale(v, 1.0 / norm(v).max(f64::MIN_POSITIVE))
             })
             .collect();
+        // H's L2 projection h = C⁻¹∫φH, clamped to the range of the lumped means
+        // ∫φ_j H / ∫φ_j over the vertex and its ring, widened by OVERSHOOT times its span. Unclamped, the projection overshoots by an
+        // order of magnitude where the noisy limit surface has curvature spikes (a valence-4
+        // vertex of the Block pair: −64 against local means of −6) and the flow runs away
+        // there; the lumped means alone smear the vertex-scale noise the flow is to remove.
+        let lumped: Vec<f64> = (0..n).map(|i| load(i, LOAD_H) / d[i]).collect();
         let b_h: Vec<f64> = (0..n).map(|i| load(i, LOAD_H)).collect();
         let mass_diag = ops.diag(Which::Mass);
-        // h needs far less than the solver's default accuracy: 1e-8 (the step's own tolerance).
-        let (h, s) = cg(|v, out| ops.mul(Which::Mass, v, out), &mass_diag, &b_h, 1e-8, 1000);
-        let h_iterations = s.iterations;
+        let (mut h, s) = cg(|v, out| ops.mul(Which::Mass, v, out), &mass_diag, &b_h, 1e-8, 1000);
         if !s.converged {
             return Err(format!("the mean-curvature projection did not converge ({:.1e})", s.relative_residual));
+        }
+        for (i, hi) in h.iter_mut().enumerate() {
+            let ring = topo.vertex_vertices.row(i).iter().map(|&j| lumped[j as usize]);
+            let (lo, up) = ring.fold((lumped[i], lumped[i]), |(a, b), x| (a.min(x), b.max(x)));
+            let margin = OVERSHOOT * (up - lo);
+            *hi = hi.clamp(lo - margin, up + margin);
         }
         // Row weights: χ (and the literal flow's sign K), zero where fixed.
         let mut cases = [0usize; 5];
@@ -361,7 +390,7 @@ impl Context {
         };
         let (mut w, s) = bicgstab(apply, &precond, &rhs, 1e-8, 1000);
         if std::env::var_os("GEOFLOW_TRACE").is_some() {
-            eprintln!("  cg {} bicgstab {}", h_iterations, s.iterations);
+            eprintln!("  bicgstab {}", s.iterations);
         }
         if !s.converged || w.iter().any(|v| !v.is_finite()) {
             return Err(format!("the step's solve did not converge ({:.1e})", s.relative_residual));
@@ -375,6 +404,20 @@ impl Context {
             }
         }
         let max_move = w.iter().map(|v| (dt * v).abs()).fold(0.0, f64::max);
+        if max_move > 1.0 && std::env::var_os("GEOFLOW_TRACE").is_some() {
+            let i = (0..n).max_by(|&a, &b| w[a].abs().total_cmp(&w[b].abs())).unwrap_or(0);
+            let k1 = load(i, LOAD_K1) / d[i];
+            let k2 = load(i, LOAD_K2) / d[i];
+            eprintln!(
+                "  vertex {i}: w {:.3e} h {:.3e} D {:.3e} κ {k1:.2e} {k2:.2e} valence {} |h|max {:.2e} P·h {:.3e}",
+                w[i],
+                h[i],
+                d[i],
+                self.topo.vertex_vertices.row(i).len(),
+                h.iter().fold(0.0f64, |a, x| a.max(x.abs())),
+                ph[i]
+            );
+        }
         if max_move > 1.0 {
             return Err(format!("a vertex would move {max_move:.2} h̄ in one step"));
         }

@@ -52,6 +52,25 @@ pub struct Gho {
     /// the surface is flat □ vanishes and noise there decays only as fast as its own curvature;
     /// the floor adds ε times the bi-Laplacian's rate. 0 is the thesis' operator.
     pub floor: f64,
+    /// A cap c on |κ₁|, |κ₂| in the rectified metric (∞: none). Noise spikes and slivers have
+    /// curvatures of many 1/h̄ and with them diffusivities that make the step stiff beyond what
+    /// the semi-implicit scheme absorbs; above the cap the operator is that of curvature c.
+    pub cap: f64,
+}
+
+/// adj(f(S)) G⁻¹ for the shape operator S = −G⁻¹B with eigenvalues κ₁ ≥ κ₂ and a scalar f,
+/// by Sylvester's formula f(S) = αS + βI (α = (f(κ₁) − f(κ₂))/(κ₁ − κ₂), or f′(H) at an
+/// umbilic): with adj(X) = tr(X) I − X for 2 × 2 and −S G⁻¹ = G⁻¹BG⁻¹,
+/// adj(f(S)) G⁻¹ = (2αH + β) G⁻¹ + α G⁻¹BG⁻¹.
+fn adj_f(p: &PointForms, h: f64, k1: f64, k2: f64, f: impl Fn(f64) -> f64, df: impl Fn(f64) -> f64) -> [f64; 3] {
+    let (alpha, beta) = if k1 - k2 > 1e-9 * (k1.abs() + k2.abs()).max(1e-300) {
+        let a = (f(k1) - f(k2)) / (k1 - k2);
+        (a, f(k1) - a * k1)
+    } else {
+        (df(h), f(h) - df(h) * h)
+    };
+    let gbg = sandwich(p.ginv, p.b);
+    [0, 1, 2].map(|i| (2.0 * alpha * h + beta) * p.ginv[i] + alpha * gbg[i])
 }
 
 impl Integrand for Gho {
@@ -71,14 +90,11 @@ impl Integrand for Gho {
                 [-b22 / p.det, b12 / p.det, -b11 / p.det]
             }
             Metric::Rectified => {
-                let s = k1.abs() + k2.abs();
-                let floor = p.ginv.map(|g| self.floor * g);
-                if s == 0.0 {
-                    return floor;
-                }
-                let gbgbg = sandwich(p.ginv, sandwich(p.b, p.ginv));
-                let c = s * s - k.abs();
-                [0, 1, 2].map(|i| (c * p.ginv[i] - gbgbg[i]) / s + floor[i])
+                let _ = k;
+                let (c, e) = (self.cap, self.floor);
+                let f = |x: f64| x.abs().min(c) + e;
+                let df = |x: f64| if x.abs() < c { x.signum() } else { 0.0 };
+                adj_f(p, h, k1, k2, f, df)
             }
         }
     }
@@ -131,15 +147,32 @@ mod tests {
                 let (_, k, [a, b]) = p.curvatures();
                 assert!((k - k1 * k2).abs() < 1e-12);
                 assert!((a - k1.max(k2)).abs() < 1e-12 && (b - k1.min(k2)).abs() < 1e-12);
-                let m = principal(&p, Gho { metric: Metric::Rectified, floor: 0.0 }.eval(&p, &mut loads), theta);
+                let m = principal(
+                    &p,
+                    Gho { metric: Metric::Rectified, floor: 0.0, cap: f64::INFINITY }.eval(&p, &mut loads),
+                    theta,
+                );
                 assert!(
                     (m[0] - k2.abs()).abs() < 1e-12 && m[1].abs() < 1e-12 && (m[2] - k1.abs()).abs() < 1e-12,
                     "{m:?}"
                 );
                 // The literal metric is adj(S): diag(κ₂, κ₁), indefinite at the saddle.
-                let l = principal(&p, Gho { metric: Metric::Literal, floor: 0.0 }.eval(&p, &mut loads), theta);
+                let l = principal(
+                    &p,
+                    Gho { metric: Metric::Literal, floor: 0.0, cap: f64::INFINITY }.eval(&p, &mut loads),
+                    theta,
+                );
                 assert!((l[0] - k2).abs() < 1e-12 && l[1].abs() < 1e-12 && (l[2] - k1).abs() < 1e-12, "{l:?}");
+                // Capped at 0.8, floored at 0.1: diag(min(|κ₂|, c) + ε, min(|κ₁|, c) + ε).
+                let g = Gho { metric: Metric::Rectified, floor: 0.1, cap: 0.8 };
+                let m = principal(&p, g.eval(&p, &mut loads), theta);
+                let f = |x: f64| x.abs().min(0.8) + 0.1;
+                assert!((m[0] - f(k2)).abs() < 1e-12 && m[1].abs() < 1e-12 && (m[2] - f(k1)).abs() < 1e-12, "{m:?}");
             }
         }
+        // An umbilic: f(S) = f(κ) I.
+        let p = forms(0.6, 0.6, 0.3);
+        let m = principal(&p, Gho { metric: Metric::Rectified, floor: 0.0, cap: 0.5 }.eval(&p, &mut loads), 0.3);
+        assert!((m[0] - 0.5).abs() < 1e-12 && m[1].abs() < 1e-12 && (m[2] - 0.5).abs() < 1e-12, "{m:?}");
     }
 }

@@ -28,7 +28,7 @@ fn the_operator_on_a_sphere_is_the_lbo_over_the_radius() {
         let control = subdiv_iga::fit::fit_limit(&m).unwrap();
         let plan = Plan::new(&control, &AssemblyParams::default(), true).unwrap();
         for metric in [Metric::Rectified, Metric::Literal] {
-            let ops = plan.assemble(&control.positions, Some(&Gho { metric, floor: 0.0 })).unwrap();
+            let ops = plan.assemble(&control.positions, Some(&Gho { metric, floor: 0.0, cap: f64::INFINITY })).unwrap();
             let scale = ops.pattern.norm1(&ops.stiffness);
             let form = |vals: &[f64], f: &[f64]| {
                 let mut y = vec![0.0; f.len()];
@@ -60,17 +60,23 @@ fn the_operator_on_a_sphere_is_the_lbo_over_the_radius() {
 }
 
 /// 100 steps of Δt = 0.02 (the thesis' run) on a unit sphere: every vertex stays within 0.1 %
-/// of the radius (measured: −0.04 % to +0.08 %, the tangential term's share; ±0.035 % without).
+/// of the radius (the tangential term moves them a little off the sphere; without it, under
+/// ±0.04 %).
 #[test]
 fn the_flow_keeps_a_sphere_a_sphere() {
     let m = icosphere(3);
     for aniso in [false, true] {
-        let (out, stats) = gho_flow(&m, None, aniso, &GhoParams::default()).unwrap();
+        let thesis = GhoParams { dt: 0.02, ..Default::default() };
+        let (out, stats) = gho_flow(&m, None, aniso, &thesis).unwrap();
         for p in &out.positions {
             let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
             assert!((r - 1.0).abs() < 1e-3, "aniso {aniso}: a vertex at radius {r}");
         }
         assert_eq!(stats.steps, 100, "{stats:?}");
+        // The default run is five times as long: the mean radius still moves by under 0.1 %.
+        let (out, _) = gho_flow(&m, None, aniso, &GhoParams::default()).unwrap();
+        let r = mean_radius(&out);
+        assert!((r - 1.0).abs() < 1e-3, "aniso {aniso}: mean radius {r}");
     }
 }
 
@@ -82,7 +88,8 @@ fn the_isotropic_flow_keeps_the_volume_by_itself() {
     add_normal_noise(&mut sphere, 0.2, 3);
     let mut ring = torus(2.0, 0.7, 40, 16);
     add_normal_noise(&mut ring, 0.2, 4);
-    let p = GhoParams { volume_restore: false, tangent_speed: 0.0, ..Default::default() };
+    // The thesis' run (Δt = 0.02): the drift left is the time discretisation's, O(Δt w²).
+    let p = GhoParams { volume_restore: false, tangent_speed: 0.0, dt: 0.02, ..Default::default() };
     for m in [sphere, ring] {
         let (out, stats) = gho_flow(&m, None, false, &p).unwrap();
         let dv = (out.signed_volume() - m.signed_volume()) / m.signed_volume();

@@ -32,6 +32,7 @@ pub mod closest;
 pub mod colour;
 pub mod csr;
 pub mod error;
+pub mod fans;
 pub mod generate;
 pub mod grid;
 pub mod info;

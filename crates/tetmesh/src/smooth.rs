@@ -5,8 +5,12 @@
 //! smoothing; what volume it still moves is restored afterwards by [`crate::volume`]. Every
 //! step goes through [`crate::guard`]: no tet inverts or gets worse against the targets.
 //!
-//! This is the "volume-preserving smoother now" of the tetmesh issue; the anisotropic GHO flow
-//! (thesis 7.3) will plug in at the same place.
+//! [`Smoother::Gho`] runs the anisotropic GHO flow (thesis 7.3, [`geoflow`]) instead on each
+//! material's closed boundary surface, moving only the sheet vertices of the interfaces whose
+//! lower label is that material (each sheet once) and holding triple lines, junctions and the
+//! other sheets; the lines are then smoothed by λ|μ along themselves. A material whose boundary
+//! is not a closed 2-manifold (pinched labels) keeps λ|μ for its sheets. The flow's moves go
+//! through the same guard.
 
 use crate::guard::{Thresholds, apply_guarded};
 use crate::vertex_class::{VertexClass, VertexClasses};
@@ -14,23 +18,44 @@ use geometry::{Csr, TetMesh};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// Which smoother moves the interface sheets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Smoother {
+    /// Taubin's λ|μ on sheets and lines.
+    Taubin,
+    /// The anisotropic GHO flow on each material's boundary, λ|μ on the lines.
+    Gho,
+}
+
 /// Parameters of [`smooth_interfaces`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SmoothParams {
+    /// The sheets' smoother.
+    pub smoother: Smoother,
     /// λ|μ step pairs.
     pub iterations: usize,
     /// The shrinking factor λ.
     pub lambda: f64,
     /// The inflating factor μ (negative, |μ| slightly above λ).
     pub mu: f64,
+    /// The GHO flow's parameters (the thesis: 100 steps of 0.02 on tet meshes).
+    pub gho: geoflow::gho::GhoParams,
 }
 
 impl Default for SmoothParams {
     /// Taubin's classic pair (pass-band k ≈ 0.1), three iterations: enough to take the corners
-    /// off the voxel steps, few enough to stay on the interface.
+    /// off the voxel steps, few enough to stay on the interface. The GHO flow, when chosen,
+    /// with the thesis' 100 steps of 0.02 and T = 1 per mean edge.
     fn default() -> Self {
-        SmoothParams { iterations: 3, lambda: 0.5, mu: -0.53 }
+        SmoothParams {
+            smoother: Smoother::Taubin,
+            iterations: 3,
+            lambda: 0.5,
+            mu: -0.53,
+            gho: geoflow::gho::GhoParams { threshold: 1.0, ..Default::default() },
+        }
     }
 }
 
@@ -41,9 +66,13 @@ pub struct SmoothStats {
     pub proposed: usize,
     /// Moves kept by the guard.
     pub kept: usize,
+    /// Materials whose sheets the GHO flow smoothed.
+    pub gho_materials: usize,
+    /// Materials left to λ|μ (boundary not a closed 2-manifold, or the flow failed).
+    pub gho_fallbacks: usize,
 }
 
-/// Taubin smoothing of the interface sheets and lines (see the module docs).
+/// Smoothing of the interface sheets and lines (see the module docs).
 pub fn smooth_interfaces(
     mesh: &mut TetMesh,
     stars: &Csr,
@@ -51,13 +80,18 @@ pub fn smooth_interfaces(
     p: &SmoothParams,
     targets: &Thresholds,
 ) -> SmoothStats {
+    let mut stats = SmoothStats::default();
+    let taubin_too: Vec<bool> = match p.smoother {
+        Smoother::Taubin => vec![true; mesh.positions.len()],
+        Smoother::Gho => gho_sheets(mesh, stars, classes, p, targets, &mut stats),
+    };
     let movers: Vec<u32> = (0..mesh.positions.len() as u32)
         .filter(|&v| {
             matches!(classes.class[v as usize], VertexClass::Sheet(_) | VertexClass::Line(_))
                 && classes.surface_neighbours.row_len(v as usize) >= 2
+                && taubin_too[v as usize]
         })
         .collect();
-    let mut stats = SmoothStats::default();
     for _ in 0..p.iterations {
         for factor in [p.lambda, p.mu] {
             let positions = &mesh.positions;
@@ -82,4 +116,55 @@ pub fn smooth_interfaces(
         }
     }
     stats
+}
+
+/// The GHO flow on every material's boundary (see the module docs); returns the vertices λ|μ
+/// still has to smooth (the lines, and the sheets of materials the flow could not take).
+fn gho_sheets(
+    mesh: &mut TetMesh,
+    stars: &Csr,
+    classes: &VertexClasses,
+    p: &SmoothParams,
+    targets: &Thresholds,
+    stats: &mut SmoothStats,
+) -> Vec<bool> {
+    let mut taubin_too: Vec<bool> = classes.class.iter().map(|c| matches!(c, VertexClass::Line(_))).collect();
+    // The pass that owns a sheet vertex: its interface's first (lower, or only) label.
+    let owner = |v: u32| match classes.class[v as usize] {
+        VertexClass::Sheet([inner, _]) => Some(inner),
+        _ => None,
+    };
+    let mut moves = Vec::new();
+    for s in crate::surfaces::material_surfaces(mesh) {
+        // Where the material touches itself at a vertex, its boundary is split into one copy
+        // per fan, and the copies held: the flow needs a 2-manifold.
+        let Ok((split, origin)) = geometry::fans::split_fans(&s.surface) else { continue };
+        let mut copies = vec![0u32; s.vertices.len()];
+        for &o in &origin {
+            copies[o as usize] += 1;
+        }
+        let vertex = |k: usize| s.vertices[origin[k] as usize];
+        let fixed: Vec<bool> =
+            (0..origin.len()).map(|k| copies[origin[k] as usize] > 1 || owner(vertex(k)) != Some(s.label)).collect();
+        if fixed.iter().all(|&f| f) {
+            continue;
+        }
+        match geoflow::gho::gho_flow(&split, Some(&fixed), true, &p.gho) {
+            Ok((out, _)) => {
+                stats.gho_materials += 1;
+                for k in (0..origin.len()).filter(|&k| !fixed[k]) {
+                    moves.push((vertex(k), out.positions[k]));
+                }
+            }
+            Err(_) => {
+                stats.gho_fallbacks += 1;
+                for k in (0..origin.len()).filter(|&k| !fixed[k]) {
+                    taubin_too[vertex(k) as usize] = true;
+                }
+            }
+        }
+    }
+    stats.proposed += moves.len();
+    stats.kept += apply_guarded(mesh, stars, &moves, targets);
+    taubin_too
 }

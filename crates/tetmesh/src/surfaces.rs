@@ -14,6 +14,8 @@ pub struct MaterialSurface {
     pub surface: TriMesh,
     /// Label on the other side of each triangle.
     pub across: Vec<i32>,
+    /// The tet-mesh vertex of each surface vertex.
+    pub vertices: Vec<u32>,
 }
 
 /// The boundary surfaces of all materials, in label order.
@@ -49,10 +51,10 @@ pub fn material_surfaces(mesh: &TetMesh) -> Vec<MaterialSurface> {
                     })
                 })
                 .collect();
-            for v in used {
+            for &v in &used {
                 remap[v as usize] = u32::MAX;
             }
-            MaterialSurface { label, surface: TriMesh::new(positions, triangles), across }
+            MaterialSurface { label, surface: TriMesh::new(positions, triangles), across, vertices: used }
         })
         .collect()
 }
