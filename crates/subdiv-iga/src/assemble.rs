@@ -21,7 +21,7 @@ use serde::Serialize;
 
 use crate::box_spline::regular_basis;
 use crate::error::SubdivError;
-use crate::irregular::IrregularPatch;
+use crate::irregular::{IrregularPatch, PatchBasis};
 use crate::patch::HalfEdges;
 use crate::quadrature::rule;
 use crate::sparse::Pattern;
@@ -154,12 +154,7 @@ impl Integrand for Slo {
 /// coordinates, and the weight.
 struct Sample {
     w: f64,
-    value: Vec<f64>,
-    du: Vec<f64>,
-    dv: Vec<f64>,
-    duu: Vec<f64>,
-    duv: Vec<f64>,
-    dvv: Vec<f64>,
+    b: PatchBasis,
 }
 
 /// The quadrature samples of a patch of valence N at P0 (6: regular), cached per valence.
@@ -174,16 +169,7 @@ fn samples(n: usize, p: &AssemblyParams, cache: &mut HashMap<usize, Vec<Sample>>
     let mut out = Vec::new();
     if n == 6 {
         for (&[u, v], &w) in r.points.iter().zip(&r.weights) {
-            let b = regular_basis(u, v);
-            out.push(Sample {
-                w,
-                value: b.value.to_vec(),
-                du: b.du.to_vec(),
-                dv: b.dv.to_vec(),
-                duu: b.duu.to_vec(),
-                duv: b.duv.to_vec(),
-                dvv: b.dvv.to_vec(),
-            });
+            out.push(Sample { w, b: PatchBasis::from(regular_basis(u, v)) });
         }
     } else {
         let patch = IrregularPatch::new(n);
@@ -196,22 +182,24 @@ fn samples(n: usize, p: &AssemblyParams, cache: &mut HashMap<usize, Vec<Sample>>
                     let z = vec![0.0; kk];
                     let mut s = Sample {
                         w,
-                        value: z.clone(),
-                        du: z.clone(),
-                        dv: z.clone(),
-                        duu: z.clone(),
-                        duv: z.clone(),
-                        dvv: z,
+                        b: PatchBasis {
+                            value: z.clone(),
+                            du: z.clone(),
+                            dv: z.clone(),
+                            duu: z.clone(),
+                            duv: z.clone(),
+                            dvv: z,
+                        },
                     };
                     for row in 0..12 {
                         for c in 0..kk {
                             let x = wmat[row * kk + c];
-                            s.value[c] += b.value[row] * x;
-                            s.du[c] += b.du[row] * x;
-                            s.dv[c] += b.dv[row] * x;
-                            s.duu[c] += b.duu[row] * x;
-                            s.duv[c] += b.duv[row] * x;
-                            s.dvv[c] += b.dvv[row] * x;
+                            s.b.value[c] += b.value[row] * x;
+                            s.b.du[c] += b.du[row] * x;
+                            s.b.dv[c] += b.dv[row] * x;
+                            s.b.duu[c] += b.duu[row] * x;
+                            s.b.duv[c] += b.duv[row] * x;
+                            s.b.dvv[c] += b.dvv[row] * x;
                         }
                     }
                     out.push(s);
@@ -264,12 +252,12 @@ fn element(
         for (i, &g) in net.iter().enumerate() {
             let x = positions[g as usize];
             for k in 0..3 {
-                xu[k] += s.du[i] * x[k];
-                xv[k] += s.dv[i] * x[k];
+                xu[k] += s.b.du[i] * x[k];
+                xv[k] += s.b.dv[i] * x[k];
                 if extra.is_some() {
-                    xuu[k] += s.duu[i] * x[k];
-                    xuv[k] += s.duv[i] * x[k];
-                    xvv[k] += s.dvv[i] * x[k];
+                    xuu[k] += s.b.duu[i] * x[k];
+                    xuv[k] += s.b.duv[i] * x[k];
+                    xvv[k] += s.b.dvv[i] * x[k];
                 }
             }
         }
@@ -303,11 +291,11 @@ fn element(
         };
         // The upper triangle (j ≥ i) only; mirrored below.
         for i in 0..kk {
-            let (ci, ui, vi) = (wq * s.value[i], wq * s.du[i], wq * s.dv[i]);
+            let (ci, ui, vi) = (wq * s.b.value[i], wq * s.b.du[i], wq * s.b.dv[i]);
             // G⁻¹∇φ_i (weighted).
             let (gi1, gi2) = (i11 * ui + i12 * vi, i12 * ui + i22 * vi);
             let r = i * kk + i..(i + 1) * kk;
-            let (val, du, dv) = (&s.value[i..], &s.du[i..], &s.dv[i..]);
+            let (val, du, dv) = (&s.b.value[i..], &s.b.du[i..], &s.b.dv[i..]);
             for (((c, m), &x), (&a, &b)) in
                 cl[r.clone()].iter_mut().zip(&mut ml[r.clone()]).zip(val).zip(du.iter().zip(dv))
             {
@@ -355,7 +343,7 @@ pub struct Plan {
 
 impl std::fmt::Debug for Sample {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Sample").field("w", &self.w).field("basis", &self.value.len()).finish()
+        f.debug_struct("Sample").field("w", &self.w).field("basis", &self.b.value.len()).finish()
     }
 }
 
