@@ -1,11 +1,12 @@
 //! # geoflow — feature- and volume-preserving surface smoothing
 //!
-//! Thesis ch. 7.3: the Giaquinta–Hildebrandt operator flow on Loop limit surfaces, isotropic
-//! (7.5) and anisotropic (7.11), against the classic smoothers. Here now: the baselines that
-//! run on the mesh itself — the uniform Laplacian and Taubin's λ|μ ([`umbrella`]) — and the
-//! measures a smoothing is judged by ([`metrics`]: volume change, distance to a reference,
-//! face-normal error, smallest angle). Still to come (the geometric-flow issue): the GHO flows,
-//! cotangent mean-curvature flow, bilateral normal filtering and the `cvtmesh smooth` command.
+//! Thesis ch. 7.3: the Giaquinta–Hildebrandt operator flows on Loop limit surfaces, isotropic
+//! (7.5) and anisotropic (7.11) ([`gho`]: the operator in weak form, [`operator`]; the weight χ,
+//! [`weight`]; the step's operators, [`discrete`]; the solvers, [`krylov`]), against the
+//! classic smoothers — uniform Laplacian and Taubin λ|μ ([`umbrella`]), implicit cotangent
+//! mean-curvature flow ([`mcf`]), bilateral normal filtering ([`bilateral`]) — all through one
+//! entry, [`smooth`], and judged by [`metrics`] (volume change, distance to a reference,
+//! face-normal error, smallest angle). docs/geoflow.md has the method and the measurements.
 //!
 //! ```
 //! use geoflow::metrics::Metrics;
@@ -20,6 +21,12 @@
 //! let before = Metrics::of(&noisy, &noisy, Some(&clean)).normal_error_deg.unwrap();
 //! assert!(ml.normal_error_deg.unwrap() < before && mt.normal_error_deg.unwrap() < before);
 //! assert!(ml.volume_change_rel.unwrap() < -0.02 && mt.volume_change_rel.unwrap().abs() < 0.01);
+//! // The anisotropic GHO flow keeps the volume (restored every step) and removes noise too.
+//! let mut p = geoflow::SmoothParams { flow: geoflow::Flow::GhoAniso, ..Default::default() };
+//! p.gho.threshold = 1.0;
+//! p.gho.steps = 20;
+//! let g = Metrics::of(&noisy, &geoflow::smooth(&noisy, None, &p).unwrap().mesh, Some(&clean));
+//! assert!(g.volume_change_rel.unwrap().abs() < 1e-6 && g.normal_error_deg.unwrap() < before);
 //! ```
 
 pub mod bilateral;
