@@ -532,8 +532,16 @@ pub fn assemble(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivE
 /// functions are φ⁰ = Sᵀ φ¹ on the same limit surface). Meshes that need no refinement are
 /// assembled directly.
 pub fn assemble_any(mesh: &TriMesh, p: &AssemblyParams) -> Result<Operators, SubdivError> {
-    let slo = slo_integrand(mesh, p)?;
-    Plan::new(mesh, p, true)?.assemble(&mesh.positions, slo.as_ref().map(|s| s as &dyn Integrand))
+    let plan = Plan::new(mesh, p, true)?;
+    // Φ = 1's ε is scaled by the area of the mesh assembled on: the refined one when refined
+    // (as the eigenvalues of the shared meshes were measured with).
+    let slo = match plan.refinement() {
+        Some(_) if matches!(p.slo, Some(SloWeight::One { .. })) => {
+            slo_integrand(&crate::subdivide::subdivide(mesh)?.mesh, p)?
+        }
+        _ => slo_integrand(mesh, p)?,
+    };
+    plan.assemble(&mesh.positions, slo.as_ref().map(|s| s as &dyn Integrand))
 }
 
 impl Operators {
