@@ -20,13 +20,16 @@ fn nrm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// The solve of a zero right-hand side: x = 0, nothing to do.
+const SOLVED: Solve = Solve { iterations: 0, relative_residual: 0.0, converged: true };
+
 /// Conjugate gradients for a symmetric positive definite `a` (y = A x), from x = 0.
 pub fn cg(a: impl Fn(&[f64], &mut [f64]), diag: &[f64], b: &[f64], tol: f64, max_iter: usize) -> (Vec<f64>, Solve) {
     let n = b.len();
     let bn = nrm(b);
     let mut x = vec![0.0; n];
     if bn == 0.0 {
-        return (x, Solve { iterations: 0, relative_residual: 0.0, converged: true });
+        return (x, SOLVED);
     }
     let mut r = b.to_vec();
     let mut z: Vec<f64> = r.iter().zip(diag).map(|(r, d)| r / d).collect();
@@ -70,7 +73,7 @@ pub fn bicgstab(
     let bn = nrm(b);
     let mut x = vec![0.0; n];
     if bn == 0.0 {
-        return (x, Solve { iterations: 0, relative_residual: 0.0, converged: true });
+        return (x, SOLVED);
     }
     let mut r = b.to_vec();
     let r0 = r.clone();

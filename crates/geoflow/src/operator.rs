@@ -79,7 +79,7 @@ impl Integrand for Gho {
     }
 
     fn eval(&self, p: &PointForms, loads: &mut [f64]) -> [f64; 3] {
-        let (h, k, [k1, k2]) = p.curvatures();
+        let (h, _, [k1, k2]) = p.curvatures();
         loads[LOAD_H] = h;
         loads[LOAD_K1] = k1;
         loads[LOAD_K2] = k2;
@@ -90,7 +90,6 @@ impl Integrand for Gho {
                 [-b22 / p.det, b12 / p.det, -b11 / p.det]
             }
             Metric::Rectified => {
-                let _ = k;
                 let (c, e) = (self.cap, self.floor);
                 let f = |x: f64| x.abs().min(c) + e;
                 let df = |x: f64| if x.abs() < c { x.signum() } else { 0.0 };
