@@ -1,12 +1,16 @@
 //! HEWCVT / EWCVT / k-means on a 181×217 MRI slice and on a 197×233×189 phantom volume.
-//! `baseline_kmeans_*` is the ratio baseline: the same number of Lloyd iterations on the same
-//! features, so `ratio` reads as "cost per iteration relative to k-means".
+//! `*_iteration` groups time one iteration (assignment, measure, update), measured inside each
+//! run; `baseline_kmeans` is the ratio baseline: Lloyd iterations on the same features, so
+//! `ratio` reads as "cost per iteration relative to k-means". `*_full` groups time complete
+//! runs.
 
 use std::hint::black_box;
 use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use cvt_core::{CvtParams, Init, Model, Neighbourhood, Points, Silent, StencilShape, run};
+use cvt_core::{CvtParams, Init, Model, Neighbourhood, Observer, Points, Silent, StencilShape, run};
 
 fn fixtures() -> PathBuf {
     std::env::var_os("CVTMESH_FIXTURES")
@@ -39,6 +43,31 @@ fn params(model: Model, iterations: usize) -> CvtParams {
     }
 }
 
+/// Records when each iteration ends (the engine calls it after every update).
+#[derive(Default)]
+struct Clock(Mutex<Vec<Instant>>);
+
+impl Observer for Clock {
+    fn iteration(&self, _t: usize, _energy: f64, _changes: usize) {
+        self.0.lock().expect("clock").push(Instant::now());
+    }
+}
+
+/// Mean time of one iteration of `reps` runs: from the end of the first iteration to the end of
+/// the last, divided by the iterations between, so the one-off costs (initial labels, edge
+/// counts, colouring) are not in it and no difference of two noisy timings is taken.
+fn per_iteration(reps: u64, pts: &Points, nb: &Neighbourhood, p: &CvtParams) -> Duration {
+    let mut total = Duration::ZERO;
+    for _ in 0..reps {
+        let clock = Clock::default();
+        black_box(run(pts, nb, p, &clock).expect("runs"));
+        let t = clock.0.into_inner().expect("clock");
+        assert!(t.len() >= 2, "a run stopped after {} iteration(s): nothing to time", t.len());
+        total += (t[t.len() - 1] - t[0]) / (t.len() - 1) as u32;
+    }
+    total
+}
+
 fn bench_case(
     c: &mut Criterion,
     group: &str,
@@ -56,18 +85,11 @@ fn bench_case(
     let nb = Neighbourhood::grid(dims, shape, omega).expect("stencil");
     let mut g = c.benchmark_group(group);
     g.sample_size(samples);
-    let label = format!("iters{iterations}");
-    g.bench_function(format!("baseline_kmeans_{label}"), |b| {
-        b.iter(|| {
-            black_box(
-                run(&pts, &Neighbourhood::None, &params(Model::Classic, iterations), &Silent).map(|o| o.iterations),
-            )
-        })
+    g.bench_function("baseline_kmeans", |b| {
+        b.iter_custom(|reps| per_iteration(reps, &pts, &Neighbourhood::None, &params(Model::Classic, iterations)))
     });
     for (name, model) in [("ewcvt", Model::EdgeWeighted), ("hewcvt", Model::Harmonic)] {
-        g.bench_function(format!("{name}_{label}"), |b| {
-            b.iter(|| black_box(run(&pts, &nb, &params(model, iterations), &Silent).map(|o| o.iterations)))
-        });
+        g.bench_function(name, |b| b.iter_custom(|reps| per_iteration(reps, &pts, &nb, &params(model, iterations))));
     }
     g.finish();
     // After timing, the result must still be a segmentation: every label used.
@@ -107,14 +129,20 @@ fn full_runs(c: &mut Criterion, group: &str, rel: &str, shape: StencilShape, ome
 }
 
 fn slice(c: &mut Criterion) {
-    bench_case(c, "seg_slice_181x217", "images/mri/brainweb_t1_slice.png", StencilShape::Disk, 4, 1, 20);
-    bench_case(c, "seg_slice_181x217", "images/mri/brainweb_t1_slice.png", StencilShape::Disk, 4, 10, 20);
+    bench_case(c, "seg_slice_181x217_iteration", "images/mri/brainweb_t1_slice.png", StencilShape::Disk, 4, 10, 20);
     full_runs(c, "seg_slice_181x217_full", "images/mri/brainweb_t1_slice.png", StencilShape::Disk, 2, 20);
 }
 
 fn volume(c: &mut Criterion) {
-    bench_case(c, "seg_volume_197x233x189", "mri/mni_phantom_n5_inu40.nii.gz", StencilShape::Sphere, 2, 1, 10);
-    bench_case(c, "seg_volume_197x233x189", "mri/mni_phantom_n5_inu40.nii.gz", StencilShape::Sphere, 2, 10, 10);
+    bench_case(
+        c,
+        "seg_volume_197x233x189_iteration",
+        "mri/mni_phantom_n5_inu40.nii.gz",
+        StencilShape::Sphere,
+        2,
+        10,
+        10,
+    );
     full_runs(c, "seg_volume_197x233x189_full", "mri/mni_phantom_n5_inu40.nii.gz", StencilShape::Sphere, 1, 10);
 }
 

@@ -97,13 +97,15 @@ pub fn metric_sq_dist(points: &Points, metric: Metric, i: usize, c: &[f64]) -> f
 #[inline]
 pub fn harmonic_terms(d: &[f64], u: &mut [f64]) -> f64 {
     // u_k = (D_k S)^-2 = (1/D_k)² / S²: one division per cluster and one for S.
-    let mut s = 0.0;
+    // The test first and the reciprocals in a loop of their own, so that they vectorise.
+    if d.iter().any(|&dk| dk <= 0.0) {
+        return on_a_generator(d, u);
+    }
     for (uk, &dk) in u.iter_mut().zip(d) {
-        if dk <= 0.0 {
-            return on_a_generator(d, u);
-        }
-        let inv = 1.0 / dk;
-        *uk = inv;
+        *uk = 1.0 / dk;
+    }
+    let mut s = 0.0;
+    for &inv in u.iter() {
         s += inv;
     }
     let is = 1.0 / s;
@@ -160,7 +162,7 @@ impl State<'_> {
 
     /// D_k(i) = d²(x_i, c_k) + 2λ·ñ_k(i) for every k, into `out` (`L` long): one pass over the
     /// point's count row rather than a lookup per cluster.
-    #[inline]
+    #[inline(always)]
     fn distances(&self, i: usize, two_lambda: f64, out: &mut [f64]) {
         if self.scalar {
             let x = self.points.data()[i];
@@ -187,13 +189,45 @@ impl State<'_> {
     fn best(&self, i: usize, buf: &mut [f64]) -> u32 {
         let cur = self.labels[i] as usize;
         let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
+        let excluding = self.exclusion.filter(|_| self.excluding);
+        if let (true, None, Some(c)) = (self.scalar, excluding, self.counts.as_ref()) {
+            return self.best_scalar(i, cur, two_lambda, c);
+        }
         self.distances(i, two_lambda, buf);
-        if let Some(ex) = self.exclusion.filter(|_| self.excluding) {
+        if let Some(ex) = excluding {
             return self.best_excluding(i, ex, buf);
         }
         let mut best = cur;
         let mut best_v = buf[cur];
         for (k, &v) in buf.iter().enumerate() {
+            if v < best_v {
+                best_v = v;
+                best = k;
+            }
+        }
+        best as u32
+    }
+
+    /// [`State::best`] for scalar features with an edge term, in one pass: the distances of
+    /// [`State::distances`], the same arithmetic, without the scratch row (the sweep of a grey
+    /// image is half of an HEWCVT iteration).
+    #[inline]
+    fn best_scalar(&self, i: usize, cur: usize, two_lambda: f64, c: &LabelCounts) -> u32 {
+        let x = self.points.data()[i];
+        let t = c.total(i);
+        let row = c.row(i);
+        let at = |g: f64, n: u16| {
+            let d = x - g;
+            let mut v = d * d;
+            if two_lambda != 0.0 {
+                v += two_lambda * (t - n) as f64;
+            }
+            v
+        };
+        let mut best = cur;
+        let mut best_v = at(self.gens[cur], row[cur]);
+        for (k, (&g, &n)) in self.gens.iter().zip(row).enumerate() {
+            let v = at(g, n);
             if v < best_v {
                 best_v = v;
                 best = k;
@@ -287,12 +321,16 @@ impl State<'_> {
         let partials: Vec<(f64, Vec<f64>, Vec<f64>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
+                let range = c * CHUNK..((c + 1) * CHUNK).min(n);
+                if harmonic && !own_cluster && self.scalar {
+                    return self.harmonic_scalar(range, two_lambda);
+                }
                 let mut e = 0.0;
                 let mut sums = vec![0.0; l * dim];
                 let mut mass = vec![0.0; l];
                 let mut d = vec![0.0; l];
                 let mut u = vec![0.0; l];
-                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                for i in range {
                     let w = self.points.weight(i);
                     let x = self.points.point(i);
                     if harmonic {
@@ -336,6 +374,33 @@ impl State<'_> {
             e += pe;
             sums.iter_mut().zip(ps).for_each(|(a, b)| *a += b);
             mass.iter_mut().zip(pm).for_each(|(a, b)| *a += b);
+        }
+        (e, sums, mass)
+    }
+
+    /// [`State::measure`]'s harmonic sums over every cluster for scalar features: the same
+    /// arithmetic in the same order, with the per-dimension loop and its index checks gone
+    /// (the HEWCVT measure of a grey image is most of an iteration).
+    fn harmonic_scalar(&self, range: std::ops::Range<usize>, two_lambda: f64) -> (f64, Vec<f64>, Vec<f64>) {
+        let l = self.l;
+        let lf = l as f64;
+        let data = self.points.data();
+        let mut e = 0.0;
+        let mut sums = vec![0.0; l];
+        let mut mass = vec![0.0; l];
+        let mut d = vec![0.0; l];
+        let mut u = vec![0.0; l];
+        for i in range {
+            let w = self.points.weight(i);
+            let x = data[i];
+            self.distances(i, two_lambda, &mut d);
+            let s = harmonic_terms(&d, &mut u);
+            e += w * lf / s;
+            for ((m, sk), &uk) in mass.iter_mut().zip(sums.iter_mut()).zip(&u) {
+                let wk = w * uk;
+                *m += wk;
+                *sk += wk * x;
+            }
         }
         (e, sums, mass)
     }
@@ -466,6 +531,19 @@ pub fn run_excluding(
 }
 
 fn run_inner(
+    points: &Points,
+    nbhd: &Neighbourhood,
+    p: &CvtParams,
+    exclusion: Option<&Exclusion>,
+    observer: &dyn Observer,
+) -> Result<CvtOutput, CvtError> {
+    // The whole run on a pool thread: an iteration makes one parallel call per colour class
+    // (25 for a disk of radius 4), and each call from outside the pool is a round trip
+    // through its injector and a sleeping thread; from inside, it is a local fork-join.
+    rayon::scope(|_| run_in_pool(points, nbhd, p, exclusion, observer))
+}
+
+fn run_in_pool(
     points: &Points,
     nbhd: &Neighbourhood,
     p: &CvtParams,

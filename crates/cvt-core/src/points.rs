@@ -87,11 +87,13 @@ impl<'a> Points<'a> {
     }
 
     /// The per-dimension weights, if any.
+    #[inline]
     pub fn dim_weights(&self) -> Option<&'a [f64]> {
         self.dim_weights
     }
 
     /// The flat data.
+    #[inline]
     pub fn data(&self) -> &'a [f64] {
         self.data
     }
