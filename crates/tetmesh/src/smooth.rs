@@ -40,21 +40,23 @@ pub struct SmoothParams {
     pub lambda: f64,
     /// The inflating factor μ (negative, |μ| slightly above λ).
     pub mu: f64,
-    /// The GHO flow's parameters (the thesis: 100 steps of 0.02 on tet meshes).
+    /// The GHO flow's parameters: by default the thesis' flow time on its brain meshes (100
+    /// steps of 0.02, t = 2) as 20 steps of 0.1 (the semi-implicit step is stable at 0.1, and a
+    /// step on a mesher's interfaces costs seconds), T = 1 per mean edge.
     pub gho: geoflow::gho::GhoParams,
 }
 
 impl Default for SmoothParams {
     /// Taubin's classic pair (pass-band k ≈ 0.1), three iterations: enough to take the corners
     /// off the voxel steps, few enough to stay on the interface. The GHO flow, when chosen,
-    /// with the thesis' 100 steps of 0.02 and T = 1 per mean edge.
+    /// runs for the thesis' time t = 2 with T = 1 per mean edge.
     fn default() -> Self {
         SmoothParams {
             smoother: Smoother::Taubin,
             iterations: 3,
             lambda: 0.5,
             mu: -0.53,
-            gho: geoflow::gho::GhoParams { threshold: 1.0, ..Default::default() },
+            gho: geoflow::gho::GhoParams { threshold: 1.0, steps: 20, dt: 0.1, ..Default::default() },
         }
     }
 }

@@ -138,6 +138,43 @@ fn nested_phantom_meets_every_target() {
 }
 
 #[test]
+fn gho_interfaces_meet_every_target() {
+    // Two nested ellipsoids, small enough for a test: closed 2-manifold material boundaries,
+    // so the GHO flow takes every sheet.
+    let n = 24;
+    let mut g = Grid3::filled([n, n, n], 0u32);
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let (dx, dy, dz) = (x as f64 - 11.5, y as f64 - 11.5, z as f64 - 11.5);
+                let r = |a: f64, b: f64, c: f64, o: f64| ((dx - o) / a).powi(2) + (dy / b).powi(2) + (dz / c).powi(2);
+                if r(5.0, 4.0, 4.5, 1.0) <= 1.0 {
+                    set(&mut g, x, y, z, 2);
+                } else if r(10.0, 9.0, 8.0, 0.0) <= 1.0 {
+                    set(&mut g, x, y, z, 1);
+                }
+            }
+        }
+    }
+    let out = dual_contour(&g, &DcParams::default()).expect("dual contouring");
+    let targets = voxel_volumes(&g);
+    let mut mesh = out.mesh.clone();
+    let mut p = ImproveParams::default();
+    p.smooth.smoother = tetmesh::smooth::Smoother::Gho;
+    let stats = improve(&mut mesh, &targets, &p);
+    assert_improved(&g, &out.mesh, &mesh, "nested ellipsoids, GHO interfaces");
+    let q = tet_mesh_quality(&mesh);
+    assert!(q.dihedral.min >= 15.0 && q.dihedral.max <= 165.0 && q.joe_liu.min >= 0.1, "{q:?}");
+    assert!(stats.smooth.gho_materials > 0 && stats.smooth.gho_fallbacks == 0, "{:?}", stats.smooth);
+    // The flow moved the sheets, and differently from λ|μ.
+    let mut taubin = out.mesh.clone();
+    improve(&mut taubin, &targets, &ImproveParams::default());
+    let moved = out.mesh.positions.iter().zip(&mesh.positions).filter(|(a, b)| a != b).count();
+    assert!(moved > stats.sheet_vertices / 2, "{moved} of {} sheet vertices moved", stats.sheet_vertices);
+    assert_ne!(mesh.positions, taubin.positions);
+}
+
+#[test]
 fn improvement_is_the_same_on_any_thread_count() {
     let (labels, _) = nested_phantom(3);
     let g = labels.grid.map(|&v| v.round() as u32);
