@@ -164,18 +164,31 @@ impl State<'_> {
     /// point's count row rather than a lookup per cluster.
     #[inline(always)]
     fn distances(&self, i: usize, two_lambda: f64, out: &mut [f64]) {
+        let counts = self.counts.as_ref().filter(|_| two_lambda != 0.0);
         if self.scalar {
+            // Grey images, the hot case: feature and edge term in one pass over the count row.
             let x = self.points.data()[i];
-            for (o, g) in out.iter_mut().zip(&self.gens) {
-                let d = x - g;
-                *o = d * d;
+            match counts {
+                Some(c) => {
+                    let t = c.total(i);
+                    for ((o, g), &n) in out.iter_mut().zip(&self.gens).zip(c.row(i)) {
+                        let d = x - g;
+                        *o = d * d + two_lambda * (t - n) as f64;
+                    }
+                }
+                None => {
+                    for (o, g) in out.iter_mut().zip(&self.gens) {
+                        let d = x - g;
+                        *o = d * d;
+                    }
+                }
             }
-        } else {
-            for (k, o) in out.iter_mut().enumerate() {
-                *o = self.d2(i, k);
-            }
+            return;
         }
-        if let Some(c) = self.counts.as_ref().filter(|_| two_lambda != 0.0) {
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = self.d2(i, k);
+        }
+        if let Some(c) = counts {
             let t = c.total(i);
             for (o, &n) in out.iter_mut().zip(c.row(i)) {
                 *o += two_lambda * (t - n) as f64;
@@ -189,45 +202,13 @@ impl State<'_> {
     fn best(&self, i: usize, buf: &mut [f64]) -> u32 {
         let cur = self.labels[i] as usize;
         let two_lambda = if self.counts.is_some() { 2.0 * self.p.lambda } else { 0.0 };
-        let excluding = self.exclusion.filter(|_| self.excluding);
-        if let (true, None, Some(c)) = (self.scalar, excluding, self.counts.as_ref()) {
-            return self.best_scalar(i, cur, two_lambda, c);
-        }
         self.distances(i, two_lambda, buf);
-        if let Some(ex) = excluding {
+        if let Some(ex) = self.exclusion.filter(|_| self.excluding) {
             return self.best_excluding(i, ex, buf);
         }
         let mut best = cur;
         let mut best_v = buf[cur];
         for (k, &v) in buf.iter().enumerate() {
-            if v < best_v {
-                best_v = v;
-                best = k;
-            }
-        }
-        best as u32
-    }
-
-    /// [`State::best`] for scalar features with an edge term, in one pass: the distances of
-    /// [`State::distances`], the same arithmetic, without the scratch row (the sweep of a grey
-    /// image is half of an HEWCVT iteration).
-    #[inline]
-    fn best_scalar(&self, i: usize, cur: usize, two_lambda: f64, c: &LabelCounts) -> u32 {
-        let x = self.points.data()[i];
-        let t = c.total(i);
-        let row = c.row(i);
-        let at = |g: f64, n: u16| {
-            let d = x - g;
-            let mut v = d * d;
-            if two_lambda != 0.0 {
-                v += two_lambda * (t - n) as f64;
-            }
-            v
-        };
-        let mut best = cur;
-        let mut best_v = at(self.gens[cur], row[cur]);
-        for (k, (&g, &n)) in self.gens.iter().zip(row).enumerate() {
-            let v = at(g, n);
             if v < best_v {
                 best_v = v;
                 best = k;
