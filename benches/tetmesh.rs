@@ -4,7 +4,8 @@
 //! the 1 mm and 2 mm brain truths, against dual contouring alone (`baseline_dual_contour`), and
 //! the guard's per-tet quality test over the raw mesh (`quality_scan`). Group `tetmesh_stages`
 //! (the generated phantom): the optional stages — pinch resolution (`make_manifold`), adaptive
-//! coarsening (`coarsen`), swaps on the improved mesh (`swap_tets`) — against dual contouring.
+//! coarsening (`coarsen`), interface coarsening of the improved mesh (`coarsen_interfaces`, as
+//! `--coarsen 3`), swaps on the improved mesh (`swap_tets`) — against dual contouring.
 
 use std::hint::black_box;
 
@@ -108,6 +109,14 @@ fn stages(c: &mut Criterion) {
         b.iter(|| {
             let mut m = raw.clone();
             black_box(tetmesh::coarsen(&mut m, &tetmesh::CoarsenParams::default(), &th, false).tets_after)
+        })
+    });
+    // interface coarsening as `tetmesh --improve --coarsen 3` runs it, on the improved mesh
+    let cp = tetmesh::CoarsenParams::interfaces(3.0, 0.2);
+    g.bench_function("coarsen_interfaces/phantom64", |b| {
+        b.iter(|| {
+            let mut m = improved.clone();
+            black_box(tetmesh::coarsen(&mut m, &cp, &th, false).tets_after)
         })
     });
     let sp = tetmesh::swap::SwapParams { below_joe_liu: 0.3, ..Default::default() };

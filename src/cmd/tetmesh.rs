@@ -50,6 +50,14 @@ pub struct Args {
     /// Coarsen the material interiors away from the interfaces: edges up to 2^LEVELS voxels.
     #[arg(long, value_name = "LEVELS")]
     pub adaptive: Option<u32>,
+    /// With --improve: coarsen the interfaces too, to edges of about SIZE voxel edges (quadric
+    /// error within --coarsen-tolerance of the smoothed interfaces), then improve again.
+    #[arg(long, value_name = "SIZE")]
+    pub coarsen: Option<f64>,
+    /// With --coarsen: the largest RMS distance of a merged interface vertex from the
+    /// interfaces it replaces, in voxel edges.
+    #[arg(long, value_name = "D", default_value_t = 0.2)]
+    pub coarsen_tolerance: f64,
     /// Tet mesh out: .mesh (MEDIT) or .vtk, with material labels.
     #[arg(long, short)]
     pub output: PathBuf,
@@ -96,6 +104,10 @@ struct Report {
     #[serde(skip_serializing_if = "Option::is_none")]
     improvement: Option<tetmesh::ImproveStats>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    coarsening: Option<tetmesh::CoarsenStats>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    improvement_after_coarsening: Option<tetmesh::ImproveStats>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     segmentation: Option<SegSummary>,
     seconds: f64,
     output: String,
@@ -111,6 +123,17 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         )));
     }
     let name = a.input.display().to_string();
+    if let Some(size) = a.coarsen {
+        if !a.improve {
+            return Err(input("--coarsen goes with --improve (it coarsens the improved mesh)"));
+        }
+        if !(1.0..=64.0).contains(&size) {
+            return Err(input(format!("--coarsen {size}: the interface edge size must be in 1..=64 voxel edges")));
+        }
+        if !(a.coarsen_tolerance > 0.0 && a.coarsen_tolerance.is_finite()) {
+            return Err(input(format!("--coarsen-tolerance {}: must be positive", a.coarsen_tolerance)));
+        }
+    }
     let (grid, segmentation) = match a.segment {
         None => {
             if a.labels_output.is_some() {
@@ -161,8 +184,29 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             SmootherArg::Taubin => tetmesh::smooth::Smoother::Taubin,
             SmootherArg::Gho => tetmesh::smooth::Smoother::Gho,
         };
-        improve(&mut out.mesh, &targets, &ip)
+        let first = improve(&mut out.mesh, &targets, &ip);
+        let coarsened = a.coarsen.map(|size| {
+            let mut cp = tetmesh::CoarsenParams::interfaces(size, a.coarsen_tolerance);
+            if let Some(levels) = a.adaptive {
+                cp.levels = cp.levels.max(levels);
+            }
+            let c = tetmesh::coarsen(&mut out.mesh, &cp, &ip.targets.thresholds(), a.background);
+            // the interfaces are already smooth: no second smoothing, only volumes and quality
+            let mut again = ip;
+            again.smooth.iterations = 0;
+            again.smooth.smoother = tetmesh::smooth::Smoother::Taubin;
+            (c, improve(&mut out.mesh, &targets, &again))
+        });
+        (first, coarsened)
     });
+    let (improvement, coarsened) = match improvement {
+        Some((f, c)) => (Some(f), c),
+        None => (None, None),
+    };
+    let (coarsening, improvement_after_coarsening) = match coarsened {
+        Some((c, i)) => (Some(c), Some(i)),
+        None => (None, None),
+    };
     let conf = check_conformity(&out.mesh);
     let m = mesh_metrics(&out.mesh, &grid);
     geometry::io::write_cell_mesh(&a.output, &out.mesh.clone().into())
@@ -188,6 +232,8 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         manifold,
         adaptivity,
         improvement,
+        coarsening,
+        improvement_after_coarsening,
         segmentation,
         seconds: start.elapsed().as_secs_f64(),
         output: a.output.display().to_string(),

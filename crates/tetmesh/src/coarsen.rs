@@ -16,10 +16,19 @@
 //! then accepted greedily in vertex order when their neighbourhoods do not touch, so the result
 //! does not depend on the thread count. This replaces the thesis' octree cells with a graded
 //! unstructured interior; transitions are conforming because nothing but collapses happen.
+//!
+//! With [`CoarsenParams::interface_size`] the interfaces are coarsened too: sheet vertices
+//! collapse along their sheet and triple-line vertices along their line (junctions stay), under
+//! the rules of [`crate::interface_collapse`] — no face changes type, link conditions on every
+//! interface — and within a quadric error of the original surfaces; the allowed edge length
+//! starts at `interface_size` on the interfaces and grows into the interiors. The materials'
+//! volumes then drift a little and are restored by the volume correction of [`crate::improve`].
 
 use crate::faces::{classify_faces, vertex_stars};
 use crate::guard::{Thresholds, badness};
-use crate::vertex_class::{VertexClass, classify_vertices};
+use crate::interface_collapse::{SurfaceQuadrics, keeps_interfaces};
+use crate::optimise::{Freedom, OptimiseParams, relax_vertices};
+use crate::vertex_class::{VertexClass, classify_vertices, sheet_normals};
 use geometry::vec3::{norm, sub};
 use geometry::{Csr, TetMesh};
 use rayon::prelude::*;
@@ -40,11 +49,48 @@ pub struct CoarsenParams {
     pub keep_layers: u32,
     /// Rounds at most.
     pub rounds: usize,
+    /// Coarsen the interfaces too, to edges of about this many initial median edge lengths
+    /// (None: interfaces, triple lines and the outer boundary keep every vertex).
+    pub interface_size: Option<f64>,
+    /// Largest root-mean-square distance of a merged interface vertex from the planes of the
+    /// original faces merged into it, in initial median edge lengths.
+    pub interface_tolerance: f64,
+    /// Relaxations at most: when a round collapses less than half of what the round after the
+    /// last relaxation did (or it would stop), relocate the vertices of the tets of Joe–Liu
+    /// below ½ on the optimiser's objective ([`crate::optimise::relax_vertices`]). Collapses
+    /// stop where the tets they would leave miss the targets; better-shaped neighbours let more
+    /// pass.
+    pub relaxations: usize,
 }
 
 impl Default for CoarsenParams {
     fn default() -> Self {
-        CoarsenParams { levels: 2, grading: 0.5, keep_layers: 2, rounds: 30 }
+        CoarsenParams {
+            levels: 2,
+            grading: 0.5,
+            keep_layers: 2,
+            rounds: 30,
+            interface_size: None,
+            interface_tolerance: 0.2,
+            relaxations: 0,
+        }
+    }
+}
+
+impl CoarsenParams {
+    /// Interfaces coarsened to edges of about `size` initial median edges within `tolerance`
+    /// (RMS, same unit), every vertex eligible (no layers kept), interiors up to twice the
+    /// interface size (at least 8 edges), three relaxations — what `tetmesh --coarsen` runs.
+    pub fn interfaces(size: f64, tolerance: f64) -> Self {
+        CoarsenParams {
+            interface_size: Some(size),
+            interface_tolerance: tolerance,
+            keep_layers: 0,
+            levels: ((2.0 * size).log2().ceil() as u32).max(3),
+            rounds: 200,
+            relaxations: 3,
+            ..CoarsenParams::default()
+        }
     }
 }
 
@@ -63,6 +109,13 @@ pub struct CoarsenStats {
     pub collapses: Vec<usize>,
     /// Valid collapses found per round (before choosing non-overlapping ones).
     pub proposed: Vec<usize>,
+    /// Vertices moved by each relaxation.
+    pub relaxed: Vec<usize>,
+    /// The initial median edge length (the unit of the sizes and the tolerance).
+    pub median_edge: f64,
+    /// Largest RMS distance of an interface vertex from the planes of the original faces merged
+    /// into it, in initial median edge lengths (0 when the interfaces are kept).
+    pub surface_error_max: f64,
     /// Wall-clock seconds.
     pub seconds: f64,
 }
@@ -113,51 +166,16 @@ fn evaluate(
     x: [f64; 3],
     size: &dyn Fn(u32) -> f64,
     th: &Thresholds,
+    surface: Option<(&SurfaceQuadrics, f64)>,
+    nu: &[u32],
 ) -> Option<f64> {
+    if let Some((quadrics, tol2)) = surface
+        && quadrics.error(u, w, x) > tol2
+    {
+        return None;
+    }
     let su = stars.row(u as usize);
     let sw = stars.row(w as usize);
-    // vertices of the tets around the edge uw (its link)
-    let mut edge_link: Vec<u32> = Vec::new();
-    for &t in su {
-        let c = mesh.cells[t as usize];
-        if c.contains(&w) {
-            edge_link.extend(c.iter().copied().filter(|&v| v != u && v != w));
-        }
-    }
-    if edge_link.is_empty() {
-        return None;
-    }
-    edge_link.sort_unstable();
-    edge_link.dedup();
-    // link condition, vertex part: common neighbours of u and w are exactly the edge's link
-    let neighbours = |s: &[u32], me: u32| -> Vec<u32> {
-        let mut v: Vec<u32> = s.iter().flat_map(|&t| mesh.cells[t as usize]).filter(|&v| v != me).collect();
-        v.sort_unstable();
-        v.dedup();
-        v
-    };
-    let (nu, nw) = (neighbours(su, u), neighbours(sw, w));
-    let mut common = 0;
-    let (mut i, mut j) = (0, 0);
-    while i < nu.len() && j < nw.len() {
-        match nu[i].cmp(&nw[j]) {
-            std::cmp::Ordering::Less => i += 1,
-            std::cmp::Ordering::Greater => j += 1,
-            std::cmp::Ordering::Equal => {
-                if nu[i] != u && nu[i] != w {
-                    if edge_link.binary_search(&nu[i]).is_err() {
-                        return None;
-                    }
-                    common += 1;
-                }
-                i += 1;
-                j += 1;
-            }
-        }
-    }
-    if common != edge_link.len() {
-        return None;
-    }
     // The merged vertex' new star: u's tets with u → w, and w's tets not on the edge. Every
     // face at w in it must be shared by at most two tets (the face part of the link condition;
     // a duplicated tet shows up here too), and every tet must meet the targets.
@@ -204,8 +222,48 @@ fn evaluate(
             }
         }
     }
+    // (checked after the quality, which rejects far more collapses and costs less)
+    // vertices of the tets around the edge uw (its link)
+    let mut edge_link: Vec<u32> = Vec::new();
+    for &t in su {
+        let c = mesh.cells[t as usize];
+        if c.contains(&w) {
+            edge_link.extend(c.iter().copied().filter(|&v| v != u && v != w));
+        }
+    }
+    if edge_link.is_empty() {
+        return None;
+    }
+    edge_link.sort_unstable();
+    edge_link.dedup();
+    // link condition, vertex part: common neighbours of u and w are exactly the edge's link
+    let nw = neighbours(mesh, sw, w);
+    let mut common = 0;
+    let (mut i, mut j) = (0, 0);
+    while i < nu.len() && j < nw.len() {
+        match nu[i].cmp(&nw[j]) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                if nu[i] != u && nu[i] != w {
+                    if edge_link.binary_search(&nu[i]).is_err() {
+                        return None;
+                    }
+                    common += 1;
+                }
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    if common != edge_link.len() {
+        return None;
+    }
     faces.sort_unstable();
     if faces.windows(3).any(|f| f[0] == f[2]) {
+        return None;
+    }
+    if surface.is_some() && !keeps_interfaces(mesh, stars, u, w) {
         return None;
     }
     // tie-break towards well-shaped results: the smallest Joe–Liu left
@@ -221,129 +279,250 @@ fn evaluate(
     Some(worst - min_q)
 }
 
-/// Coarsens the interior of `mesh` (see the module docs); `h0`: the reference edge length
-/// (None: the median edge length of the mesh).
+/// Coarsens `mesh` (see the module docs): its interiors, and with
+/// [`CoarsenParams::interface_size`] its interfaces too.
 pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_boundary: bool) -> CoarsenStats {
     let start = std::time::Instant::now();
     let mut stats =
         CoarsenStats { tets_before: mesh.len(), vertices_before: mesh.positions.len(), ..Default::default() };
     let h0 = median_edge(mesh);
-    let max_len = h0 * 2f64.powi(p.levels as i32);
+    let h_surface = h0 * p.interface_size.unwrap_or(1.0).max(1.0);
+    let max_len = (h0 * 2f64.powi(p.levels as i32)).max(h_surface);
+    let tol2 = (p.interface_tolerance * h0).powi(2);
     // The classes and the distance field are found once, on the input, and carried with the
-    // vertices: removing interior vertices changes neither for the others.
-    let (mut class, mut hops) = {
+    // vertices: the collapses allowed change neither for the survivors.
+    let (mut class, mut hops, mut quadrics) = {
         let stars = vertex_stars(mesh);
         let faces = classify_faces(mesh, &stars);
         let classes = classify_vertices(mesh, &stars, &faces, fix_boundary);
         let interior: Vec<bool> = classes.class.iter().map(|c| *c == VertexClass::Interior).collect();
         let hops = hops_from_interfaces(mesh, &stars, &interior);
-        (interior, hops)
+        let quadrics = p.interface_size.map(|_| SurfaceQuadrics::new(mesh, &faces));
+        (classes.class, hops, quadrics)
     };
+    // Vertices whose last evaluation may be out of date: a vertex that found no collapse is
+    // not tried again until something changes within two edges of it (all an evaluation reads).
+    let mut fresh = vec![true; mesh.positions.len()];
+    let mut touched: Vec<u32> = Vec::new();
+    // collapses of the first round after the last relaxation
+    let mut since_relax: Option<usize> = None;
     for round in 0..p.rounds {
         let stars = vertex_stars(mesh);
-        let size = |v: u32| -> f64 {
-            let d = hops[v as usize].min(1 << 20) as f64;
-            (h0 * (1.0 + p.grading * d)).min(max_len)
-        };
-        let eligible = |v: u32| class[v as usize] && hops[v as usize] >= p.keep_layers;
-        // Luby-style preselection: a vertex is tried only when its pseudo-random priority beats
-        // every eligible neighbour's, so the tried vertices are spread out and most of them can
-        // be accepted together.
-        let priority = |v: u32| -> u64 {
-            let mut z = (u64::from(v) << 16 | round as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
-        };
-        let proposals: Vec<Option<Collapse>> = (0..mesh.positions.len() as u32)
-            .into_par_iter()
-            .with_min_len(1 << 10)
-            .map(|u| {
-                if !eligible(u) {
-                    return None;
-                }
-                let pu = priority(u);
-                let beaten = stars
-                    .row(u as usize)
-                    .iter()
-                    .flat_map(|&t| mesh.cells[t as usize])
-                    .any(|w| w != u && eligible(w) && priority(w) > pu);
-                if beaten {
-                    return None;
-                }
-                let x = mesh.positions[u as usize];
-                let mut nb: Vec<(f64, u32)> = stars
-                    .row(u as usize)
-                    .iter()
-                    .flat_map(|&t| mesh.cells[t as usize])
-                    .filter(|&w| w != u)
-                    .map(|w| (norm(sub(mesh.positions[w as usize], x)), w))
-                    .collect();
-                nb.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                nb.dedup_by_key(|e| e.1);
-                nb.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                let mut best: Option<(f64, Collapse)> = None;
-                for &(len, w) in nb.iter().take(4) {
-                    if len > 0.5 * (size(u) + size(w)) {
-                        break;
-                    }
-                    let mut sites = vec![mesh.positions[w as usize]];
-                    if class[w as usize] {
-                        let y = mesh.positions[w as usize];
-                        sites.push(std::array::from_fn(|k| 0.5 * (x[k] + y[k])));
-                    }
-                    for s in sites {
-                        if let Some(score) = evaluate(mesh, &stars, u, w, s, &size, th)
-                            && best.as_ref().is_none_or(|b| score < b.0)
-                        {
-                            best = Some((score, Collapse { u, w, x: s }));
+        for &m in &touched {
+            for &t in stars.row(m as usize) {
+                for x in mesh.cells[t as usize] {
+                    for &t2 in stars.row(x as usize) {
+                        for y in mesh.cells[t2 as usize] {
+                            fresh[y as usize] = true;
                         }
                     }
                 }
-                best.map(|b| b.1)
-            })
-            .collect();
-        // Greedy independent set in vertex order: no two accepted collapses share a tet of
-        // star(u) ∪ star(w) — a collapse reads and writes only those tets (and the positions of
-        // their vertices, which another collapse could only change through a shared tet).
-        let mut locked = vec![false; mesh.cells.len()];
+            }
+        }
+        let size = |v: u32| -> f64 {
+            let d = hops[v as usize].min(1 << 20) as f64;
+            (h_surface * (1.0 + p.grading * d)).min(max_len)
+        };
+        let movable = |v: u32| match class[v as usize] {
+            VertexClass::Interior => hops[v as usize] >= p.keep_layers,
+            VertexClass::Sheet(_) | VertexClass::Line(_) => quadrics.is_some(),
+            VertexClass::Junction | VertexClass::Fixed => false,
+        };
+        let surface = quadrics.as_ref().map(|q| (q, tol2));
+        // Collapses of one round must not interfere: each writes star(u) ∪ star(w) and reads
+        // those and (at an interface) the stars of the edge's link vertices. Accepted in vertex
+        // order while nothing one writes is read by another, in a few sub-rounds on the same
+        // mesh, so the result does not depend on the thread count.
+        let mut written = vec![false; mesh.cells.len()];
+        let mut read = vec![false; mesh.cells.len()];
+        let mut tried = vec![false; mesh.positions.len()];
         let mut accepted: Vec<Collapse> = Vec::new();
         let mut proposed = 0;
-        for c in proposals.into_iter().flatten() {
-            proposed += 1;
-            let region = || stars.row(c.u as usize).iter().chain(stars.row(c.w as usize));
-            if region().any(|&t| locked[t as usize]) {
-                continue;
+        // vertices of written tets: a collapse there would read what another writes
+        let mut blocked = vec![false; mesh.positions.len()];
+        for sub in 0..4u64 {
+            for c in &accepted {
+                for &t in stars.row(c.u as usize).iter().chain(stars.row(c.w as usize)) {
+                    for v in mesh.cells[t as usize] {
+                        blocked[v as usize] = true;
+                    }
+                }
             }
-            for &t in region() {
-                locked[t as usize] = true;
+            let open = |v: u32| movable(v) && fresh[v as usize] && !tried[v as usize] && !blocked[v as usize];
+            // Luby-style preselection: a vertex is tried only when its pseudo-random priority
+            // beats every open neighbour's, so the tried vertices are spread out and most of
+            // them can be accepted together.
+            let priority = |v: u32| -> u64 {
+                let mut z = (u64::from(v) << 24 | (round as u64) << 4 | sub).wrapping_add(0x9E37_79B9_7F4A_7C15);
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                z ^ (z >> 31)
+            };
+            let proposals: Vec<(u32, Option<Collapse>)> = (0..mesh.positions.len() as u32)
+                .into_par_iter()
+                .with_min_len(1 << 10)
+                .filter_map(|u| {
+                    if !open(u) {
+                        return None;
+                    }
+                    let pu = priority(u);
+                    let beaten = stars
+                        .row(u as usize)
+                        .iter()
+                        .flat_map(|&t| mesh.cells[t as usize])
+                        .any(|w| w != u && priority(w) > pu && open(w));
+                    if beaten {
+                        return None;
+                    }
+                    Some((u, best_collapse(mesh, &stars, u, &class, quadrics.as_ref(), &size, th, surface)))
+                })
+                .collect();
+            let before = accepted.len();
+            for (u, c) in proposals {
+                tried[u as usize] = true;
+                let Some(c) = c else {
+                    fresh[u as usize] = false;
+                    continue;
+                };
+                proposed += 1;
+                let writes: Vec<u32> = stars.row(c.u as usize).iter().chain(stars.row(c.w as usize)).copied().collect();
+                let link_reads: Vec<u32> = if quadrics.is_some() {
+                    stars
+                        .row(c.u as usize)
+                        .iter()
+                        .map(|&t| mesh.cells[t as usize])
+                        .filter(|cell| cell.contains(&c.w))
+                        .flatten()
+                        .filter(|&v| v != c.u && v != c.w)
+                        .flat_map(|v| stars.row(v as usize).iter().copied())
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                let clash = writes.iter().any(|&t| read[t as usize] || written[t as usize])
+                    || link_reads.iter().any(|&t| written[t as usize]);
+                if clash {
+                    continue;
+                }
+                for &t in &writes {
+                    written[t as usize] = true;
+                    read[t as usize] = true;
+                }
+                for &t in &link_reads {
+                    read[t as usize] = true;
+                }
+                accepted.push(c);
             }
-            accepted.push(c);
+            if (accepted.len() - before) * 20 < before.max(1) {
+                break;
+            }
         }
         stats.proposed.push(proposed);
         stats.collapses.push(accepted.len());
-        if accepted.is_empty() {
-            break;
+        let count = accepted.len();
+        if count > 0 {
+            touched = apply(mesh, &stars, &accepted, &mut hops, &mut class, &mut fresh, quadrics.as_mut());
         }
-        apply(mesh, &stars, &accepted, &mut hops, &mut class);
-        if accepted.len() * 1000 < mesh.positions.len() {
+        let reference = *since_relax.get_or_insert(count);
+        let stalling = count * 1000 < mesh.positions.len();
+        if (stalling || 2 * count < reference) && stats.relaxed.len() < p.relaxations {
+            stats.relaxed.push(relax(mesh, th, fix_boundary));
+            fresh.iter_mut().for_each(|f| *f = true);
+            touched.clear();
+            since_relax = None;
+        } else if stalling {
             break;
         }
     }
+    if let Some(q) = &quadrics {
+        let worst = (0..mesh.positions.len() as u32)
+            .into_par_iter()
+            .map(|v| q.vertex_error(v, mesh.positions[v as usize]))
+            .reduce(|| 0.0, f64::max);
+        stats.surface_error_max = worst.sqrt() / h0;
+    }
+    stats.median_edge = h0;
     stats.tets_after = mesh.len();
     stats.vertices_after = mesh.positions.len();
     stats.seconds = start.elapsed().as_secs_f64();
     stats
 }
 
+/// The vertices sharing a tet of `star` with `me`, sorted.
+fn neighbours(mesh: &TetMesh, star: &[u32], me: u32) -> Vec<u32> {
+    let mut v: Vec<u32> = star.iter().flat_map(|&t| mesh.cells[t as usize]).filter(|&v| v != me).collect();
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// The best collapse of `u` onto one of its nearest neighbours (a surface vertex only along its
+/// surface), or None.
+#[allow(clippy::too_many_arguments)]
+fn best_collapse(
+    mesh: &TetMesh,
+    stars: &Csr,
+    u: u32,
+    class: &[VertexClass],
+    quadrics: Option<&SurfaceQuadrics>,
+    size: &dyn Fn(u32) -> f64,
+    th: &Thresholds,
+    surface: Option<(&SurfaceQuadrics, f64)>,
+) -> Option<Collapse> {
+    let cu = class[u as usize];
+    let on_surface = cu != VertexClass::Interior;
+    let x = mesh.positions[u as usize];
+    let nu = neighbours(mesh, stars.row(u as usize), u);
+    let mut nb: Vec<(f64, u32)> = nu
+        .iter()
+        .filter(|&&w| !(on_surface && class[w as usize] == VertexClass::Interior))
+        .map(|&w| (norm(sub(mesh.positions[w as usize], x)), w))
+        .collect();
+    nb.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut best: Option<(f64, Collapse)> = None;
+    for &(len, w) in nb.iter().take(if on_surface { 6 } else { 4 }) {
+        if len > 0.5 * (size(u) + size(w)) {
+            break;
+        }
+        let y = mesh.positions[w as usize];
+        let mut sites = vec![y];
+        if class[w as usize] == cu {
+            sites.push(match quadrics {
+                Some(q) if on_surface => q.best_on_segment(u, w, x, y),
+                _ => std::array::from_fn(|k| 0.5 * (x[k] + y[k])),
+            });
+        }
+        for s in sites {
+            if let Some(score) = evaluate(mesh, stars, u, w, s, size, th, surface, &nu)
+                && best.as_ref().is_none_or(|b| score < b.0)
+            {
+                best = Some((score, Collapse { u, w, x: s }));
+            }
+        }
+    }
+    best.map(|b| b.1)
+}
+
 /// Applies independent collapses, drops the removed tets and vertices and renumbers (keeping the
-/// order of the survivors), carrying `hops` along.
-fn apply(mesh: &mut TetMesh, stars: &Csr, accepted: &[Collapse], hops: &mut Vec<u32>, class: &mut Vec<bool>) {
+/// order of the survivors), carrying the per-vertex data along; returns the merged vertices'
+/// new numbers.
+fn apply(
+    mesh: &mut TetMesh,
+    stars: &Csr,
+    accepted: &[Collapse],
+    hops: &mut Vec<u32>,
+    class: &mut Vec<VertexClass>,
+    fresh: &mut Vec<bool>,
+    mut quadrics: Option<&mut SurfaceQuadrics>,
+) -> Vec<u32> {
     let n = mesh.positions.len();
     let mut target: Vec<u32> = (0..n as u32).collect();
     let mut dead_tet = vec![false; mesh.cells.len()];
     for c in accepted {
         target[c.u as usize] = c.w;
+        if let Some(q) = quadrics.as_deref_mut() {
+            q.merge(c.u, c.w);
+        }
         mesh.positions[c.w as usize] = c.x;
         for &t in stars.row(c.u as usize) {
             if mesh.cells[t as usize].contains(&c.w) {
@@ -355,12 +534,14 @@ fn apply(mesh: &mut TetMesh, stars: &Csr, accepted: &[Collapse], hops: &mut Vec<
     let mut positions = Vec::with_capacity(n - accepted.len());
     let mut new_hops = Vec::with_capacity(n - accepted.len());
     let mut new_class = Vec::with_capacity(n - accepted.len());
+    let mut new_fresh = Vec::with_capacity(n - accepted.len());
     for v in 0..n {
         if target[v] == v as u32 {
             renumber[v] = positions.len() as u32;
             positions.push(mesh.positions[v]);
             new_hops.push(hops[v]);
             new_class.push(class[v]);
+            new_fresh.push(fresh[v]);
         }
     }
     let mut cells = Vec::with_capacity(mesh.cells.len());
@@ -371,11 +552,35 @@ fn apply(mesh: &mut TetMesh, stars: &Csr, accepted: &[Collapse], hops: &mut Vec<
             labels.push(mesh.labels[t]);
         }
     }
+    if let Some(q) = quadrics {
+        let keep: Vec<bool> = (0..n).map(|v| target[v] == v as u32).collect();
+        q.retain(&keep);
+    }
     mesh.positions = positions;
     mesh.cells = cells;
     mesh.labels = labels;
     *hops = new_hops;
     *class = new_class;
+    *fresh = new_fresh;
+    accepted.iter().map(|c| renumber[c.w as usize]).collect()
+}
+
+/// One relaxation (see [`CoarsenParams::relax_every`]); returns the vertices moved.
+fn relax(mesh: &mut TetMesh, th: &Thresholds, fix_boundary: bool) -> usize {
+    let stars = vertex_stars(mesh);
+    let faces = classify_faces(mesh, &stars);
+    let mut classes = classify_vertices(mesh, &stars, &faces, fix_boundary);
+    // interface vertices stay: a tangential move would take them off the planes their quadrics
+    // hold them to
+    for c in &mut classes.class {
+        if *c != VertexClass::Interior {
+            *c = VertexClass::Junction;
+        }
+    }
+    let normals = sheet_normals(mesh, &faces, &classes);
+    let all: Vec<u32> = (0..mesh.cells.len() as u32).collect();
+    let p = OptimiseParams { passes: 1, evaluations: 40, ..OptimiseParams::default() };
+    relax_vertices(mesh, &stars, &classes, &normals, th, &p, Freedom::OnInterfaces, &all).0.moved
 }
 
 /// Median edge length over the tets' six edges (sampled every 64th tet on big meshes).

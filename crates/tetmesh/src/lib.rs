@@ -18,7 +18,9 @@
 //!   ([`optimise`]), and where tets still miss the targets face swaps and edge removal inside
 //!   the materials ([`swap`]); every move is guarded ([`guard`]): no tet inverts, none gets
 //!   worse against the targets.
-//! - [`coarsen()`]: adaptive interiors by guarded edge collapse away from the interfaces.
+//! - [`coarsen()`]: adaptive interiors by guarded edge collapse away from the interfaces, and
+//!   with [`CoarsenParams::interfaces`] coarser interfaces too, keeping every material's closed
+//!   boundary and its shape within a quadric tolerance ([`interface_collapse`]).
 //! - [`make_manifold`]: pinched material surfaces resolved by relabelling (removes the
 //!   non-manifold edges; non-manifold vertices can remain, see `docs/tetmesh.md`).
 //! - [`material_surfaces`]: each material's boundary as a triangle mesh, for viewing.
@@ -70,6 +72,7 @@ pub mod error;
 pub mod faces;
 pub mod guard;
 pub mod improve;
+pub mod interface_collapse;
 pub mod manifold;
 pub mod metrics;
 pub mod optimise;

@@ -238,9 +238,43 @@ pub fn optimise_vertices(
     freedom: Freedom,
     candidates: &[u32],
 ) -> (OptimiseStats, Vec<u32>) {
+    optimise_where(mesh, stars, classes, normals, targets, p, freedom, candidates, &|x| badness(x, targets) > 0.0)
+}
+
+/// Relocates the movable vertices of the tets among `candidates` whose Joe–Liu parameter is
+/// below 1/q — the tets the objective counts — on the same objective and under the same guard:
+/// raises the quality of tets that meet the targets (an edge collapse next to them may then
+/// meet them too). Returns the statistics and the tets still below 1/q.
+#[allow(clippy::too_many_arguments)]
+pub fn relax_vertices(
+    mesh: &mut TetMesh,
+    stars: &Csr,
+    classes: &VertexClasses,
+    normals: &[[f64; 3]],
+    targets: &Thresholds,
+    p: &OptimiseParams,
+    freedom: Freedom,
+    candidates: &[u32],
+) -> (OptimiseStats, Vec<u32>) {
+    let limit = 1.0 / p.q;
+    optimise_where(mesh, stars, classes, normals, targets, p, freedom, candidates, &|x| tet_joe_liu(x) < limit)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn optimise_where(
+    mesh: &mut TetMesh,
+    stars: &Csr,
+    classes: &VertexClasses,
+    normals: &[[f64; 3]],
+    targets: &Thresholds,
+    p: &OptimiseParams,
+    freedom: Freedom,
+    candidates: &[u32],
+    select: &(dyn Fn(&[[f64; 3]; 4]) -> bool + Sync),
+) -> (OptimiseStats, Vec<u32>) {
     let mut stats = OptimiseStats::default();
     let still_bad = |mesh: &TetMesh, tets: &[u32]| -> Vec<u32> {
-        tets.par_iter().copied().filter(|&t| badness(&mesh.corners(t as usize), targets) > 0.0).collect()
+        tets.par_iter().copied().filter(|&t| select(&mesh.corners(t as usize))).collect()
     };
     let mut bad = still_bad(mesh, candidates);
     stats.bad_before = bad.len();

@@ -316,3 +316,94 @@ fn pinched_surfaces_are_resolved_by_relabelling() {
         }
     }
 }
+
+/// Nested balls (radii 6.5, 10.5, 14.5 in a 32³ box) whose outer shell is split at x = 16 into labels
+/// 1 and 4: sheets, triple lines (where 1|4 meets 2 and the outside) and junction-free closed
+/// material surfaces.
+fn split_balls() -> Grid3<u32> {
+    let mut g = Grid3::filled([32, 32, 32], 0u32);
+    for z in 0..32 {
+        for y in 0..32 {
+            for x in 0..32 {
+                let r = ((x as f64 - 15.5).powi(2) + (y as f64 - 15.5).powi(2) + (z as f64 - 15.5).powi(2)).sqrt();
+                let l = if r < 6.5 {
+                    3
+                } else if r < 10.5 {
+                    2
+                } else if r < 14.5 {
+                    if x < 16 { 1 } else { 4 }
+                } else {
+                    0
+                };
+                set(&mut g, x, y, z, l);
+            }
+        }
+    }
+    g
+}
+
+#[test]
+fn coarsened_interfaces_keep_every_material_closed_in_place_and_inside_the_targets() {
+    let g = split_balls();
+    let (_, improved, _) = raw_and_improved(&g, false);
+    let th = tetmesh::Targets::default().thresholds();
+    let p = tetmesh::CoarsenParams { rounds: 60, relaxations: 1, ..tetmesh::CoarsenParams::interfaces(3.0, 0.2) };
+    let mut mesh = improved.clone();
+    let stats = tetmesh::coarsen(&mut mesh, &p, &th, false);
+    mesh.validate().expect("no inverted tet");
+    assert!(stats.tets_after * 2 < stats.tets_before, "{stats:?}");
+    // the labelled complex is the same up to the collapsed edges: conforming, every material's
+    // boundary still a closed 2-manifold enclosing its tets, as many surfaces as before
+    let (c0, c1) = (check_conformity(&improved), check_conformity(&mesh));
+    assert!(c1.faces_match());
+    assert_closed_surfaces(&c1, "coarsened");
+    assert_eq!(c0.materials.len(), c1.materials.len());
+    for (a, b) in c0.materials.iter().zip(&c1.materials) {
+        assert!(b.is_closed_manifold(), "{b:?}");
+        assert_eq!((a.nonmanifold_edges, a.nonmanifold_vertices), (b.nonmanifold_edges, b.nonmanifold_vertices));
+    }
+    // the interfaces stay where they were: the 2|3 sheet on the sphere of radius 6.5 (the voxel
+    // staircase of it lies within half a voxel diagonal), the 1|4 sheet on the plane x = 20
+    let stars = tetmesh::faces::vertex_stars(&mesh);
+    let faces = tetmesh::faces::classify_faces(&mesh, &stars);
+    let (mut on_ball, mut on_plane) = (0, 0);
+    for f in &faces.surface {
+        for &v in &f.v {
+            let x = mesh.positions[v as usize];
+            let r = ((x[0] - 15.5).powi(2) + (x[1] - 15.5).powi(2) + (x[2] - 15.5).powi(2)).sqrt();
+            if (f.inner, f.outer) == (2, 3) {
+                assert!((r - 6.5).abs() < 1.0, "2|3 vertex at radius {r}");
+                on_ball += 1;
+            }
+            if (f.inner, f.outer) == (1, 4) {
+                assert!((x[0] - 15.5).abs() < 0.75, "1|4 vertex at x = {}", x[0]);
+                on_plane += 1;
+            }
+        }
+    }
+    assert!(on_ball > 0 && on_plane > 0);
+    // the improvement brings every material back to its voxel volume, inside the targets
+    let mut targets = voxel_volumes(&g);
+    targets.remove(&0);
+    let coarse = mesh.clone();
+    let mut again = ImproveParams::default();
+    again.smooth.iterations = 0;
+    improve(&mut mesh, &targets, &again);
+    assert_improved(&g, &coarse, &mesh, "coarsened interfaces");
+    let q = tet_mesh_quality(&mesh);
+    assert!(q.dihedral.min >= 15.0 && q.dihedral.max <= 165.0 && q.joe_liu.min >= 0.1, "{q:?}");
+    // deterministic on any thread count
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().expect("pool");
+    let other = pool.install(|| {
+        let mut m = improved.clone();
+        tetmesh::coarsen(&mut m, &p, &th, false);
+        m
+    });
+    assert!(other.cells == coarse.cells && other.positions == coarse.positions);
+    println!(
+        "coarsened interfaces: {} → {} tets in {} rounds",
+        stats.tets_before,
+        stats.tets_after,
+        stats.collapses.len()
+    );
+}
