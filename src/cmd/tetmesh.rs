@@ -50,12 +50,12 @@ pub struct Args {
     /// Coarsen the material interiors away from the interfaces: edges up to 2^LEVELS voxels.
     #[arg(long, value_name = "LEVELS")]
     pub adaptive: Option<u32>,
-    /// With --improve: coarsen the interfaces too, to edges of about SIZE voxel edges (quadric
+    /// With --improve: coarsen the interfaces too, to edges of about SIZE median edge lengths of the mesh (≈ 0.9 voxel; quadric
     /// error within --coarsen-tolerance of the smoothed interfaces), then improve again.
     #[arg(long, value_name = "SIZE")]
     pub coarsen: Option<f64>,
     /// With --coarsen: the largest RMS distance of a merged interface vertex from the
-    /// interfaces it replaces, in voxel edges.
+    /// interfaces it replaces, in median edge lengths.
     #[arg(long, value_name = "D", default_value_t = 0.2)]
     pub coarsen_tolerance: f64,
     /// Tet mesh out: .mesh (MEDIT) or .vtk, with material labels.
@@ -128,7 +128,9 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             return Err(input("--coarsen goes with --improve (it coarsens the improved mesh)"));
         }
         if !(1.0..=64.0).contains(&size) {
-            return Err(input(format!("--coarsen {size}: the interface edge size must be in 1..=64 voxel edges")));
+            return Err(input(format!(
+                "--coarsen {size}: the interface edge size must be in 1..=64 median edge lengths"
+            )));
         }
         if !(a.coarsen_tolerance > 0.0 && a.coarsen_tolerance.is_finite()) {
             return Err(input(format!("--coarsen-tolerance {}: must be positive", a.coarsen_tolerance)));

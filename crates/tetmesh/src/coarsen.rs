@@ -2,9 +2,9 @@
 //! of dual contouring are merged into larger ones, the allowed edge length growing with the
 //! distance from the nearest interface up to `2^levels` times the initial edge length.
 //!
-//! Only interior vertices (all tets around them of one material, not on the outer boundary) are
-//! removed, so interfaces, triple lines and the outer boundary keep every vertex and face: the
-//! materials' volumes and surfaces are exactly those of the mesh coarsened. An interior vertex
+//! By default only interior vertices (all tets around them of one material, not on the outer
+//! boundary) are removed, so interfaces, triple lines and the outer boundary keep every vertex
+//! and face: the materials' volumes and surfaces are exactly those of the mesh coarsened. An interior vertex
 //! `u` is collapsed onto a neighbour `w` (to `w`'s position, or to the midpoint when `w` is
 //! interior too — whichever leaves the better worst tet) only if
 //! - every tet left around the merged vertex is positive and meets the quality [`Thresholds`],
@@ -13,8 +13,9 @@
 //!   simplicial complex, conforming by construction).
 //!
 //! Collapses are chosen in rounds: candidates are evaluated in parallel on the current mesh,
-//! then accepted greedily in vertex order when their neighbourhoods do not touch, so the result
-//! does not depend on the thread count. This replaces the thesis' octree cells with a graded
+//! then accepted greedily in vertex order while no accepted collapse writes a tet another one
+//! reads (a few sub-rounds on the same mesh), so the result does not depend on the thread
+//! count. This replaces the thesis' octree cells with a graded
 //! unstructured interior; transitions are conforming because nothing but collapses happen.
 //!
 //! With [`CoarsenParams::interface_size`] the interfaces are coarsened too: sheet vertices
@@ -79,8 +80,9 @@ impl Default for CoarsenParams {
 
 impl CoarsenParams {
     /// Interfaces coarsened to edges of about `size` initial median edges within `tolerance`
-    /// (RMS, same unit), every vertex eligible (no layers kept), interiors up to twice the
-    /// interface size (at least 8 edges), three relaxations — what `tetmesh --coarsen` runs.
+    /// (RMS, same unit), every vertex eligible (no layers kept), interior edges growing by
+    /// `grading × size` per hop from the interfaces up to 2^⌈log₂ 2·size⌉ (at least 8) median
+    /// edges, three relaxations — what `tetmesh --coarsen` runs.
     pub fn interfaces(size: f64, tolerance: f64) -> Self {
         CoarsenParams {
             interface_size: Some(size),
@@ -156,7 +158,7 @@ struct Collapse {
 
 /// The collapse of `u` onto `w` with the merged vertex at `x`: the worst badness of the tets it
 /// leaves (0 = all inside the targets), or None when it breaks validity, the link condition or
-/// the size field.
+/// the size field, or (with `surface`) the quadric tolerance or the interface rules.
 #[allow(clippy::too_many_arguments)]
 fn evaluate(
     mesh: &TetMesh,
@@ -290,7 +292,8 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
     let max_len = (h0 * 2f64.powi(p.levels as i32)).max(h_surface);
     let tol2 = (p.interface_tolerance * h0).powi(2);
     // The classes and the distance field are found once, on the input, and carried with the
-    // vertices: the collapses allowed change neither for the survivors.
+    // vertices: the collapses allowed never change a survivor's class; its hop distance may
+    // shrink, so the carried one is an upper bound (the size field grows a little sooner).
     let (mut class, mut hops, mut quadrics) = {
         let stars = vertex_stars(mesh);
         let faces = classify_faces(mesh, &stars);
@@ -565,7 +568,7 @@ fn apply(
     accepted.iter().map(|c| renumber[c.w as usize]).collect()
 }
 
-/// One relaxation (see [`CoarsenParams::relax_every`]); returns the vertices moved.
+/// One relaxation (see [`CoarsenParams::relaxations`]); returns the vertices moved.
 fn relax(mesh: &mut TetMesh, th: &Thresholds, fix_boundary: bool) -> usize {
     let stars = vertex_stars(mesh);
     let faces = classify_faces(mesh, &stars);

@@ -337,10 +337,11 @@ impl SurfaceQuadrics {
         // e(t) = Q(xu + t (xw − xu)) is quadratic in t: fit it from three values
         let at = |t: f64| std::array::from_fn(|k| xu[k] + t * (xw[k] - xu[k]));
         let (e0, e1, eh) = (Self::eval(&m, xu), Self::eval(&m, xw), Self::eval(&m, at(0.5)));
-        let a2 = 2.0 * (e0 + e1 - 2.0 * eh);
-        let b = e1 - e0 - a2;
-        let t = if a2 > 0.0 {
-            (-b / (2.0 * a2)).clamp(0.0, 1.0)
+        // e(t) = a t² + b t + e0
+        let a = 2.0 * (e0 + e1 - 2.0 * eh);
+        let b = e1 - e0 - a;
+        let t = if a > 0.0 {
+            (-b / (2.0 * a)).clamp(0.0, 1.0)
         } else if e1 < e0 {
             1.0
         } else {
@@ -377,7 +378,7 @@ mod tests {
 
     #[test]
     fn quadric_is_squared_distance_to_a_plane() {
-        // two triangles in the plane z = 1
+        // one tet with a face in the plane z = 1
         let mut m =
             TetMesh::new(vec![[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [0.0, 0.0, 0.0]], vec![[0, 1, 2, 3]]);
         if geometry::quality::tet_signed_volume(&m.corners(0)) < 0.0 {

@@ -363,7 +363,7 @@ fn coarsened_interfaces_keep_every_material_closed_in_place_and_inside_the_targe
         assert_eq!((a.nonmanifold_edges, a.nonmanifold_vertices), (b.nonmanifold_edges, b.nonmanifold_vertices));
     }
     // the interfaces stay where they were: the 2|3 sheet on the sphere of radius 6.5 (the voxel
-    // staircase of it lies within half a voxel diagonal), the 1|4 sheet on the plane x = 20
+    // staircase of it lies within half a voxel diagonal), the 1|4 sheet on the plane between the voxels 15 and 16
     let stars = tetmesh::faces::vertex_stars(&mesh);
     let faces = tetmesh::faces::classify_faces(&mesh, &stars);
     let (mut on_ball, mut on_plane) = (0, 0);
