@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{assert_closed_surfaces, checkerboard, random_volume, set};
+use common::{assert_closed_surfaces, checkerboard, nested_balls, random_volume, set};
 use geometry::generate::nested_phantom;
 use geometry::quality::tet_mesh_quality;
 use geometry::{Grid3, TetMesh};
@@ -189,24 +189,7 @@ fn improvement_is_the_same_on_any_thread_count() {
 #[test]
 fn adaptive_interior_is_coarser_conforming_and_keeps_the_interfaces() {
     // nested balls in a 40³ box, thick enough to have interiors worth coarsening
-    let mut g = Grid3::filled([40, 40, 40], 0u32);
-    for z in 0..40 {
-        for y in 0..40 {
-            for x in 0..40 {
-                let r = ((x as f64 - 19.5).powi(2) + (y as f64 - 19.5).powi(2) + (z as f64 - 19.5).powi(2)).sqrt();
-                let l = if r < 8.0 {
-                    3
-                } else if r < 13.0 {
-                    2
-                } else if r < 18.0 {
-                    1
-                } else {
-                    0
-                };
-                set(&mut g, x, y, z, l);
-            }
-        }
-    }
+    let g = nested_balls(40, [8.0, 13.0, 18.0], false);
     let raw = dual_contour(&g, &DcParams::default()).expect("dual contouring").mesh;
     let mut mesh = raw.clone();
     let th = tetmesh::Targets::default().thresholds();
@@ -317,34 +300,11 @@ fn pinched_surfaces_are_resolved_by_relabelling() {
     }
 }
 
-/// Nested balls (radii 6.5, 10.5, 14.5 in a 32³ box) whose outer shell is split at x = 16 into labels
-/// 1 and 4: sheets, triple lines (where 1|4 meets 2 and the outside) and junction-free closed
-/// material surfaces.
-fn split_balls() -> Grid3<u32> {
-    let mut g = Grid3::filled([32, 32, 32], 0u32);
-    for z in 0..32 {
-        for y in 0..32 {
-            for x in 0..32 {
-                let r = ((x as f64 - 15.5).powi(2) + (y as f64 - 15.5).powi(2) + (z as f64 - 15.5).powi(2)).sqrt();
-                let l = if r < 6.5 {
-                    3
-                } else if r < 10.5 {
-                    2
-                } else if r < 14.5 {
-                    if x < 16 { 1 } else { 4 }
-                } else {
-                    0
-                };
-                set(&mut g, x, y, z, l);
-            }
-        }
-    }
-    g
-}
-
 #[test]
 fn coarsened_interfaces_keep_every_material_closed_in_place_and_inside_the_targets() {
-    let g = split_balls();
+    // nested balls (radii 6.5, 10.5, 14.5 in a 32³ box), the outer shell split at x = 16 into
+    // labels 1 and 4: sheets, triple lines (where 1|4 meets 2 and the outside), closed surfaces
+    let g = nested_balls(32, [6.5, 10.5, 14.5], true);
     let (_, improved, _) = raw_and_improved(&g, false);
     let th = tetmesh::Targets::default().thresholds();
     let p = tetmesh::CoarsenParams { rounds: 60, relaxations: 1, ..tetmesh::CoarsenParams::interfaces(3.0, 0.2) };

@@ -22,6 +22,32 @@ pub fn checkerboard(dims: [usize; 3]) -> Grid3<u32> {
     g
 }
 
+/// Balls of labels 3, 2, 1 (radii `r`, innermost first) centred in an n³ box of background;
+/// with `split`, the outer shell's half at x ≥ n/2 is label 4 (triple lines where 1|4 meets 2
+/// and the outside).
+pub fn nested_balls(n: usize, r: [f64; 3], split: bool) -> Grid3<u32> {
+    let c = (n as f64 - 1.0) / 2.0;
+    let mut g = Grid3::filled([n, n, n], 0u32);
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let d = ((x as f64 - c).powi(2) + (y as f64 - c).powi(2) + (z as f64 - c).powi(2)).sqrt();
+                let l = if d < r[0] {
+                    3
+                } else if d < r[1] {
+                    2
+                } else if d < r[2] {
+                    if split && x >= n / 2 { 4 } else { 1 }
+                } else {
+                    0
+                };
+                set(&mut g, x, y, z, l);
+            }
+        }
+    }
+    g
+}
+
 /// A small deterministic generator for random label volumes (labels 0..labels).
 pub fn random_volume(seed: u64, dims: [usize; 3], labels: u32) -> Grid3<u32> {
     let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
