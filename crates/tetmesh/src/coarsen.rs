@@ -24,11 +24,18 @@
 //! interface — and within a quadric error of the original surfaces; the allowed edge length
 //! starts at `interface_size` on the interfaces and grows into the interiors. The materials'
 //! volumes then drift a little and are restored by the volume correction of [`crate::improve`].
+//!
+//! Collapses stop where the tets they would leave are too flat. Between rounds the mesh is
+//! therefore relaxed ([`CoarsenParams::relaxations`]): vertices of tets of Joe–Liu below ½ are
+//! relocated on the optimiser's objective — interface vertices on their sheet or line and only
+//! within the quadric tolerance — and edge removals and 2-3 swaps ([`crate::swap`]) reshape
+//! the tets that are left.
 
 use crate::faces::{classify_faces, vertex_stars};
 use crate::guard::{Thresholds, badness};
 use crate::interface_collapse::{SurfaceQuadrics, keeps_interfaces};
 use crate::optimise::{Freedom, OptimiseParams, relax_vertices};
+use crate::swap::{SwapParams, swap_tets};
 use crate::vertex_class::{VertexClass, classify_vertices, sheet_normals};
 use geometry::vec3::{norm, sub};
 use geometry::{Csr, TetMesh};
@@ -62,6 +69,10 @@ pub struct CoarsenParams {
     /// stop where the tets they would leave miss the targets; better-shaped neighbours let more
     /// pass.
     pub relaxations: usize,
+    /// With each relaxation, edge removals and 2-3 face swaps ([`crate::swap::swap_tets`])
+    /// around the tets of Joe–Liu below this (0: none). They change neither vertices nor
+    /// interfaces, and reshape the flat tets that stop collapses.
+    pub swap_below: f64,
 }
 
 impl Default for CoarsenParams {
@@ -74,6 +85,7 @@ impl Default for CoarsenParams {
             interface_size: None,
             interface_tolerance: 0.2,
             relaxations: 0,
+            swap_below: 0.0,
         }
     }
 }
@@ -82,7 +94,8 @@ impl CoarsenParams {
     /// Interfaces coarsened to edges of about `size` initial median edges within `tolerance`
     /// (RMS, same unit), every vertex eligible (no layers kept), interior edges growing by
     /// `grading × size` per hop from the interfaces up to 2^⌈log₂ 2·size⌉ (at least 8) median
-    /// edges, three relaxations — what `tetmesh --coarsen` runs.
+    /// edges, ten relaxations each followed by swaps around the tets of Joe–Liu below ½ — what
+    /// `tetmesh --coarsen` runs.
     pub fn interfaces(size: f64, tolerance: f64) -> Self {
         CoarsenParams {
             interface_size: Some(size),
@@ -90,7 +103,8 @@ impl CoarsenParams {
             keep_layers: 0,
             levels: ((2.0 * size).log2().ceil() as u32).max(3),
             rounds: 200,
-            relaxations: 3,
+            relaxations: 10,
+            swap_below: 0.5,
             ..CoarsenParams::default()
         }
     }
@@ -113,6 +127,8 @@ pub struct CoarsenStats {
     pub proposed: Vec<usize>,
     /// Vertices moved by each relaxation.
     pub relaxed: Vec<usize>,
+    /// Edge removals and face swaps with each relaxation.
+    pub swapped: Vec<usize>,
     /// The initial median edge length (the unit of the sizes and the tolerance).
     pub median_edge: f64,
     /// Largest RMS distance of an interface vertex from the planes of the original faces merged
@@ -429,7 +445,12 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
         let reference = *since_relax.get_or_insert(count);
         let stalling = count * 1000 < mesh.positions.len();
         if (stalling || 2 * count < reference) && stats.relaxed.len() < p.relaxations {
-            stats.relaxed.push(relax(mesh, th, fix_boundary));
+            stats.relaxed.push(relax(mesh, th, fix_boundary, quadrics.as_ref().map(|q| (q, tol2))));
+            if p.swap_below > 0.0 {
+                let sp = SwapParams { below_joe_liu: p.swap_below, ..SwapParams::default() };
+                let s = swap_tets(mesh, &sp, th);
+                stats.swapped.push(s.edge_removals.iter().sum::<usize>() + s.face_swaps.iter().sum::<usize>());
+            }
             fresh.iter_mut().for_each(|f| *f = true);
             touched.clear();
             since_relax = None;
@@ -568,22 +589,30 @@ fn apply(
     accepted.iter().map(|c| renumber[c.w as usize]).collect()
 }
 
-/// One relaxation (see [`CoarsenParams::relaxations`]); returns the vertices moved.
-fn relax(mesh: &mut TetMesh, th: &Thresholds, fix_boundary: bool) -> usize {
+/// One relaxation (see [`CoarsenParams::relaxations`]); returns the vertices moved. With
+/// `surface` (the quadrics and the squared tolerance) sheet and line vertices move too, on
+/// their sheet or line, as far as their quadric error stays within the tolerance; without,
+/// they stay.
+fn relax(mesh: &mut TetMesh, th: &Thresholds, fix_boundary: bool, surface: Option<(&SurfaceQuadrics, f64)>) -> usize {
     let stars = vertex_stars(mesh);
     let faces = classify_faces(mesh, &stars);
     let mut classes = classify_vertices(mesh, &stars, &faces, fix_boundary);
-    // interface vertices stay: a tangential move would take them off the planes their quadrics
-    // hold them to
-    for c in &mut classes.class {
-        if *c != VertexClass::Interior {
-            *c = VertexClass::Junction;
+    if surface.is_none() {
+        for c in &mut classes.class {
+            if *c != VertexClass::Interior {
+                *c = VertexClass::Junction;
+            }
         }
     }
     let normals = sheet_normals(mesh, &faces, &classes);
     let all: Vec<u32> = (0..mesh.cells.len() as u32).collect();
     let p = OptimiseParams { passes: 1, evaluations: 40, ..OptimiseParams::default() };
-    relax_vertices(mesh, &stars, &classes, &normals, th, &p, Freedom::OnInterfaces, &all).0.moved
+    let class = &classes.class;
+    let allowed = |v: u32, x: [f64; 3]| match surface {
+        Some((q, tol2)) if class[v as usize] != VertexClass::Interior => q.vertex_error(v, x) <= tol2,
+        _ => true,
+    };
+    relax_vertices(mesh, &stars, &classes, &normals, th, &p, Freedom::OnInterfaces, &all, &allowed).0.moved
 }
 
 /// Median edge length over the tets' six edges (sampled every 64th tet on big meshes).

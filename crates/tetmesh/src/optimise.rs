@@ -119,10 +119,14 @@ fn relocate(
     dirs: &[[f64; 3]],
     targets: &Thresholds,
     p: &OptimiseParams,
+    allowed: &Allowed<'_>,
 ) -> Option<[f64; 3]> {
     let star = stars.row(v);
     let x0 = mesh.positions[v];
     let eval = |x: [f64; 3]| -> f64 {
+        if !allowed(v as u32, x) {
+            return f64::INFINITY;
+        }
         star.iter()
             .map(|&t| {
                 let c = mesh.cells[t as usize];
@@ -194,6 +198,10 @@ fn relocate(
     Some(x)
 }
 
+/// Where a vertex may go besides its [`Freedom`]: `allowed(v, x)` false rules position `x` of
+/// vertex `v` out.
+pub type Allowed<'a> = dyn Fn(u32, [f64; 3]) -> bool + Sync + 'a;
+
 /// Greedy colouring of `vertices` so that no two of one colour share a tet; the classes in
 /// colour order, each in vertex order.
 fn colour_classes(vertices: &[u32], mesh: &TetMesh, stars: &Csr) -> Vec<Vec<u32>> {
@@ -238,13 +246,16 @@ pub fn optimise_vertices(
     freedom: Freedom,
     candidates: &[u32],
 ) -> (OptimiseStats, Vec<u32>) {
-    optimise_where(mesh, stars, classes, normals, targets, p, freedom, candidates, &|x| badness(x, targets) > 0.0)
+    let select = |x: &[[f64; 3]; 4]| badness(x, targets) > 0.0;
+    optimise_where(mesh, stars, classes, normals, targets, p, freedom, candidates, &select, &|_, _| true)
 }
 
 /// Relocates the movable vertices of the tets among `candidates` whose Joe–Liu parameter is
 /// below 1/q — the tets the objective counts — on the same objective and under the same guard:
 /// raises the quality of tets that meet the targets (an edge collapse next to them may then
-/// meet them too). Returns the statistics and the tets still below 1/q.
+/// meet them too). Positions `allowed` rules out are never taken (the coarsening keeps
+/// interface vertices within its quadric tolerance so). Returns the statistics and the tets
+/// still below 1/q.
 #[allow(clippy::too_many_arguments)]
 pub fn relax_vertices(
     mesh: &mut TetMesh,
@@ -255,9 +266,11 @@ pub fn relax_vertices(
     p: &OptimiseParams,
     freedom: Freedom,
     candidates: &[u32],
+    allowed: &Allowed<'_>,
 ) -> (OptimiseStats, Vec<u32>) {
     let limit = 1.0 / p.q;
-    optimise_where(mesh, stars, classes, normals, targets, p, freedom, candidates, &|x| tet_joe_liu(x) < limit)
+    let select = |x: &[[f64; 3]; 4]| tet_joe_liu(x) < limit;
+    optimise_where(mesh, stars, classes, normals, targets, p, freedom, candidates, &select, allowed)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -271,6 +284,7 @@ fn optimise_where(
     freedom: Freedom,
     candidates: &[u32],
     select: &(dyn Fn(&[[f64; 3]; 4]) -> bool + Sync),
+    allowed: &Allowed<'_>,
 ) -> (OptimiseStats, Vec<u32>) {
     let mut stats = OptimiseStats::default();
     let still_bad = |mesh: &TetMesh, tets: &[u32]| -> Vec<u32> {
@@ -297,7 +311,7 @@ fn optimise_where(
                     if dirs.is_empty() {
                         return None;
                     }
-                    relocate(v as usize, m, stars, &dirs, targets, p).map(|x| (v, x))
+                    relocate(v as usize, m, stars, &dirs, targets, p, allowed).map(|x| (v, x))
                 })
                 .collect();
             for (v, x) in new {

@@ -312,6 +312,9 @@ fn coarsened_interfaces_keep_every_material_closed_in_place_and_inside_the_targe
     let stats = tetmesh::coarsen(&mut mesh, &p, &th, false);
     mesh.validate().expect("no inverted tet");
     assert!(stats.tets_after * 2 < stats.tets_before, "{stats:?}");
+    // relaxation moved interface vertices only within the tolerance, and the swaps took part
+    assert!(stats.surface_error_max <= 0.2 * (1.0 + 1e-9), "{stats:?}");
+    assert!(stats.swapped.iter().sum::<usize>() > 0, "{stats:?}");
     // the labelled complex is the same up to the collapsed edges: conforming, every material's
     // boundary still a closed 2-manifold enclosing its tets, as many surfaces as before
     let (c0, c1) = (check_conformity(&improved), check_conformity(&mesh));
