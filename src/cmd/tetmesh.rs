@@ -54,9 +54,9 @@ pub struct Args {
     /// error within --coarsen-tolerance of the smoothed interfaces), then improve again.
     #[arg(long, value_name = "SIZE")]
     pub coarsen: Option<f64>,
-    /// With --coarsen: the largest RMS distance of a merged interface vertex from the
-    /// interfaces it replaces, in median edge lengths (0.5 ≈ 0.45 voxel: within the half voxel
-    /// a label boundary is known to).
+    /// With --coarsen: the largest RMS distance of an interface vertex (merged or relaxed) from
+    /// the planes of the smoothed interfaces it stands for, in median edge lengths (0.5 ≈ 0.45
+    /// voxel).
     #[arg(long, value_name = "D", default_value_t = 0.5)]
     pub coarsen_tolerance: f64,
     /// Tet mesh out: .mesh (MEDIT) or .vtk, with material labels.

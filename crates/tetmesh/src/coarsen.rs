@@ -25,11 +25,12 @@
 //! starts at `interface_size` on the interfaces and grows into the interiors. The materials'
 //! volumes then drift a little and are restored by the volume correction of [`crate::improve`].
 //!
-//! Collapses stop where the tets they would leave are too flat. Between rounds the mesh is
-//! therefore relaxed ([`CoarsenParams::relaxations`]): vertices of tets of Joe–Liu below ½ are
-//! relocated on the optimiser's objective — interface vertices on their sheet or line and only
-//! within the quadric tolerance — and edge removals and 2-3 swaps ([`crate::swap`]) reshape
-//! the tets that are left.
+//! Collapses stop where the tets they would leave are too flat. Between rounds the mesh may
+//! therefore be relaxed ([`CoarsenParams::relaxations`]): vertices of tets of Joe–Liu below ½ are
+//! relocated on the optimiser's objective — with interface coarsening, interface vertices too,
+//! on their sheet or line and only within the quadric tolerance — and, with
+//! [`CoarsenParams::swap_below`], edge removals and 2-3 swaps ([`crate::swap`]) reshape the tets
+//! below it.
 
 use crate::faces::{classify_faces, vertex_stars};
 use crate::guard::{Thresholds, badness};
@@ -65,7 +66,8 @@ pub struct CoarsenParams {
     pub interface_tolerance: f64,
     /// Relaxations at most: when a round collapses less than half of what the round after the
     /// last relaxation did (or it would stop), relocate the vertices of the tets of Joe–Liu
-    /// below ½ on the optimiser's objective ([`crate::optimise::relax_vertices`]). Collapses
+    /// below ½ on the optimiser's objective ([`crate::optimise::relax_vertices`]; interface
+    /// vertices only with `interface_size`, within `interface_tolerance`). Collapses
     /// stop where the tets they would leave miss the targets; better-shaped neighbours let more
     /// pass.
     pub relaxations: usize,
@@ -308,8 +310,9 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
     let max_len = (h0 * 2f64.powi(p.levels as i32)).max(h_surface);
     let tol2 = (p.interface_tolerance * h0).powi(2);
     // The classes and the distance field are found once, on the input, and carried with the
-    // vertices: the collapses allowed never change a survivor's class; its hop distance may
-    // shrink, so the carried one is an upper bound (the size field grows a little sooner).
+    // vertices: neither the collapses allowed nor the swaps change a survivor's class; its hop
+    // distance may shrink (collapses) or grow (edge removals), so the carried one is only an
+    // estimate of the size field's distance.
     let (mut class, mut hops, mut quadrics) = {
         let stars = vertex_stars(mesh);
         let faces = classify_faces(mesh, &stars);
@@ -607,11 +610,8 @@ fn relax(mesh: &mut TetMesh, th: &Thresholds, fix_boundary: bool, surface: Optio
     let normals = sheet_normals(mesh, &faces, &classes);
     let all: Vec<u32> = (0..mesh.cells.len() as u32).collect();
     let p = OptimiseParams { passes: 1, evaluations: 40, ..OptimiseParams::default() };
-    let class = &classes.class;
-    let allowed = |v: u32, x: [f64; 3]| match surface {
-        Some((q, tol2)) if class[v as usize] != VertexClass::Interior => q.vertex_error(v, x) <= tol2,
-        _ => true,
-    };
+    // (an interior vertex has no planes: its error is 0, so one test covers every class)
+    let allowed = |v: u32, x: [f64; 3]| surface.is_none_or(|(q, tol2)| q.vertex_error(v, x) <= tol2);
     relax_vertices(mesh, &stars, &classes, &normals, th, &p, Freedom::OnInterfaces, &all, &allowed).0.moved
 }
 

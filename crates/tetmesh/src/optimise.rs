@@ -123,6 +123,9 @@ fn relocate(
 ) -> Option<[f64; 3]> {
     let star = stars.row(v);
     let x0 = mesh.positions[v];
+    if !allowed(v as u32, x0) {
+        return None; // (never the case in the coarsening; a move would not be judged fairly)
+    }
     let eval = |x: [f64; 3]| -> f64 {
         if !allowed(v as u32, x) {
             return f64::INFINITY;
