@@ -32,7 +32,7 @@
 //! [`CoarsenParams::swap_below`], edge removals and 2-3 swaps ([`crate::swap`]) reshape the tets
 //! below it.
 
-use crate::faces::{classify_faces, vertex_stars};
+use crate::faces::{TET_FACES, classify_faces, vertex_stars};
 use crate::guard::{Thresholds, badness};
 use crate::interface_collapse::{SurfaceQuadrics, keeps_interfaces};
 use crate::optimise::{Freedom, OptimiseParams, relax_vertices};
@@ -210,16 +210,9 @@ fn evaluate(
             continue; // removed with the edge
         }
         let r = if has_u { c.map(|v| if v == u { w } else { v }) } else { c };
-        for k in 0..4 {
-            if r[k] != w {
-                let mut f = [0u32; 3];
-                let mut m = 0;
-                for (i, &v) in r.iter().enumerate() {
-                    if i != k {
-                        f[m] = v;
-                        m += 1;
-                    }
-                }
+        for face in TET_FACES {
+            let mut f = face.map(|i| r[i]);
+            if f.contains(&w) {
                 f.sort_unstable();
                 faces.push(f);
             }

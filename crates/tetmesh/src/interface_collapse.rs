@@ -20,7 +20,7 @@
 //! vertices merged into it; a collapse is allowed when the area-weighted mean squared distance
 //! of the merged vertex from those planes stays within the tolerance.
 
-use crate::faces::OUTSIDE;
+use crate::faces::{OUTSIDE, TET_FACES};
 use geometry::vec3::{cross, dot, norm, scale, sub};
 use geometry::{Csr, TetMesh};
 
@@ -33,18 +33,8 @@ type FaceType = (i32, i32);
 fn surface_faces_at(cells: &[([u32; 4], i32)], centre: u32) -> Option<Vec<([u32; 3], FaceType)>> {
     let mut seen: Vec<([u32; 3], i32)> = Vec::with_capacity(3 * cells.len());
     for (c, l) in cells {
-        for skip in 0..4 {
-            if c[skip] == centre {
-                continue;
-            }
-            let mut f = [0u32; 3];
-            let mut m = 0;
-            for (i, &v) in c.iter().enumerate() {
-                if i != skip {
-                    f[m] = v;
-                    m += 1;
-                }
-            }
+        for face in TET_FACES {
+            let mut f = face.map(|i| c[i]);
             if f.contains(&centre) {
                 f.sort_unstable();
                 seen.push((f, *l));
