@@ -138,6 +138,23 @@ pub struct CoarsenStats {
     pub surface_error_max: f64,
     /// Wall-clock seconds.
     pub seconds: f64,
+    /// Where the seconds went.
+    pub phase_seconds: PhaseSeconds,
+}
+
+/// Wall-clock seconds of each phase of [`coarsen`].
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct PhaseSeconds {
+    /// Building the vertex stars and choosing the candidates' freshness.
+    pub stars: f64,
+    /// Evaluating collapses and choosing non-overlapping ones.
+    pub evaluate: f64,
+    /// Applying them (renumbering the mesh).
+    pub apply: f64,
+    /// Relaxations.
+    pub relax: f64,
+    /// Swaps after the relaxations.
+    pub swap: f64,
 }
 
 /// Hop distance of every vertex from the nearest non-interior vertex (multi-source BFS over the
@@ -167,16 +184,98 @@ fn hops_from_interfaces(mesh: &TetMesh, stars: &Csr, interior: &[bool]) -> Vec<u
 }
 
 /// A proposed collapse: remove `u`, merge it into `w`, the merged vertex at `x`.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Collapse {
     u: u32,
     w: u32,
     x: [f64; 3],
 }
 
+/// Whether collapsing `u` onto `w` keeps the complex: the link condition for the tets (faces
+/// and vertices) and, with `surface`, the interface rules — unless `interior` (both vertices
+/// interior: no surface face at either, and with the link condition none at the merged vertex,
+/// so the rules hold). None of it depends on where the merged vertex goes, so it is found once
+/// per edge.
+fn keeps_complex(mesh: &TetMesh, stars: &Csr, u: u32, w: u32, nu: &[u32], surface: bool, interior: bool) -> bool {
+    let su = stars.row(u as usize);
+    let sw = stars.row(w as usize);
+    // The merged vertex' new star: u's tets with u → w, and w's tets not on the edge. Every
+    // face at w in it must be shared by at most two tets (the face part of the link condition;
+    // a duplicated tet shows up here too).
+    let mut faces: Vec<[u32; 3]> = Vec::with_capacity(3 * (su.len() + sw.len()));
+    for &t in su.iter().chain(sw) {
+        let c = mesh.cells[t as usize];
+        let has_u = c.contains(&u);
+        if has_u && c.contains(&w) {
+            continue; // removed with the edge
+        }
+        let r = if has_u { c.map(|v| if v == u { w } else { v }) } else { c };
+        for face in TET_FACES {
+            let mut f = face.map(|i| r[i]);
+            if f.contains(&w) {
+                f.sort_unstable();
+                faces.push(f);
+            }
+        }
+    }
+    // vertices of the tets around the edge uw (its link)
+    let mut edge_link: Vec<u32> = Vec::new();
+    for &t in su {
+        let c = mesh.cells[t as usize];
+        if c.contains(&w) {
+            edge_link.extend(c.iter().copied().filter(|&v| v != u && v != w));
+        }
+    }
+    if edge_link.is_empty() {
+        return false;
+    }
+    edge_link.sort_unstable();
+    edge_link.dedup();
+    // link condition, vertex part: common neighbours of u and w are exactly the edge's link
+    let nw = neighbours(mesh, sw, w);
+    let mut common = 0;
+    let (mut i, mut j) = (0, 0);
+    while i < nu.len() && j < nw.len() {
+        match nu[i].cmp(&nw[j]) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                if nu[i] != u && nu[i] != w {
+                    if edge_link.binary_search(&nu[i]).is_err() {
+                        return false;
+                    }
+                    common += 1;
+                }
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    if common != edge_link.len() {
+        return false;
+    }
+    faces.sort_unstable();
+    if faces.windows(3).any(|f| f[0] == f[2]) {
+        return false;
+    }
+    !surface || interior || keeps_interfaces(mesh, stars, u, w)
+}
+
+/// What a vertex' last search for a collapse found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Memo {
+    /// Out of date (or never searched).
+    Stale,
+    /// This collapse, the best there is while nothing near changes.
+    Found(Collapse),
+    /// No collapse.
+    Nothing,
+}
+
 /// The collapse of `u` onto `w` with the merged vertex at `x`: the worst badness of the tets it
-/// leaves (0 = all inside the targets), or None when it breaks validity, the link condition or
-/// the size field, or (with `surface`) the quadric tolerance or the interface rules.
+/// leaves (0 = all inside the targets), or None when it breaks validity, the size field, (with
+/// `surface`) the quadric tolerance, or `keeps` — the complex test of [`keeps_complex`],
+/// evaluated at most once per edge through `kept`, after the cheaper geometric tests.
 #[allow(clippy::too_many_arguments)]
 fn evaluate(
     mesh: &TetMesh,
@@ -187,7 +286,8 @@ fn evaluate(
     size: &dyn Fn(u32) -> f64,
     th: &Thresholds,
     surface: Option<(&SurfaceQuadrics, f64)>,
-    nu: &[u32],
+    kept: &mut Option<bool>,
+    keeps: &dyn Fn() -> bool,
 ) -> Option<f64> {
     if let Some((quadrics, tol2)) = surface
         && quadrics.error(u, w, x) > tol2
@@ -196,26 +296,15 @@ fn evaluate(
     }
     let su = stars.row(u as usize);
     let sw = stars.row(w as usize);
-    // The merged vertex' new star: u's tets with u → w, and w's tets not on the edge. Every
-    // face at w in it must be shared by at most two tets (the face part of the link condition;
-    // a duplicated tet shows up here too), and every tet must meet the targets.
+    // every tet left that changes must meet the targets
     let moved_w = x != mesh.positions[w as usize];
     let pos = |v: u32| if v == u || v == w { x } else { mesh.positions[v as usize] };
-    let mut faces: Vec<[u32; 3]> = Vec::new();
     let mut worst = 0.0f64;
     for &t in su.iter().chain(sw) {
         let c = mesh.cells[t as usize];
         let (has_u, has_w) = (c.contains(&u), c.contains(&w));
         if has_u && has_w {
             continue; // removed with the edge
-        }
-        let r = if has_u { c.map(|v| if v == u { w } else { v }) } else { c };
-        for face in TET_FACES {
-            let mut f = face.map(|i| r[i]);
-            if f.contains(&w) {
-                f.sort_unstable();
-                faces.push(f);
-            }
         }
         if !has_u && !moved_w {
             continue; // unchanged
@@ -236,47 +325,7 @@ fn evaluate(
         }
     }
     // (checked after the quality, which rejects far more collapses and costs less)
-    // vertices of the tets around the edge uw (its link)
-    let mut edge_link: Vec<u32> = Vec::new();
-    for &t in su {
-        let c = mesh.cells[t as usize];
-        if c.contains(&w) {
-            edge_link.extend(c.iter().copied().filter(|&v| v != u && v != w));
-        }
-    }
-    if edge_link.is_empty() {
-        return None;
-    }
-    edge_link.sort_unstable();
-    edge_link.dedup();
-    // link condition, vertex part: common neighbours of u and w are exactly the edge's link
-    let nw = neighbours(mesh, sw, w);
-    let mut common = 0;
-    let (mut i, mut j) = (0, 0);
-    while i < nu.len() && j < nw.len() {
-        match nu[i].cmp(&nw[j]) {
-            std::cmp::Ordering::Less => i += 1,
-            std::cmp::Ordering::Greater => j += 1,
-            std::cmp::Ordering::Equal => {
-                if nu[i] != u && nu[i] != w {
-                    if edge_link.binary_search(&nu[i]).is_err() {
-                        return None;
-                    }
-                    common += 1;
-                }
-                i += 1;
-                j += 1;
-            }
-        }
-    }
-    if common != edge_link.len() {
-        return None;
-    }
-    faces.sort_unstable();
-    if faces.windows(3).any(|f| f[0] == f[2]) {
-        return None;
-    }
-    if surface.is_some() && !keeps_interfaces(mesh, stars, u, w) {
+    if !*kept.get_or_insert_with(keeps) {
         return None;
     }
     // tie-break towards well-shaped results: the smallest Joe–Liu left
@@ -315,25 +364,35 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
         let quadrics = p.interface_size.map(|_| SurfaceQuadrics::new(mesh, &faces));
         (classes.class, hops, quadrics)
     };
-    // Vertices whose last evaluation may be out of date: a vertex that found no collapse is
-    // not tried again until something changes within two edges of it (all an evaluation reads).
-    let mut fresh = vec![true; mesh.positions.len()];
+    // What each vertex' last evaluation found, while nothing within two edges of it (all an
+    // evaluation reads) has changed since: a vertex that found no collapse is not tried again,
+    // and one whose collapse lost to a neighbour's offers it again without a new search.
+    let mut memo = vec![Memo::Stale; mesh.positions.len()];
     let mut touched: Vec<u32> = Vec::new();
     // collapses of the first round after the last relaxation
     let mut since_relax: Option<usize> = None;
+    let mut clock = std::time::Instant::now();
+    let mut lap = |slot: &mut f64| {
+        let now = std::time::Instant::now();
+        *slot += (now - clock).as_secs_f64();
+        clock = now;
+    };
+    let mut ph = PhaseSeconds::default();
     for round in 0..p.rounds {
+        lap(&mut 0.0);
         let stars = vertex_stars(mesh);
         for &m in &touched {
             for &t in stars.row(m as usize) {
                 for x in mesh.cells[t as usize] {
                     for &t2 in stars.row(x as usize) {
                         for y in mesh.cells[t2 as usize] {
-                            fresh[y as usize] = true;
+                            memo[y as usize] = Memo::Stale;
                         }
                     }
                 }
             }
         }
+        lap(&mut ph.stars);
         let size = |v: u32| -> f64 {
             let d = hops[v as usize].min(1 << 20) as f64;
             (h_surface * (1.0 + p.grading * d)).min(max_len)
@@ -363,7 +422,8 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
                     }
                 }
             }
-            let open = |v: u32| movable(v) && fresh[v as usize] && !tried[v as usize] && !blocked[v as usize];
+            let open =
+                |v: u32| movable(v) && memo[v as usize] != Memo::Nothing && !tried[v as usize] && !blocked[v as usize];
             // Luby-style preselection: a vertex is tried only when its pseudo-random priority
             // beats every open neighbour's, so the tried vertices are spread out and most of
             // them can be accepted together.
@@ -389,16 +449,20 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
                     if beaten {
                         return None;
                     }
-                    Some((u, best_collapse(mesh, &stars, u, &class, quadrics.as_ref(), &size, th, surface)))
+                    Some(match memo[u as usize] {
+                        Memo::Found(c) => (u, Some(c)),
+                        _ => (u, best_collapse(mesh, &stars, u, &class, quadrics.as_ref(), &size, th, surface)),
+                    })
                 })
                 .collect();
             let before = accepted.len();
             for (u, c) in proposals {
                 tried[u as usize] = true;
                 let Some(c) = c else {
-                    fresh[u as usize] = false;
+                    memo[u as usize] = Memo::Nothing;
                     continue;
                 };
+                memo[u as usize] = Memo::Found(c);
                 proposed += 1;
                 let writes: Vec<u32> = stars.row(c.u as usize).iter().chain(stars.row(c.w as usize)).copied().collect();
                 let link_reads: Vec<u32> = if quadrics.is_some() {
@@ -435,19 +499,23 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
         stats.proposed.push(proposed);
         stats.collapses.push(accepted.len());
         let count = accepted.len();
+        lap(&mut ph.evaluate);
         if count > 0 {
-            touched = apply(mesh, &stars, &accepted, &mut hops, &mut class, &mut fresh, quadrics.as_mut());
+            touched = apply(mesh, &stars, &accepted, &mut hops, &mut class, &mut memo, quadrics.as_mut());
         }
+        lap(&mut ph.apply);
         let reference = *since_relax.get_or_insert(count);
         let stalling = count * 1000 < mesh.positions.len();
         if (stalling || 2 * count < reference) && stats.relaxed.len() < p.relaxations {
             stats.relaxed.push(relax(mesh, th, fix_boundary, quadrics.as_ref().map(|q| (q, tol2))));
+            lap(&mut ph.relax);
             if p.swap_below > 0.0 {
                 let sp = SwapParams { below_joe_liu: p.swap_below, ..SwapParams::default() };
                 let s = swap_tets(mesh, &sp, th);
                 stats.swapped.push(s.edge_removals.iter().sum::<usize>() + s.face_swaps.iter().sum::<usize>());
             }
-            fresh.iter_mut().for_each(|f| *f = true);
+            lap(&mut ph.swap);
+            memo.iter_mut().for_each(|m| *m = Memo::Stale);
             touched.clear();
             since_relax = None;
         } else if stalling {
@@ -461,6 +529,7 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
             .reduce(|| 0.0, f64::max);
         stats.surface_error_max = worst.sqrt() / h0;
     }
+    stats.phase_seconds = ph;
     stats.median_edge = h0;
     stats.tets_after = mesh.len();
     stats.vertices_after = mesh.positions.len();
@@ -507,13 +576,20 @@ fn best_collapse(
         let y = mesh.positions[w as usize];
         let mut sites = vec![y];
         if class[w as usize] == cu {
-            sites.push(match quadrics {
+            let s = match quadrics {
                 Some(q) if on_surface => q.best_on_segment(u, w, x, y),
                 _ => std::array::from_fn(|k| 0.5 * (x[k] + y[k])),
-            });
+            };
+            // (the segment's end: the same evaluation again, and a tie never replaces)
+            if s != y {
+                sites.push(s);
+            }
         }
+        let mut kept = None;
+        let interior = !on_surface && class[w as usize] == VertexClass::Interior;
+        let keeps = || keeps_complex(mesh, stars, u, w, &nu, surface.is_some(), interior);
         for s in sites {
-            if let Some(score) = evaluate(mesh, stars, u, w, s, size, th, surface, &nu)
+            if let Some(score) = evaluate(mesh, stars, u, w, s, size, th, surface, &mut kept, &keeps)
                 && best.as_ref().is_none_or(|b| score < b.0)
             {
                 best = Some((score, Collapse { u, w, x: s }));
@@ -532,7 +608,7 @@ fn apply(
     accepted: &[Collapse],
     hops: &mut Vec<u32>,
     class: &mut Vec<VertexClass>,
-    fresh: &mut Vec<bool>,
+    memo: &mut Vec<Memo>,
     mut quadrics: Option<&mut SurfaceQuadrics>,
 ) -> Vec<u32> {
     let n = mesh.positions.len();
@@ -554,14 +630,14 @@ fn apply(
     let mut positions = Vec::with_capacity(n - accepted.len());
     let mut new_hops = Vec::with_capacity(n - accepted.len());
     let mut new_class = Vec::with_capacity(n - accepted.len());
-    let mut new_fresh = Vec::with_capacity(n - accepted.len());
+    let mut new_memo = Vec::with_capacity(n - accepted.len());
     for v in 0..n {
         if target[v] == v as u32 {
             renumber[v] = positions.len() as u32;
             positions.push(mesh.positions[v]);
             new_hops.push(hops[v]);
             new_class.push(class[v]);
-            new_fresh.push(fresh[v]);
+            new_memo.push(memo[v]);
         }
     }
     let mut cells = Vec::with_capacity(mesh.cells.len());
@@ -581,7 +657,18 @@ fn apply(
     mesh.labels = labels;
     *hops = new_hops;
     *class = new_class;
-    *fresh = new_fresh;
+    // a remembered collapse in the new numbering (one next to a change is stale next round anyway)
+    for m in &mut new_memo {
+        if let Memo::Found(c) = m {
+            let w = target[c.w as usize];
+            *m = if target[c.u as usize] == c.u && w == c.w {
+                Memo::Found(Collapse { u: renumber[c.u as usize], w: renumber[w as usize], x: c.x })
+            } else {
+                Memo::Stale
+            };
+        }
+    }
+    *memo = new_memo;
     accepted.iter().map(|c| renumber[c.w as usize]).collect()
 }
 

@@ -232,14 +232,16 @@ pub fn keeps_interfaces(mesh: &TetMesh, stars: &Csr, u: u32, w: u32) -> bool {
         }
     }
     // each opposite vertex keeps a face of every sheet it loses one of
-    for &p in &edge_types {
-        for v in on_edge.iter().filter(|f| f.1 == p).flat_map(|f| f.0).filter(|&x| x != u && x != w) {
-            let Some(fv) = surface_faces_at(&star_cells(mesh, stars.row(v as usize)), v) else {
-                return false;
-            };
-            if fv.iter().filter(|f| f.1 == p).count() < 2 {
-                return false;
-            }
+    let mut opposite: Vec<u32> = on_edge.iter().flat_map(|f| f.0).filter(|&x| x != u && x != w).collect();
+    opposite.sort_unstable();
+    opposite.dedup();
+    for v in opposite {
+        let Some(fv) = surface_faces_at(&star_cells(mesh, stars.row(v as usize)), v) else {
+            return false;
+        };
+        let lost = on_edge.iter().filter(|f| f.0.contains(&v)).map(|f| f.1);
+        if lost.into_iter().any(|p| fv.iter().filter(|f| f.1 == p).count() < 2) {
+            return false;
         }
     }
     let (lu, lw) = (line_neighbours(&fu, u), line_neighbours(&fw, w));

@@ -82,7 +82,7 @@ pub mod swap;
 pub mod vertex_class;
 pub mod volume;
 
-pub use coarsen::{CoarsenParams, CoarsenStats, coarsen};
+pub use coarsen::{CoarsenParams, CoarsenStats, PhaseSeconds, coarsen};
 pub use conformity::{ConformityReport, SurfaceReport, check_conformity};
 pub use dual_contour::{DcDiagnostics, DcOutput, DcParams, dual_contour};
 pub use error::TetError;

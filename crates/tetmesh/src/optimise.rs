@@ -59,7 +59,10 @@ fn objective(x: &[[f64; 3]; 4], targets: &Thresholds, p: &OptimiseParams) -> f64
         return f64::INFINITY;
     }
     let q = tet_joe_liu(x);
-    (1.0 / q - p.q).max(0.0).powf(p.p) + s * s
+    let excess = (1.0 / q - p.q).max(0.0);
+    // (most tets of a star count nothing: skip the power there, 0^p = 0 for p > 0)
+    let term = if excess == 0.0 && p.p > 0.0 { 0.0 } else { excess.powf(p.p) };
+    term + s * s
 }
 
 /// Tets missing the targets, in order.
