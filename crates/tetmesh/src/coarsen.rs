@@ -15,7 +15,9 @@
 //! Collapses are chosen in rounds: candidates are evaluated in parallel on the current mesh,
 //! then accepted greedily in vertex order while no accepted collapse writes a tet another one
 //! reads (a few sub-rounds on the same mesh), so the result does not depend on the thread
-//! count. This replaces the thesis' octree cells with a graded
+//! count. What a vertex' search found is kept while nothing within two edges of it (all a
+//! search reads) changes: a vertex without a collapse is not searched again, and one whose
+//! collapse lost to a neighbour's offers the same collapse next round. This replaces the thesis' octree cells with a graded
 //! unstructured interior; transitions are conforming because nothing but collapses happen.
 //!
 //! With [`CoarsenParams::interface_size`] the interfaces are coarsened too: sheet vertices
@@ -34,7 +36,7 @@
 
 use crate::faces::{TET_FACES, classify_faces, vertex_stars};
 use crate::guard::{Thresholds, badness};
-use crate::interface_collapse::{SurfaceQuadrics, keeps_interfaces};
+use crate::interface_collapse::{SurfaceQuadrics, VertexSurface, keeps_interfaces};
 use crate::optimise::{Freedom, OptimiseParams, relax_vertices};
 use crate::swap::{SwapParams, swap_tets};
 use crate::vertex_class::{VertexClass, classify_vertices, sheet_normals};
@@ -42,6 +44,7 @@ use geometry::vec3::{norm, sub};
 use geometry::{Csr, TetMesh};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::cell::OnceCell;
 use std::collections::VecDeque;
 
 /// Parameters of [`coarsen`].
@@ -196,7 +199,17 @@ struct Collapse {
 /// interior: no surface face at either, and with the link condition none at the merged vertex,
 /// so the rules hold). None of it depends on where the merged vertex goes, so it is found once
 /// per edge.
-fn keeps_complex(mesh: &TetMesh, stars: &Csr, u: u32, w: u32, nu: &[u32], surface: bool, interior: bool) -> bool {
+#[allow(clippy::too_many_arguments)]
+fn keeps_complex(
+    mesh: &TetMesh,
+    stars: &Csr,
+    u: u32,
+    w: u32,
+    nu: &[u32],
+    surface: bool,
+    interior: bool,
+    at_u: &OnceCell<VertexSurface>,
+) -> bool {
     let su = stars.row(u as usize);
     let sw = stars.row(w as usize);
     // The merged vertex' new star: u's tets with u → w, and w's tets not on the edge. Every
@@ -258,7 +271,7 @@ fn keeps_complex(mesh: &TetMesh, stars: &Csr, u: u32, w: u32, nu: &[u32], surfac
     if faces.windows(3).any(|f| f[0] == f[2]) {
         return false;
     }
-    !surface || interior || keeps_interfaces(mesh, stars, u, w)
+    !surface || interior || keeps_interfaces(mesh, stars, at_u.get_or_init(|| VertexSurface::new(mesh, stars, u)), u, w)
 }
 
 /// What a vertex' last search for a collapse found.
@@ -569,6 +582,7 @@ fn best_collapse(
         .collect();
     nb.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut best: Option<(f64, Collapse)> = None;
+    let at_u = OnceCell::new();
     for &(len, w) in nb.iter().take(if on_surface { 6 } else { 4 }) {
         if len > 0.5 * (size(u) + size(w)) {
             break;
@@ -587,7 +601,7 @@ fn best_collapse(
         }
         let mut kept = None;
         let interior = !on_surface && class[w as usize] == VertexClass::Interior;
-        let keeps = || keeps_complex(mesh, stars, u, w, &nu, surface.is_some(), interior);
+        let keeps = || keeps_complex(mesh, stars, u, w, &nu, surface.is_some(), interior, &at_u);
         for s in sites {
             if let Some(score) = evaluate(mesh, stars, u, w, s, size, th, surface, &mut kept, &keeps)
                 && best.as_ref().is_none_or(|b| score < b.0)

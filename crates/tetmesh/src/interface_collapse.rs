@@ -163,12 +163,30 @@ fn types_of(faces: &[([u32; 3], FaceType)]) -> Vec<FaceType> {
     t
 }
 
-/// Whether collapsing `u` into `w` keeps the labelled complex (see the module docs). The tet
-/// link condition, validity and quality are checked by the caller.
-pub fn keeps_interfaces(mesh: &TetMesh, stars: &Csr, u: u32, w: u32) -> bool {
-    let (su, sw) = (stars.row(u as usize), stars.row(w as usize));
-    let (cu, cw) = (star_cells(mesh, su), star_cells(mesh, sw));
-    let (Some(fu), Some(fw)) = (surface_faces_at(&cu, u), surface_faces_at(&cw, w)) else {
+/// The tets at a vertex and its surface faces (None when a face there has more than two tets):
+/// what [`keeps_interfaces`] reads of the vertex removed, the same for every edge from it.
+#[derive(Debug, Clone)]
+pub struct VertexSurface {
+    cells: Vec<([u32; 4], i32)>,
+    faces: Option<Vec<([u32; 3], FaceType)>>,
+}
+
+impl VertexSurface {
+    /// Of vertex `v`.
+    pub fn new(mesh: &TetMesh, stars: &Csr, v: u32) -> Self {
+        let cells = star_cells(mesh, stars.row(v as usize));
+        let faces = surface_faces_at(&cells, v);
+        VertexSurface { cells, faces }
+    }
+}
+
+/// Whether collapsing `u` into `w` keeps the labelled complex (see the module docs); `at_u` is
+/// [`VertexSurface::new`] of `u`. The tet link condition, validity and quality are checked by
+/// the caller.
+pub fn keeps_interfaces(mesh: &TetMesh, stars: &Csr, at_u: &VertexSurface, u: u32, w: u32) -> bool {
+    let sw = stars.row(w as usize);
+    let (cu, cw) = (&at_u.cells, star_cells(mesh, sw));
+    let (Some(fu), Some(fw)) = (at_u.faces.as_ref(), surface_faces_at(&cw, w)) else {
         return false;
     };
     let on_edge: Vec<&([u32; 3], FaceType)> = fu.iter().filter(|f| f.0.contains(&w)).collect();
@@ -178,12 +196,12 @@ pub fn keeps_interfaces(mesh: &TetMesh, stars: &Csr, u: u32, w: u32) -> bool {
         t.dedup();
         t
     };
-    if types_of(&fu) != edge_types {
+    if types_of(fu) != edge_types {
         return false;
     }
     // the rules above are those of manifolds: a vertex where a material's boundary is pinched
     // (not one disk of faces) neither goes nor takes another in
-    if !manifold_at(&fu, u) || !manifold_at(&fw, w) {
+    if !manifold_at(fu, u) || !manifold_at(&fw, w) {
         return false;
     }
     // Expected surface faces at the merged vertex: those at u (renamed) and at w, off the edge.
@@ -200,7 +218,7 @@ pub fn keeps_interfaces(mesh: &TetMesh, stars: &Csr, u: u32, w: u32) -> bool {
     expected.sort_unstable();
     let mut merged: Vec<([u32; 4], i32)> = cu
         .iter()
-        .chain(&cw)
+        .chain(cw.iter())
         .filter(|(c, _)| !(c.contains(&u) && c.contains(&w)))
         .map(|(c, l)| (c.map(|v| if v == u { w } else { v }), *l))
         .collect();
@@ -221,7 +239,7 @@ pub fn keeps_interfaces(mesh: &TetMesh, stars: &Csr, u: u32, w: u32) -> bool {
     materials.dedup();
     for &m in &materials {
         let has = |t: FaceType| t.0 == m || t.1 == m;
-        let (nu, nw) = (surface_neighbours(&fu, u, has), surface_neighbours(&fw, w, has));
+        let (nu, nw) = (surface_neighbours(fu, u, has), surface_neighbours(&fw, w, has));
         let mut opposite: Vec<u32> =
             on_edge.iter().filter(|f| has(f.1)).flat_map(|f| f.0).filter(|&x| x != u && x != w).collect();
         opposite.sort_unstable();
@@ -244,7 +262,7 @@ pub fn keeps_interfaces(mesh: &TetMesh, stars: &Csr, u: u32, w: u32) -> bool {
             return false;
         }
     }
-    let (lu, lw) = (line_neighbours(&fu, u), line_neighbours(&fw, w));
+    let (lu, lw) = (line_neighbours(fu, u), line_neighbours(&fw, w));
     !lu.iter().any(|x| *x != w && *x != u && lw.binary_search(x).is_ok())
 }
 
