@@ -17,8 +17,9 @@
 //! reads (a few sub-rounds on the same mesh), so the result does not depend on the thread
 //! count. What a vertex' search found is kept while nothing within two edges of it (all a
 //! search reads) changes: a vertex without a collapse is not searched again, and one whose
-//! collapse lost to a neighbour's offers the same collapse next round. This replaces the thesis' octree cells with a graded
-//! unstructured interior; transitions are conforming because nothing but collapses happen.
+//! collapse lost to a neighbour's offers the same collapse next round. This replaces the
+//! thesis' octree cells with a graded unstructured interior; transitions are conforming
+//! because nothing but collapses happen.
 //!
 //! With [`CoarsenParams::interface_size`] the interfaces are coarsened too: sheet vertices
 //! collapse along their sheet and triple-line vertices along their line (junctions stay), under
@@ -148,7 +149,7 @@ pub struct CoarsenStats {
 /// Wall-clock seconds of each phase of [`coarsen`].
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct PhaseSeconds {
-    /// Building the vertex stars and choosing the candidates' freshness.
+    /// Building the vertex stars and marking the searches near the last changes stale.
     pub stars: f64,
     /// Evaluating collapses and choosing non-overlapping ones.
     pub evaluate: f64,
@@ -196,8 +197,8 @@ struct Collapse {
 
 /// Whether collapsing `u` onto `w` keeps the complex: the link condition for the tets (faces
 /// and vertices) and, with `surface`, the interface rules — unless `interior` (both vertices
-/// interior: no surface face at either, and with the link condition none at the merged vertex,
-/// so the rules hold). None of it depends on where the merged vertex goes, so it is found once
+/// interior, every face at them in exactly two tets: with the link condition so are the merged
+/// vertex' faces, no surface face anywhere, so the rules hold). None of it depends on where the merged vertex goes, so it is found once
 /// per edge.
 #[allow(clippy::too_many_arguments)]
 fn keeps_complex(
@@ -368,14 +369,14 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
     // vertices: neither the collapses allowed nor the swaps change a survivor's class; its hop
     // distance may shrink (collapses) or grow (edge removals), so the carried one is only an
     // estimate of the size field's distance.
-    let (mut class, mut hops, mut quadrics) = {
+    let (mut class, mut hops, mut quadrics, conforming) = {
         let stars = vertex_stars(mesh);
         let faces = classify_faces(mesh, &stars);
         let classes = classify_vertices(mesh, &stars, &faces, fix_boundary);
         let interior: Vec<bool> = classes.class.iter().map(|c| *c == VertexClass::Interior).collect();
         let hops = hops_from_interfaces(mesh, &stars, &interior);
         let quadrics = p.interface_size.map(|_| SurfaceQuadrics::new(mesh, &faces));
-        (classes.class, hops, quadrics)
+        (classes.class, hops, quadrics, faces.overshared == 0)
     };
     // What each vertex' last evaluation found, while nothing within two edges of it (all an
     // evaluation reads) has changed since: a vertex that found no collapse is not tried again,
@@ -464,7 +465,10 @@ pub fn coarsen(mesh: &mut TetMesh, p: &CoarsenParams, th: &Thresholds, fix_bound
                     }
                     Some(match memo[u as usize] {
                         Memo::Found(c) => (u, Some(c)),
-                        _ => (u, best_collapse(mesh, &stars, u, &class, quadrics.as_ref(), &size, th, surface)),
+                        _ => (
+                            u,
+                            best_collapse(mesh, &stars, u, &class, conforming, quadrics.as_ref(), &size, th, surface),
+                        ),
                     })
                 })
                 .collect();
@@ -566,6 +570,7 @@ fn best_collapse(
     stars: &Csr,
     u: u32,
     class: &[VertexClass],
+    conforming: bool,
     quadrics: Option<&SurfaceQuadrics>,
     size: &dyn Fn(u32) -> f64,
     th: &Thresholds,
@@ -600,7 +605,8 @@ fn best_collapse(
             }
         }
         let mut kept = None;
-        let interior = !on_surface && class[w as usize] == VertexClass::Interior;
+        // (an interior vertex has no face of one tet; with `conforming` none of three or more)
+        let interior = conforming && !on_surface && class[w as usize] == VertexClass::Interior;
         let keeps = || keeps_complex(mesh, stars, u, w, &nu, surface.is_some(), interior, &at_u);
         for s in sites {
             if let Some(score) = evaluate(mesh, stars, u, w, s, size, th, surface, &mut kept, &keeps)
@@ -637,6 +643,11 @@ fn apply(
         for &t in stars.row(c.u as usize) {
             if mesh.cells[t as usize].contains(&c.w) {
                 dead_tet[t as usize] = true;
+                // (their vertices are next to the merged one and marked stale next round; a
+                // vertex left without tets would not be)
+                for v in mesh.cells[t as usize] {
+                    memo[v as usize] = Memo::Stale;
+                }
             }
         }
     }
