@@ -51,7 +51,8 @@ pub struct Args {
     #[arg(long, value_name = "LEVELS")]
     pub adaptive: Option<u32>,
     /// With --improve: coarsen the interfaces too, to edges of about SIZE median edge lengths of the mesh (≈ 0.9 voxel; quadric
-    /// error within --coarsen-tolerance of the smoothed interfaces), then improve again.
+    /// error within --coarsen-tolerance of the smoothed interfaces), then improve again. Larger SIZE, fewer tets, until the
+    /// tolerance and the quality targets stop it first (2 mm brain: past 6; 1 mm: 12 gives 7 % fewer than 6).
     #[arg(long, value_name = "SIZE")]
     pub coarsen: Option<f64>,
     /// With --coarsen: the largest RMS distance of an interface vertex (merged or relaxed) from
