@@ -112,7 +112,7 @@ fn stages(c: &mut Criterion) {
         })
     });
     // interface coarsening as `tetmesh --improve --coarsen 3` runs it, on the improved mesh
-    let cp = tetmesh::CoarsenParams::interfaces(3.0, 0.2);
+    let cp = tetmesh::CoarsenParams::interfaces(3.0, 0.5);
     g.bench_function("coarsen_interfaces/phantom64", |b| {
         b.iter(|| {
             let mut m = improved.clone();
