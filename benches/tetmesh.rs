@@ -1,7 +1,7 @@
 //! Dual contouring of labelled volumes: the generated 64³ phantom and the 2 mm brain phantom
 //! truth. `baseline_label_scan` (one pass over the labels counting material-change edges) is the
-//! ratio baseline. Group `tetmesh_improve`: meshing plus quality improvement of the phantom and
-//! the 1 mm and 2 mm brain truths, against dual contouring alone (`baseline_dual_contour`), and
+//! ratio baseline. Group `tetmesh_improve`: meshing, pinch resolution and quality improvement
+//! (the default pipeline) of the phantom and the 1 mm and 2 mm brain truths, against dual contouring alone (`baseline_dual_contour`), and
 //! the guard's per-tet quality test over the raw mesh (`quality_scan`). Group `tetmesh_stages`
 //! (the generated phantom): the optional stages — pinch resolution (`make_manifold`), adaptive
 //! coarsening (`coarsen`), interface coarsening of the improved mesh (`coarsen_interfaces`, as
@@ -67,7 +67,9 @@ fn bench(c: &mut Criterion) {
         let mut targets = voxel_volumes(labels);
         targets.remove(&0);
         let mesh_and_improve = || {
+            // as `cvtmesh tetmesh --improve` runs it: pinches resolved first
             let mut out = dual_contour(labels, &DcParams::default()).expect("meshes");
+            tetmesh::make_manifold(&mut out.mesh, 30);
             let stats = improve(&mut out.mesh, &targets, &ImproveParams::default());
             (out.mesh, stats)
         };

@@ -43,10 +43,12 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = SmootherArg::Taubin)]
     pub smoother: SmootherArg,
     /// Resolve pinched material surfaces (voxels of one material touching along an edge or at
-    /// a corner) by relabelling tets around them: removes nearly all non-manifold edges, but not
-    /// yet every non-manifold vertex (docs/tetmesh.md).
-    #[arg(long)]
-    pub manifold: bool,
+    /// a corner) by relabelling tets around them, so that every material's boundary is a closed
+    /// 2-manifold (the brains and the liver: everywhere; random labels: nearly everywhere, see
+    /// docs/tetmesh.md). Default: on with --improve, whose volume correction restores the volume
+    /// relabelling moves; off without. `--manifold` alone means on.
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "on", value_name = "WHEN")]
+    pub manifold: Option<Switch>,
     /// Coarsen the material interiors away from the interfaces: edges up to 2^LEVELS voxels.
     #[arg(long, value_name = "LEVELS")]
     pub adaptive: Option<u32>,
@@ -63,6 +65,12 @@ pub struct Args {
     /// Tet mesh out: .mesh (MEDIT) or .vtk, with material labels.
     #[arg(long, short)]
     pub output: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    On,
+    Off,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -174,7 +182,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     };
     let p = DcParams { background: a.background, max_label: a.max_label };
     let mut out = dual_contour(&grid, &p).with_context(|| format!("meshing {name}"))?;
-    let manifold = a.manifold.then(|| tetmesh::make_manifold(&mut out.mesh, 30));
+    let manifold = a.manifold.map_or(a.improve, |w| w == Switch::On).then(|| tetmesh::make_manifold(&mut out.mesh, 30));
     let adaptivity = a.adaptive.map(|levels| {
         let cp = tetmesh::CoarsenParams { levels, ..tetmesh::CoarsenParams::default() };
         tetmesh::coarsen(&mut out.mesh, &cp, &tetmesh::Targets::default().thresholds(), a.background)

@@ -9,10 +9,14 @@
 //!   trilinear decider's choice for a saddle whose centre lies on the pinched material's side);
 //!   failing that the smallest pinched group goes to the meshed label it shares most faces with,
 //!   or, with only the unmeshed background beside it, to the outside (its tets are removed).
-//! - Holes (one group, χ < 1): the smallest meshed component of the rest is given to the label.
+//! - Holes (one group, χ < 1): the smallest meshed component of the rest is given to the label;
+//!   at a vertex on the outer boundary where no hole can be filled so, the fewest tets of the
+//!   label from a hole to the outer boundary are given to the hole's label instead (the annulus
+//!   is cut into a disk).
 //!
 //! Then the same for the tets around every edge on which a material's surface has more than two
-//! faces. A tet is relabelled at most once. Relabelling never changes the connectivity, so the
+//! faces. Groups never relabelled are preferred; a tet is relabelled at most twice, so the rounds
+//! end (giving a group to the outside is final and takes any tet). Relabelling never changes the connectivity, so the
 //! mesh stays conforming; it moves slivers of volume between labels (restored by
 //! [`crate::volume::correct_volumes`] in the improvement). Where the outside itself is pinched
 //! at a vertex (its boundary faces there form two loops or more), the smallest group touching
@@ -32,11 +36,15 @@ const REMOVED: i32 = i32::MIN + 1;
 pub struct ManifoldStats {
     /// Tets relabelled per round.
     pub relabelled: Vec<usize>,
-    /// Pinches found in the last round that could not be resolved.
+    /// Pinches found in the last vertex round and the last edge round that could not be
+    /// resolved.
     pub unresolved: usize,
     /// Tets removed (pinched groups touching only the unmeshed outside, given to it).
     pub removed_tets: usize,
 }
+
+/// The volume of a group of star tets, infinite when the group may not be relabelled.
+type GroupVolume<'a> = dyn Fn(&[usize]) -> f64 + 'a;
 
 /// A relabelling: tets of a group and the label they get.
 struct Fix {
@@ -73,6 +81,9 @@ fn fix_in(
     frozen: &[u8],
     on_vertex: bool,
 ) -> (Option<Fix>, bool) {
+    // Tets given to the outside are outside already: their faces here are outer boundary.
+    let star: Vec<u32> = star.iter().copied().filter(|&t| mesh.labels[t as usize] != REMOVED).collect();
+    let star = &star[..];
     let m = star.len();
     // face → the (at most two) tets holding it
     let mut recs: Vec<([u32; 2], usize)> = Vec::with_capacity(3 * m);
@@ -101,6 +112,45 @@ fn fix_in(
         i = j;
     }
     let label = |i: usize| mesh.labels[star[i] as usize];
+    let mut on_outer = vec![false; m];
+    for f in &open_faces {
+        on_outer[f.1] = true;
+    }
+    // The shortest chain of tets (through faces at the simplex) satisfying `inside`, from a
+    // neighbour of `from` to a tet on the outer boundary, and the tet of `from` it starts at.
+    let bridge = |from: &[usize], inside: &dyn Fn(usize) -> bool| -> Option<(Vec<usize>, usize)> {
+        let mut prev = vec![usize::MAX; m];
+        let mut queue: Vec<usize> = Vec::new();
+        for &x in from {
+            for &y in &nb[x] {
+                if inside(y) && prev[y] == usize::MAX {
+                    prev[y] = x;
+                    queue.push(y);
+                }
+            }
+        }
+        let mut k = 0;
+        while k < queue.len() {
+            let x = queue[k];
+            if on_outer[x] {
+                let mut path = vec![x];
+                let mut y = x;
+                while !from.contains(&prev[y]) {
+                    y = prev[y];
+                    path.push(y);
+                }
+                return Some((path, prev[y]));
+            }
+            for &y in &nb[x] {
+                if inside(y) && prev[y] == usize::MAX {
+                    prev[y] = x;
+                    queue.push(y);
+                }
+            }
+            k += 1;
+        }
+        None
+    };
     // groups: connected same-label tets through faces at v
     let mut group = vec![usize::MAX; m];
     let mut groups: Vec<(i32, Vec<usize>)> = Vec::new();
@@ -144,68 +194,83 @@ fn fix_in(
     };
     let mut pinched = false;
     let mut best: Option<(f64, Fix)> = None;
-    for (l, _) in &groups {
-        if *l == REMOVED || groups.iter().filter(|(l2, _)| l2 == l).count() < 2 {
-            continue;
+    // Joining and giving away take groups never relabelled first; where every candidate was
+    // relabelled once, the same rules again with tets relabelled once allowed (never twice), so
+    // that a pinch two earlier fixes both touched is not left behind.
+    let tiers: [&GroupVolume; 2] = [&volume, &raw_volume];
+    for volume in tiers {
+        if best.is_some() {
+            break;
         }
-        pinched = true;
-        // Join first: the smallest group of another label touching two of l's groups goes to
-        // l (a thin sheet that voxels connect only diagonally stays one sheet).
-        for (gi, (l2, members)) in groups.iter().enumerate() {
-            if l2 == l || *l2 == REMOVED {
-                continue;
-            }
-            let mut touching: Vec<usize> = members
-                .iter()
-                .flat_map(|&x| nb[x].iter().copied())
-                .filter(|&y| group[y] != gi && label(y) == *l)
-                .map(|y| group[y])
-                .collect();
-            touching.sort_unstable();
-            touching.dedup();
-            if touching.len() >= 2 {
-                let vol = volume(members);
-                if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
-                    best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: *l }));
-                }
-            }
-        }
-    }
-    if best.is_none() {
-        // Nothing meshed separates the groups on both sides (the outside does): give the
-        // smallest pinched group to the label it shares most faces with.
-        for (gi, (l, members)) in groups.iter().enumerate() {
+        for (l, _) in &groups {
             if *l == REMOVED || groups.iter().filter(|(l2, _)| l2 == l).count() < 2 {
                 continue;
             }
-            let mut across: Vec<i32> =
-                members.iter().flat_map(|&x| nb[x].iter().copied()).filter(|&y| group[y] != gi).map(label).collect();
-            across.sort_unstable();
-            let mut top: Option<(usize, i32)> = None;
-            let mut i = 0;
-            while i < across.len() {
-                let mut j = i + 1;
-                while j < across.len() && across[j] == across[i] {
-                    j += 1;
+            pinched = true;
+            // Join first: the smallest group of another label touching two of l's groups goes to
+            // l (a thin sheet that voxels connect only diagonally stays one sheet).
+            for (gi, (l2, members)) in groups.iter().enumerate() {
+                if l2 == l || *l2 == REMOVED {
+                    continue;
                 }
-                if across[i] != *l && across[i] != REMOVED && top.is_none_or(|t| j - i > t.0) {
-                    top = Some((j - i, across[i]));
+                let mut touching: Vec<usize> = members
+                    .iter()
+                    .flat_map(|&x| nb[x].iter().copied())
+                    .filter(|&y| group[y] != gi && label(y) == *l)
+                    .map(|y| group[y])
+                    .collect();
+                touching.sort_unstable();
+                touching.dedup();
+                if touching.len() >= 2 {
+                    let vol = volume(members);
+                    if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
+                        best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: *l }));
+                    }
                 }
-                i = j;
             }
-            // nothing meshed to give it to: the outside takes it (the tets are removed)
-            let to = top.map_or(REMOVED, |t| t.1);
-            let vol = volume(members);
-            if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
-                best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: to }));
+        }
+        if best.is_none() {
+            // Nothing meshed separates the groups on both sides (the outside does): give the
+            // smallest pinched group to the label it shares most faces with.
+            for (gi, (l, members)) in groups.iter().enumerate() {
+                if *l == REMOVED || groups.iter().filter(|(l2, _)| l2 == l).count() < 2 {
+                    continue;
+                }
+                let mut across: Vec<i32> = members
+                    .iter()
+                    .flat_map(|&x| nb[x].iter().copied())
+                    .filter(|&y| group[y] != gi)
+                    .map(label)
+                    .collect();
+                across.sort_unstable();
+                let mut top: Option<(usize, i32)> = None;
+                let mut i = 0;
+                while i < across.len() {
+                    let mut j = i + 1;
+                    while j < across.len() && across[j] == across[i] {
+                        j += 1;
+                    }
+                    if across[i] != *l && across[i] != REMOVED && top.is_none_or(|t| j - i > t.0) {
+                        top = Some((j - i, across[i]));
+                    }
+                    i = j;
+                }
+                // nothing meshed to give it to: the outside takes it (the tets are removed)
+                let to = top.map_or(REMOVED, |t| t.1);
+                let vol = volume(members);
+                if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
+                    best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: to }));
+                }
             }
         }
     }
+
     if best.is_none() && on_vertex {
         // One group per label, but a label's region on the vertex link may still have holes
         // (an annulus: its surface has two fans here). Its Euler characteristic V − E + F on
         // the link is 1 for a disk (2 for the whole sphere); less means holes, which the
         // smallest meshed component of the rest, given to the label, fills.
+        let mut opened: Option<(f64, Fix)> = None;
         let mut labels: Vec<i32> = groups.iter().map(|g| g.0).filter(|&l| l != REMOVED).collect();
         labels.sort_unstable();
         labels.dedup();
@@ -262,7 +327,23 @@ fn fix_in(
                 if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
                     best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: l }));
                 }
+                // At a vertex on the outer boundary a hole that does not reach the outside can
+                // instead be opened to it: the fewest tets of l from the hole to the outer boundary,
+                // given to the hole's label, cut l's annulus into a disk.
+                if !on_outer.iter().any(|&x| x) || members.iter().any(|&x| on_outer[x]) {
+                    continue;
+                }
+                if let Some((path, to)) = bridge(members, &|x| label(x) == l) {
+                    let vol = raw_volume(&path);
+                    if vol.is_finite() && opened.as_ref().is_none_or(|b| vol < b.0) {
+                        opened = Some((vol, Fix { tets: path.iter().map(|&x| star[x]).collect(), label: label(to) }));
+                    }
+                }
             }
+        }
+        // opening only where no hole can be filled (filling keeps the outer boundary's labels)
+        if best.is_none() {
+            best = opened;
         }
     }
     if best.is_none() && on_vertex && !open_faces.is_empty() {
@@ -300,7 +381,9 @@ fn fix_in(
                 touched.sort_unstable();
                 touched.dedup();
                 if touched.len() >= 2 {
-                    let vol = raw_volume(members);
+                    // removal is final (a removed tet never comes back), so it may take tets
+                    // relabelled twice without any risk of ping-pong
+                    let vol = sum_volume(members);
                     if vol.is_finite() && best.as_ref().is_none_or(|b| vol < b.0) {
                         best = Some((vol, Fix { tets: members.iter().map(|&x| star[x]).collect(), label: REMOVED }));
                     }
@@ -321,7 +404,17 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
     // the first round only the vertices around the tets looked at before need another look.
     let stars = vertex_stars(mesh);
     let mut candidates: Vec<u32> = (0..mesh.positions.len() as u32).collect();
+    // vertices on the outer boundary of the input (tets removed later take their vertices into
+    // the next round's candidates with a removed tet in their star)
+    let mut on_outer = vec![false; mesh.positions.len()];
+    for f in classify_faces(mesh, &stars).surface.iter().filter(|f| f.outer == OUTSIDE) {
+        for v in f.v {
+            on_outer[v as usize] = true;
+        }
+    }
     let mut edges_next = false;
+    // pinches without a fix in the last vertex round and the last edge round
+    let mut unresolved = [0usize; 2];
     for _ in 0..rounds {
         // (tets examined, fix) per pinch, in a fixed order
         let found: Vec<(Vec<u32>, Option<Fix>)> = if !edges_next {
@@ -330,10 +423,11 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
                 .par_iter()
                 .with_min_len(1 << 10)
                 .filter_map(|&v| {
-                    // only vertices whose star holds two labels or more can be pinched
+                    // only vertices whose star holds two labels or more, or that lie on the
+                    // outer boundary (the outside may be pinched there), can be pinched
                     let s = stars.row(v as usize);
                     let l0 = s.first().map(|&t| m.labels[t as usize]);
-                    if s.iter().all(|&t| Some(m.labels[t as usize]) == l0) {
+                    if !on_outer[v as usize] && s.iter().all(|&t| Some(m.labels[t as usize]) == l0) {
                         return None;
                     }
                     let (fix, pinched) = fix_in(m, s, &|t| faces_at_vertex(m, v, t), &frozen, true);
@@ -351,7 +445,7 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
                 })
                 .collect()
         };
-        stats.unresolved = found.iter().filter(|f| f.1.is_none()).count();
+        unresolved[usize::from(edges_next)] = found.iter().filter(|f| f.1.is_none()).count();
         // Apply in order; a fix was planned on the labels of all the tets it examined, so one
         // overlapping a fix made this round waits for the next round.
         let mut touched = vec![false; mesh.len()];
@@ -385,6 +479,7 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
             edges_next = false;
         }
     }
+    stats.unresolved = unresolved[0] + unresolved[1];
     stats.removed_tets = remove_marked(mesh);
     stats
 }
@@ -423,7 +518,8 @@ fn pinched_edges(mesh: &TetMesh, stars: &Csr) -> Vec<(u32, u32)> {
     let mut recs: Vec<(u32, u32, i32)> = Vec::new();
     for f in &faces.surface {
         for l in [f.inner, f.outer] {
-            if l == OUTSIDE {
+            // the tets given to the outside go at the end: their pinches do not count
+            if l == OUTSIDE || l == REMOVED {
                 continue;
             }
             for k in 0..3 {

@@ -263,9 +263,15 @@ fn swaps_keep_volumes_interfaces_and_conformity_and_lift_the_worst_tets() {
 
 #[test]
 fn pinched_surfaces_are_resolved_by_relabelling() {
-    // a checkerboard pinches both materials at every voxel edge; random labels in many places
+    // a checkerboard pinches both materials at every voxel edge; random labels (2–5 of them,
+    // 5–9 voxels a side) in many places
     let mut boards = vec![("checkerboard", checkerboard([4, 4, 3]))];
     boards.push(("random", random_volume(99, [7, 6, 5], 3)));
+    for seed in 0..30u64 {
+        let dims = [6 + seed as usize % 4, 5, 5 + seed as usize % 3];
+        boards.push(("random", random_volume(seed, dims, 2 + (seed % 4) as u32)));
+    }
+    let (mut random_before, mut random_after, mut random_left) = (0, 0, 0);
     for (name, g) in boards {
         for background in [false, true] {
             let raw = dual_contour(&g, &DcParams { background, ..DcParams::default() }).expect("dc").mesh;
@@ -284,6 +290,10 @@ fn pinched_surfaces_are_resolved_by_relabelling() {
             assert!(pinched(&after) * 4 <= pinched(&before), "{name} (background {background}): {stats:?}");
             if name == "checkerboard" {
                 assert_eq!(pinched(&after), 0, "{name} (background {background}): {stats:?}");
+            } else {
+                random_before += pinched(&before);
+                random_after += pinched(&after);
+                random_left += usize::from(pinched(&after) > 0);
             }
             for s in after.materials.iter().chain([&after.outer]) {
                 assert_eq!(s.boundary_edges, 0);
@@ -298,6 +308,10 @@ fn pinched_surfaces_are_resolved_by_relabelling() {
             }
         }
     }
+    // measured: 16 of 7 468 pinches left, in 9 of the 62 random volumes (the brains: none)
+    println!("random volumes: pinches {random_before} → {random_after}, {random_left} of 62 volumes keep some");
+    assert!(random_after * 100 <= random_before, "{random_before} → {random_after}");
+    assert!(random_left * 4 <= 62, "{random_left} of 62 volumes keep pinches");
 }
 
 #[test]
