@@ -174,9 +174,10 @@ fn fix_in(
         }
         groups.push((label(s), members));
     }
-    // A group holding a tet relabelled before is not relabelled again to join or to give away
-    // (no ping-pong between two materials pinching each other in turn); filling a hole and
-    // giving to the outside may take a tet relabelled once, never one relabelled twice.
+    // A group holding a tet relabelled before is relabelled again to join or to give away only
+    // when no other will do, and a tet relabelled twice never (no ping-pong between two
+    // materials pinching each other in turn); filling a hole may take a tet relabelled once;
+    // giving to the outside, which is final, any tet.
     let sum_volume = |members: &[usize]| -> f64 {
         members.iter().map(|&x| tet_signed_volume(&mesh.corners(star[x] as usize))).sum()
     };
@@ -319,8 +320,11 @@ fn fix_in(
                 }
                 comps.push(members);
             }
+            // at a vertex on the outer boundary only the components that do not reach it are
+            // holes: filling one that does leaves l's χ as it was
+            let open = on_outer.iter().any(|&x| x);
             for members in &comps {
-                if members.iter().any(|&x| label(x) == REMOVED) {
+                if open && members.iter().any(|&x| on_outer[x]) {
                     continue;
                 }
                 let vol = raw_volume(members);
@@ -330,7 +334,7 @@ fn fix_in(
                 // At a vertex on the outer boundary a hole that does not reach the outside can
                 // instead be opened to it: the fewest tets of l from the hole to the outer boundary,
                 // given to the hole's label, cut l's annulus into a disk.
-                if !on_outer.iter().any(|&x| x) || members.iter().any(|&x| on_outer[x]) {
+                if !open {
                     continue;
                 }
                 if let Some((path, to)) = bridge(members, &|x| label(x) == l) {
@@ -415,9 +419,10 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
     let mut edges_next = false;
     // pinches without a fix in the last vertex round and the last edge round
     let mut unresolved = [0usize; 2];
+    let mut vertices_left: Vec<u32> = Vec::new();
     for _ in 0..rounds {
-        // (tets examined, fix) per pinch, in a fixed order
-        let found: Vec<(Vec<u32>, Option<Fix>)> = if !edges_next {
+        // (tets examined, fix, its vertex or u32::MAX for an edge) per pinch, in a fixed order
+        let found: Vec<(Vec<u32>, Option<Fix>, u32)> = if !edges_next {
             let m = &*mesh;
             candidates
                 .par_iter()
@@ -431,7 +436,7 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
                         return None;
                     }
                     let (fix, pinched) = fix_in(m, s, &|t| faces_at_vertex(m, v, t), &frozen, true);
-                    pinched.then(|| (s.to_vec(), fix))
+                    pinched.then(|| (s.to_vec(), fix, v))
                 })
                 .collect()
         } else {
@@ -441,7 +446,7 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
                 .map(|&(a, b)| {
                     let ring: Vec<u32> =
                         stars.row(a as usize).iter().copied().filter(|&t| m.cells[t as usize].contains(&b)).collect();
-                    (ring.clone(), fix_in(m, &ring, &|t| faces_at_edge(m, a, b, t), &frozen, false).0)
+                    (ring.clone(), fix_in(m, &ring, &|t| faces_at_edge(m, a, b, t), &frozen, false).0, u32::MAX)
                 })
                 .collect()
         };
@@ -451,7 +456,13 @@ pub fn make_manifold(mesh: &mut TetMesh, rounds: usize) -> ManifoldStats {
         let mut touched = vec![false; mesh.len()];
         let mut n = 0;
         let mut next: Vec<u32> = Vec::new();
-        for (examined, fix) in found {
+        if edges_next {
+            // the vertices a vertex round could not fix are looked at again after the edges
+            next.extend_from_slice(&vertices_left);
+        } else {
+            vertices_left = found.iter().filter(|f| f.1.is_none()).map(|f| f.2).collect();
+        }
+        for (examined, fix, _) in found {
             next.extend(examined.iter().flat_map(|&t| mesh.cells[t as usize]));
             let Some(fix) = fix else { continue };
             if examined.iter().any(|&t| touched[t as usize]) {

@@ -308,7 +308,7 @@ fn pinched_surfaces_are_resolved_by_relabelling() {
             }
         }
     }
-    // measured: 16 of 7 468 pinches left, in 9 of the 62 random volumes (the brains: none)
+    // measured: 16 of 7 468 pinches left, in 11 of the 62 random volumes (the brains and the liver: none)
     println!("random volumes: pinches {random_before} → {random_after}, {random_left} of 62 volumes keep some");
     assert!(random_after * 100 <= random_before, "{random_before} → {random_after}");
     assert!(random_left * 4 <= 62, "{random_left} of 62 volumes keep pinches");
