@@ -204,14 +204,14 @@ fn fix_in(
             break;
         }
         for (l, _) in &groups {
-            if *l == REMOVED || groups.iter().filter(|(l2, _)| l2 == l).count() < 2 {
+            if groups.iter().filter(|(l2, _)| l2 == l).count() < 2 {
                 continue;
             }
             pinched = true;
             // Join first: the smallest group of another label touching two of l's groups goes to
             // l (a thin sheet that voxels connect only diagonally stays one sheet).
             for (gi, (l2, members)) in groups.iter().enumerate() {
-                if l2 == l || *l2 == REMOVED {
+                if l2 == l {
                     continue;
                 }
                 let mut touching: Vec<usize> = members
@@ -234,7 +234,7 @@ fn fix_in(
             // Nothing meshed separates the groups on both sides (the outside does): give the
             // smallest pinched group to the label it shares most faces with.
             for (gi, (l, members)) in groups.iter().enumerate() {
-                if *l == REMOVED || groups.iter().filter(|(l2, _)| l2 == l).count() < 2 {
+                if groups.iter().filter(|(l2, _)| l2 == l).count() < 2 {
                     continue;
                 }
                 let mut across: Vec<i32> = members
@@ -251,7 +251,7 @@ fn fix_in(
                     while j < across.len() && across[j] == across[i] {
                         j += 1;
                     }
-                    if across[i] != *l && across[i] != REMOVED && top.is_none_or(|t| j - i > t.0) {
+                    if across[i] != *l && top.is_none_or(|t| j - i > t.0) {
                         top = Some((j - i, across[i]));
                     }
                     i = j;
@@ -272,7 +272,7 @@ fn fix_in(
         // the link is 1 for a disk (2 for the whole sphere); less means holes, which the
         // smallest meshed component of the rest, given to the label, fills.
         let mut opened: Option<(f64, Fix)> = None;
-        let mut labels: Vec<i32> = groups.iter().map(|g| g.0).filter(|&l| l != REMOVED).collect();
+        let mut labels: Vec<i32> = groups.iter().map(|g| g.0).collect();
         labels.sort_unstable();
         labels.dedup();
         for l in labels {
@@ -376,10 +376,7 @@ fn fix_in(
         loops.dedup();
         if loops.len() >= 2 {
             pinched = true;
-            for (gi, (l, members)) in groups.iter().enumerate() {
-                if *l == REMOVED {
-                    continue;
-                }
+            for (gi, (_, members)) in groups.iter().enumerate() {
                 let mut touched: Vec<usize> =
                     open_faces.iter().zip(&loop_of).filter(|(f, _)| group[f.1] == gi).map(|(_, &lp)| lp).collect();
                 touched.sort_unstable();
