@@ -1,4 +1,4 @@
-//! HEWCVT / EWCVT / k-means on a 181×217 MRI slice and on a 197×233×189 phantom volume.
+//! HEWCVT (both readings of (3.8)) / EWCVT / k-means on a 181×217 MRI slice and on a 197×233×189 phantom volume.
 //! `*_iteration` groups time one iteration (assignment, measure, update), measured inside each
 //! run; `baseline_kmeans` is the ratio baseline: Lloyd iterations on the same features, so
 //! `ratio` reads as "cost per iteration relative to k-means". `*_full` groups time complete
@@ -10,7 +10,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use cvt_core::{CvtParams, Init, Model, Neighbourhood, Observer, Points, Silent, StencilShape, run};
+use cvt_core::{CvtParams, HarmonicSum, Init, Model, Neighbourhood, Observer, Points, Silent, StencilShape, run};
 
 fn fixtures() -> PathBuf {
     std::env::var_os("CVTMESH_FIXTURES")
@@ -88,8 +88,13 @@ fn bench_case(
     g.bench_function("baseline_kmeans", |b| {
         b.iter_custom(|reps| per_iteration(reps, &pts, &Neighbourhood::None, &params(Model::Classic, iterations)))
     });
-    for (name, model) in [("ewcvt", Model::EdgeWeighted), ("hewcvt", Model::Harmonic)] {
-        g.bench_function(name, |b| b.iter_custom(|reps| per_iteration(reps, &pts, &nb, &params(model, iterations))));
+    for (name, model, sum) in [
+        ("ewcvt", Model::EdgeWeighted, HarmonicSum::All),
+        ("hewcvt", Model::Harmonic, HarmonicSum::All),
+        ("hewcvt_cluster", Model::Harmonic, HarmonicSum::Cluster),
+    ] {
+        let p = CvtParams { harmonic_sum: sum, ..params(model, iterations) };
+        g.bench_function(name, |b| b.iter_custom(|reps| per_iteration(reps, &pts, &nb, &p)));
     }
     g.finish();
     // After timing, the result must still be a segmentation: every label used.
@@ -107,9 +112,10 @@ fn full_runs(c: &mut Criterion, group: &str, rel: &str, shape: StencilShape, ome
     };
     let pts = Points::new(&f, 1).expect("finite features");
     let nb = Neighbourhood::grid(dims, shape, omega).expect("stencil");
-    let full = |model| CvtParams {
+    let full = |model, harmonic_sum| CvtParams {
         clusters: 4,
         model,
+        harmonic_sum,
         lambda: 0.005,
         init: Init::KMeansPlusPlus { seed: 0 },
         warm_start: true,
@@ -118,14 +124,27 @@ fn full_runs(c: &mut Criterion, group: &str, rel: &str, shape: StencilShape, ome
     let mut g = c.benchmark_group(group);
     g.sample_size(samples);
     g.bench_function("baseline_kmeans_full", |b| {
-        b.iter(|| black_box(run(&pts, &Neighbourhood::None, &full(Model::Classic), &Silent).map(|o| o.iterations)))
+        b.iter(|| {
+            black_box(
+                run(&pts, &Neighbourhood::None, &full(Model::Classic, HarmonicSum::All), &Silent).map(|o| o.iterations),
+            )
+        })
     });
-    for (name, model) in [("ewcvt_full", Model::EdgeWeighted), ("hewcvt_full", Model::Harmonic)] {
-        g.bench_function(name, |b| b.iter(|| black_box(run(&pts, &nb, &full(model), &Silent).map(|o| o.iterations))));
+    let variants = [
+        ("ewcvt_full", Model::EdgeWeighted, HarmonicSum::All),
+        ("hewcvt_full", Model::Harmonic, HarmonicSum::All),
+        ("hewcvt_cluster_full", Model::Harmonic, HarmonicSum::Cluster),
+    ];
+    for (name, model, sum) in variants {
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(run(&pts, &nb, &full(model, sum), &Silent).map(|o| o.iterations)))
+        });
     }
     g.finish();
-    let out = run(&pts, &nb, &full(Model::Harmonic), &Silent).expect("runs");
-    assert!(out.converged, "{group}: HEWCVT did not converge in {} iterations", out.iterations);
+    for sum in [HarmonicSum::All, HarmonicSum::Cluster] {
+        let out = run(&pts, &nb, &full(Model::Harmonic, sum), &Silent).expect("runs");
+        assert!(out.converged, "{group}: HEWCVT ({sum:?}) did not converge in {} iterations", out.iterations);
+    }
 }
 
 fn slice(c: &mut Criterion) {

@@ -61,10 +61,11 @@ pub struct SegOptions {
     /// thesis does, instead of from the method's converged λ = 0 clustering.
     #[arg(long)]
     pub no_warm_start: bool,
-    /// HEWCVT: the points each generator's harmonic update (3.8) sums over: all (K-harmonic
-    /// means, the stationarity condition of (3.6)) or cluster (its own edge-weighted Voronoi
-    /// cluster, as the thesis' algorithm step 2 reads; not a descent of (3.6)).
-    #[arg(long, value_enum, default_value = "all")]
+    /// HEWCVT: the points each generator's harmonic update (3.8) sums over: cluster (its own
+    /// edge-weighted Voronoi cluster, as the thesis' algorithm step 2 reads; the default: the
+    /// more accurate on the MRI phantom, docs/segmentation.md) or all (K-harmonic means, the
+    /// stationarity condition of (3.6)). The warm start is harmonic k-means for both.
+    #[arg(long, value_enum, default_value = "cluster")]
     pub harmonic_sum: HarmonicSumArg,
     /// Iteration cap.
     #[arg(long, default_value_t = 100)]

@@ -303,8 +303,8 @@ impl State<'_> {
             .into_par_iter()
             .map(|c| {
                 let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-                if harmonic && !own_cluster && self.scalar {
-                    return self.harmonic_scalar(range, two_lambda);
+                if harmonic && self.scalar {
+                    return self.harmonic_scalar(range, two_lambda, own_cluster);
                 }
                 let mut e = 0.0;
                 let mut sums = vec![0.0; l * dim];
@@ -359,10 +359,15 @@ impl State<'_> {
         (e, sums, mass)
     }
 
-    /// [`State::measure`]'s harmonic sums over every cluster for scalar features: the same
-    /// arithmetic in the same order, with the per-dimension loop and its index checks gone
-    /// (the HEWCVT measure of a grey image is most of an iteration).
-    fn harmonic_scalar(&self, range: std::ops::Range<usize>, two_lambda: f64) -> (f64, Vec<f64>, Vec<f64>) {
+    /// [`State::measure`]'s harmonic sums for scalar features: the same arithmetic in the same
+    /// order, with the per-dimension loop and its index checks gone (the HEWCVT measure of a
+    /// grey image is most of an iteration).
+    fn harmonic_scalar(
+        &self,
+        range: std::ops::Range<usize>,
+        two_lambda: f64,
+        own_cluster: bool,
+    ) -> (f64, Vec<f64>, Vec<f64>) {
         let l = self.l;
         let lf = l as f64;
         let data = self.points.data();
@@ -377,6 +382,13 @@ impl State<'_> {
             self.distances(i, two_lambda, &mut d);
             let s = harmonic_terms(&d, &mut u);
             e += w * lf / s;
+            if own_cluster {
+                let k = self.labels[i] as usize;
+                let wk = w * u[k];
+                mass[k] += wk;
+                sums[k] += wk * x;
+                continue;
+            }
             for ((m, sk), &uk) in mass.iter_mut().zip(sums.iter_mut()).zip(&u) {
                 let wk = w * uk;
                 *m += wk;
@@ -560,6 +572,8 @@ fn run_in_pool(
     let dim = points.dim();
     let gens = initial_generators(points, l, &p.init)?;
     let scalar = dim == 1 && points.dim_weights().is_none() && p.metric == Metric::L2;
+    // Declared before the state, which borrows it during the warm-up.
+    let warm_params = CvtParams { harmonic_sum: HarmonicSum::All, ..p.clone() };
     let mut st = State {
         points,
         nbhd,
@@ -583,8 +597,13 @@ fn run_in_pool(
         // settles, so the edge term starts from clusters that mean something rather than from
         // the Voronoi cells of random generators: a continuation from λ = 0 to λ. Harmonic
         // k-means keeps HEWCVT's insensitivity to the seeds (on the 9 %-noise volume it finds
-        // the basin Lloyd misses: docs/segmentation.md). With HarmonicSum::Cluster the warm-up
-        // is that reading's own update at λ = 0 (harmonically weighted hard means).
+        // the basin Lloyd misses: docs/segmentation.md). Under HarmonicSum::Cluster too the
+        // warm-up is the soft update over all points: at λ = 0 that is a descent of (3.6) and
+        // the cluster reading is not (measured: 27 of 86 steps went up), and it starts the
+        // cluster reading from harmonic k-means' basin rather than from a flat, seed-dependent
+        // one (9 %-noise volume, 5 seeds: SA 0.9791 against 0.9749, SCV 0.016 % against 1.07 %;
+        // docs/segmentation.md).
+        st.p = &warm_params;
         let mut prev = f64::INFINITY;
         for _ in 0..p.max_iterations {
             let harmonic = p.model == Model::Harmonic;
@@ -599,6 +618,7 @@ fn run_in_pool(
             }
             prev = e;
         }
+        st.p = p;
     }
     if edge {
         st.counts = Some(LabelCounts::new(nbhd, &st.labels, l));

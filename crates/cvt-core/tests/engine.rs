@@ -246,16 +246,46 @@ fn harmonic_cluster_update_sums_over_the_cluster() {
 }
 
 #[test]
+fn the_cluster_reading_starts_from_harmonic_k_means() {
+    // With the warm start both readings run the soft update (3.8) over all points at λ = 0 —
+    // the descent of (3.6) — so they enter the edge-weighted stage from the same generators and
+    // labels: the first iteration's energy, (3.6) for both, is the same number. After it the
+    // updates differ.
+    let v = noisy_image(48, 40, 0.2, 3);
+    let pts = Points::new(&v, 1).unwrap();
+    let nb = Neighbourhood::grid([48, 40, 1], StencilShape::Disk, 2).unwrap();
+    for seed in 0..3 {
+        let base = CvtParams { warm_start: true, ..params(Model::Harmonic, 0.01, seed) };
+        let all = run(&pts, &nb, &CvtParams { harmonic_sum: HarmonicSum::All, ..base.clone() }, &Silent).unwrap();
+        let own = run(&pts, &nb, &CvtParams { harmonic_sum: HarmonicSum::Cluster, ..base.clone() }, &Silent).unwrap();
+        assert!(all.warmup_iterations > 1);
+        assert_eq!(all.warmup_iterations, own.warmup_iterations);
+        assert_eq!(all.energy[0].to_bits(), own.energy[0].to_bits(), "seed {seed}");
+        assert_ne!(all.generators, own.generators, "seed {seed}");
+        // and that warm-up, harmonic k-means at λ = 0, is a descent of (3.6)
+        let khm = run(&pts, &Neighbourhood::None, &CvtParams { lambda: 0.0, ..base.clone() }, &Silent).unwrap();
+        assert!(khm.energy.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-12)), "{:?}", khm.energy);
+    }
+}
+
+#[test]
 fn same_bits_for_one_and_two_threads() {
     let v = noisy_image(64, 48, 0.2, 4);
     let pts = Points::new(&v, 1).unwrap();
     let nb = Neighbourhood::grid([64, 48, 1], StencilShape::Disk, 3).unwrap();
-    let go = |threads: usize, model: Model| {
+    let go = |threads: usize, model: Model, sum: HarmonicSum, warm_start: bool| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| run(&pts, &nb, &params(model, 0.05, 11), &Silent).unwrap())
+        let p = CvtParams { harmonic_sum: sum, warm_start, ..params(model, 0.05, 11) };
+        pool.install(|| run(&pts, &nb, &p, &Silent).unwrap())
     };
-    for model in [Model::EdgeWeighted, Model::Harmonic] {
-        let (a, b) = (go(1, model), go(2, model));
+    for (model, sum, warm) in [
+        (Model::EdgeWeighted, HarmonicSum::All, false),
+        (Model::Harmonic, HarmonicSum::All, false),
+        (Model::EdgeWeighted, HarmonicSum::All, true),
+        (Model::Harmonic, HarmonicSum::All, true),
+        (Model::Harmonic, HarmonicSum::Cluster, true),
+    ] {
+        let (a, b) = (go(1, model, sum, warm), go(2, model, sum, warm));
         assert_eq!(a.labels, b.labels);
         assert_eq!(
             a.generators.iter().map(|g| g.to_bits()).collect::<Vec<_>>(),

@@ -1,5 +1,8 @@
 //! Parameter study: mean SA / SCV over seeds of every method on a grey image (or volume) with a
 //! truth. `cargo run --release --example study -p image-seg -- IMAGE TRUTH L RUNS OMEGA LAMBDA...`
+//! Environment: `WARM=0` (cold start), `INIT=random`, `HSUM=all|cluster` (HEWCVT's reading,
+//! default all), `METHODS=ew|hew` (EWCVT and HEWCVT, or HEWCVT only; default all four),
+//! `VERBOSE=1` (each run's final energy, SA and iterations).
 
 use geometry::io;
 use image_seg::{Method, SegParams, features, segment_runs};
@@ -29,9 +32,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let f = features::scalar_features(&data)?;
     let t: Vec<u32> = tdata.iter().map(|&v| v as u32).collect();
+    let methods: Vec<Method> = match std::env::var("METHODS").as_deref() {
+        Ok("hew") => vec![Method::Hewcvt],
+        Ok("ew") => vec![Method::Ewcvt, Method::Hewcvt],
+        _ => vec![Method::KMeans, Method::Cvt, Method::Ewcvt, Method::Hewcvt],
+    };
     for &lambda in &lambdas {
-        for method in [Method::KMeans, Method::Cvt, Method::Ewcvt, Method::Hewcvt] {
-            let p = SegParams { clusters: l, method, lambda, omega, warm_start: warm, init, ..Default::default() };
+        for method in methods.iter().copied() {
+            let hs = if std::env::var("HSUM").is_ok_and(|v| v == "cluster") {
+                cvt_core::HarmonicSum::Cluster
+            } else {
+                cvt_core::HarmonicSum::All
+            };
+            let p = SegParams {
+                clusters: l,
+                method,
+                lambda,
+                omega,
+                warm_start: warm,
+                init,
+                harmonic_sum: hs,
+                ..Default::default()
+            };
             let t0 = std::time::Instant::now();
             let m = segment_runs(&f, 1, dims, &p, runs, Some((&t, 2)))?;
             let sas: Vec<f64> = m.runs.iter().filter_map(|r| r.metrics.as_ref().map(|m| m.sa)).collect();
@@ -46,9 +68,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         / runs as f64
                 })
                 .collect();
+            if std::env::var("VERBOSE").is_ok() {
+                for r in &m.runs {
+                    println!(
+                        "  E {:.6} SA {:.4} it {}",
+                        r.energy,
+                        r.metrics.as_ref().map_or(0.0, |m| m.sa),
+                        r.iterations
+                    );
+                }
+            }
             let iters = m.runs.iter().map(|r| r.iterations).sum::<usize>() as f64 / runs as f64;
             println!(
-                "λ={lambda:<6} {method:?}: SA mean {mean:.4} worst {worst:.4} SCV {:.3}% dice {:?} iters {iters:.1} ({:.1}s)",
+                "λ={lambda:<6} {method:?}: SA mean {mean:.4} worst {worst:.4} mean5 {mean:.6} SCV {:.3}% dice {:?} iters {iters:.1} ({:.1}s)",
                 m.scv,
                 dice0.iter().map(|d| (d * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
                 t0.elapsed().as_secs_f64()

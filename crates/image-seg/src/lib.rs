@@ -38,6 +38,11 @@
 //!   protocol.
 //! - The EWCVT energy is reported as Σ(d² + λñ), the energy its assignment descends (see
 //!   cvt-core).
+//! - **HEWCVT's update sums over the generator's own cluster** ([`HarmonicSum::Cluster`], the
+//!   default): the thesis' algorithm step 2 ("for each cluster V_l, determine the cluster
+//!   means by (3.8)") rather than (3.8)'s sum over all pixels, which lets the partial-volume
+//!   pixels between two classes pull both generators (on the MRI phantom slices: mean SA 0.972
+//!   against 0.956, CSF Dice 0.875 against 0.762). Its warm start is harmonic k-means.
 //!
 //! Measured results and open questions: `docs/segmentation.md`.
 

@@ -77,10 +77,15 @@ pub struct SegParams {
     /// Start EWCVT/HEWCVT from the method's converged λ = 0 clustering of the same seed (see
     /// `cvt_core::CvtParams::warm_start`).
     pub warm_start: bool,
-    /// HEWCVT: whether each generator's harmonic update (3.8) sums over all pixels (the
-    /// default) or over its own edge-weighted Voronoi cluster (`cvt_core::HarmonicSum`).
-    #[serde(default)]
+    /// HEWCVT: whether each generator's harmonic update (3.8) sums over its own edge-weighted
+    /// Voronoi cluster (the default: the more accurate reading on the MRI phantom, slices and
+    /// volumes, docs/segmentation.md) or over all pixels (`cvt_core::HarmonicSum`).
+    #[serde(default = "cluster_sum")]
     pub harmonic_sum: HarmonicSum,
+}
+
+fn cluster_sum() -> HarmonicSum {
+    HarmonicSum::Cluster
 }
 
 impl Default for SegParams {
@@ -97,7 +102,7 @@ impl Default for SegParams {
             max_iterations: 100,
             min_segment: 0,
             warm_start: true,
-            harmonic_sum: HarmonicSum::All,
+            harmonic_sum: cluster_sum(),
         }
     }
 }
