@@ -312,6 +312,7 @@ struct TetStep {
     inverted: usize,
     min_dihedral: f64,
     conforming: bool,
+    closed_material_surfaces: bool,
     output: Option<String>,
 }
 
@@ -320,19 +321,25 @@ struct TetStep {
 fn tet_demo(labels: &[u32], like: &geometry::Grid3<f64>, a: &Args, ctx: &super::Ctx) -> Result<TetStep> {
     let grid = geometry::Grid3 { dims: like.dims, spacing: like.spacing, origin: like.origin, data: labels.to_vec() };
     let mut out = tetmesh::dual_contour(&grid, &tetmesh::DcParams::default())?;
+    // As `cvtmesh tetmesh --improve` does: pinches resolved first, the improvement's volume
+    // correction gives back what the relabelling moves.
+    let manifold = tetmesh::make_manifold(&mut out.mesh, 30);
     let mut targets = tetmesh::voxel_volumes(&grid);
     targets.remove(&0);
     targets.retain(|l, _| out.mesh.labels.contains(l));
     tetmesh::improve(&mut out.mesh, &targets, &tetmesh::ImproveParams::default());
     let m = tetmesh::mesh_metrics(&out.mesh, &grid);
     let q = &m.quality;
-    let conforming = tetmesh::check_conformity(&out.mesh).faces_match();
+    let conformity = tetmesh::check_conformity(&out.mesh);
+    let conforming = conformity.faces_match();
+    let closed_material_surfaces = conformity.materials.iter().all(|s| s.is_closed_manifold());
     ctx.say(format!(
-        "  → improved tet mesh: {} tets, dihedral {:.2}°–{:.2}°, inverted {}, conforming {conforming}, worst material volume {:+.3}% of its voxels",
+        "  → improved tet mesh: {} tets, dihedral {:.2}°–{:.2}°, inverted {}, conforming {conforming}, closed material surfaces {closed_material_surfaces} ({} tets relabelled), worst material volume {:+.3}% of its voxels",
         out.mesh.len(),
         q.dihedral.min,
         q.dihedral.max,
         q.inverted,
+        manifold.relabelled.iter().sum::<usize>(),
         100.0 * m.max_relative_volume_difference()
     ));
     let output = match &a.out {
@@ -346,7 +353,14 @@ fn tet_demo(labels: &[u32], like: &geometry::Grid3<f64>, a: &Args, ctx: &super::
         }
         None => None,
     };
-    Ok(TetStep { tets: out.mesh.len(), inverted: q.inverted, min_dihedral: q.dihedral.min, conforming, output })
+    Ok(TetStep {
+        tets: out.mesh.len(),
+        inverted: q.inverted,
+        min_dihedral: q.dihedral.min,
+        conforming,
+        closed_material_surfaces,
+        output,
+    })
 }
 
 fn round(v: &[f64]) -> Vec<f64> {
