@@ -58,7 +58,8 @@ pub struct SegOptions {
     #[arg(long, default_value_t = 0)]
     pub min_segment: usize,
     /// Start the edge-weighted iterations from the random generators' Voronoi cells, as the
-    /// thesis does, instead of from the method's converged λ = 0 clustering.
+    /// thesis does, instead of from the converged λ = 0 clustering (Lloyd for EWCVT, harmonic
+    /// k-means for HEWCVT).
     #[arg(long)]
     pub no_warm_start: bool,
     /// HEWCVT: the points each generator's harmonic update (3.8) sums over: cluster (its own

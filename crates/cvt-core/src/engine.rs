@@ -49,7 +49,8 @@ pub struct CvtOutput {
     pub iterations: usize,
     /// True when the relative energy change fell below ε before the iteration cap.
     pub converged: bool,
-    /// Feature-space Lloyd iterations run before the edge term (with `warm_start`).
+    /// Feature-space iterations at λ = 0 run before the edge term (with `warm_start`): Lloyd,
+    /// or harmonic k-means for HEWCVT under either [`crate::HarmonicSum`].
     pub warmup_iterations: usize,
 }
 

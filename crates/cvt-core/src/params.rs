@@ -30,7 +30,8 @@ pub enum HarmonicSum {
     /// c_k = Σ_{i∈V_k} u_ik x_i / Σ_{i∈V_k} u_ik over the points of the edge-weighted Voronoi
     /// cluster V_k only: a hard partition with the harmonic memberships as robust weights.
     /// Not a stationarity condition of (3.6), so the energy need not decrease per iteration.
-    /// With L∞, Powell minimises cluster k's members' share of (3.6).
+    /// With L∞, Powell minimises cluster k's members' share of (3.6). The warm start
+    /// (`CvtParams::warm_start`) is still harmonic k-means, the update over all points.
     Cluster,
 }
 
@@ -81,7 +82,8 @@ pub struct CvtParams {
     /// Iteration cap.
     pub max_iterations: usize,
     /// With an edge term: run the model at λ = 0 (Lloyd for EWCVT, harmonic k-means for
-    /// HEWCVT) to convergence first and start the edge-weighted iterations from that partition, instead of from the Voronoi cells of the initial
+    /// HEWCVT, with either `harmonic_sum`) to convergence first and start the edge-weighted
+    /// iterations from that partition, instead of from the Voronoi cells of the initial
     /// generators. The edge term freezes whatever partition it starts from; from random
     /// generators that is often one cluster swallowing the image (see the crate docs).
     pub warm_start: bool,

@@ -228,6 +228,14 @@ fn harmonic_cluster_update_sums_over_the_cluster() {
     ] {
         let out = run(&pts, &nb, &CvtParams { lambda, ..p.clone() }, &Silent).unwrap();
         assert_eq!(out.labels, vec![0, 0, 1]);
+        // A unit dimension weight takes the generic path instead of the scalar one: same bits.
+        let generic_pts = Points::new(&x, 1).unwrap().with_weights(&w).unwrap().with_dim_weights(&[1.0]).unwrap();
+        let generic = run(&generic_pts, &nb, &CvtParams { lambda, ..p.clone() }, &Silent).unwrap();
+        assert_eq!(generic.labels, out.labels);
+        assert_eq!(
+            generic.generators.iter().chain(&generic.energy).map(|v| v.to_bits()).collect::<Vec<_>>(),
+            out.generators.iter().chain(&out.energy).map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
         let (mut num, mut den, mut e) = ([0.0; 2], [0.0; 2], 0.0);
         for i in 0..3 {
             let d: Vec<f64> = (0..2).map(|k| (x[i] - c[k]).powi(2) + 2.0 * lambda * outside[i][k]).collect();

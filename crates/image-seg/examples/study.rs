@@ -1,7 +1,7 @@
 //! Parameter study: mean SA / SCV over seeds of every method on a grey image (or volume) with a
 //! truth. `cargo run --release --example study -p image-seg -- IMAGE TRUTH L RUNS OMEGA LAMBDA...`
 //! Environment: `WARM=0` (cold start), `INIT=random`, `HSUM=all|cluster` (HEWCVT's reading,
-//! default all), `METHODS=ew|hew` (EWCVT and HEWCVT, or HEWCVT only; default all four),
+//! default cluster as in `SegParams`), `METHODS=ew|hew` (EWCVT and HEWCVT, or HEWCVT only; default all four),
 //! `VERBOSE=1` (each run's final energy, SA and iterations).
 
 use geometry::io;
@@ -39,10 +39,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     for &lambda in &lambdas {
         for method in methods.iter().copied() {
-            let hs = if std::env::var("HSUM").is_ok_and(|v| v == "cluster") {
-                cvt_core::HarmonicSum::Cluster
-            } else {
+            let hs = if std::env::var("HSUM").is_ok_and(|v| v == "all") {
                 cvt_core::HarmonicSum::All
+            } else {
+                cvt_core::HarmonicSum::Cluster
             };
             let p = SegParams {
                 clusters: l,
@@ -80,7 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             let iters = m.runs.iter().map(|r| r.iterations).sum::<usize>() as f64 / runs as f64;
             println!(
-                "λ={lambda:<6} {method:?}: SA mean {mean:.4} worst {worst:.4} mean5 {mean:.6} SCV {:.3}% dice {:?} iters {iters:.1} ({:.1}s)",
+                "λ={lambda:<6} {method:?}: SA mean {mean:.4} worst {worst:.4} SA6 {mean:.6} SCV {:.3}% dice {:?} iters {iters:.1} ({:.1}s)",
                 m.scv,
                 dice0.iter().map(|d| (d * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
                 t0.elapsed().as_secs_f64()
