@@ -62,7 +62,7 @@ impl Default for SmoothParams {
 }
 
 /// Moves kept and proposed by [`smooth_interfaces`].
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SmoothStats {
     /// Vertex moves proposed over all steps.
     pub proposed: usize,
@@ -72,6 +72,8 @@ pub struct SmoothStats {
     pub gho_materials: usize,
     /// Materials left to λ|μ (boundary not a closed 2-manifold, or the flow failed).
     pub gho_fallbacks: usize,
+    /// Why, per material left to λ|μ: "label N: the flow's error".
+    pub gho_fallback_reasons: Vec<String>,
 }
 
 /// Smoothing of the interface sheets and lines (see the module docs).
@@ -158,8 +160,9 @@ fn gho_sheets(
                     moves.push((vertex(k), out.positions[k]));
                 }
             }
-            Err(_) => {
+            Err(e) => {
                 stats.gho_fallbacks += 1;
+                stats.gho_fallback_reasons.push(format!("label {}: {e}", s.label));
                 for k in (0..origin.len()).filter(|&k| !fixed[k]) {
                     taubin_too[vertex(k) as usize] = true;
                 }
