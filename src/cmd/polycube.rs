@@ -56,6 +56,10 @@ pub struct Args {
     /// Count triangles instead of weighing them by area (the thesis' sums).
     #[arg(long)]
     pub count_weighted: bool,
+    /// HBECVT: the triangles each generator's update (4.9) sums over: cluster (its own
+    /// boundary-enhanced Voronoi cluster, the thesis' algorithm step 2) or all ((4.9) as written).
+    #[arg(long, value_enum, default_value = "cluster")]
+    pub harmonic_sum: super::segment::HarmonicSumArg,
     /// Segmentation out: the surface with faces coloured by direction (.ply, .obj or .off).
     #[arg(long)]
     pub output_seg: PathBuf,
@@ -176,6 +180,10 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             InitArg::Random => NormalInit::Random { seed: a.seed },
         },
         area_weighted: !a.count_weighted,
+        harmonic_sum: match a.harmonic_sum {
+            super::segment::HarmonicSumArg::All => cvt_core::HarmonicSum::All,
+            super::segment::HarmonicSumArg::Cluster => cvt_core::HarmonicSum::Cluster,
+        },
         ..Default::default()
     };
     let params = PolycubeParams { segmentation: seg, ..Default::default() };

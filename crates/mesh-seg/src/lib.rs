@@ -41,6 +41,7 @@ pub mod normal_space;
 
 pub use eigen_space::{EigenInit, EigenSegParams, EigenSegmentation, FeatureScale, segment_eigen};
 
+pub use cvt_core::HarmonicSum;
 pub use error::MeshSegError;
 pub use normal_space::{
     DIRECTION_NAMES, Method, NormalInit, NormalSegParams, NormalSegmentation, outward_normals, principal_frame,

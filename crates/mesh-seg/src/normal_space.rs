@@ -15,8 +15,9 @@
 //!   energy change is below ε.
 //! - **HBECVT**: started from the CVT's generators (as the thesis says), assignment by the
 //!   boundary-enhanced distance (4.4) |x − c|² + λñ_k with ñ_k the triangles of the
-//!   vertex-sharing ω-ring outside cluster k, harmonic update (4.9) over all triangles, energy
-//!   (4.6). The thesis writes λñ in (4.4)–(4.6) and 2λñ in (4.7); we follow (4.4) — the engine's
+//!   vertex-sharing ω-ring outside cluster k, harmonic update (4.9) over each generator's own
+//!   cluster (the thesis' algorithm step 2; `HarmonicSum::All` for (4.9) over all triangles),
+//!   energy (4.6). The thesis writes λñ in (4.4)–(4.6) and 2λñ in (4.7); we follow (4.4) — the engine's
 //!   edge weight is set to λ/2 — so the thesis' λ values (0.001–1, Table 4.1) mean the same.
 //! - **Weights**: by default each triangle weighs its area (normalised to mean 1) in the
 //!   feature-space sums and energies — the thesis counts triangles, which lets a finely
@@ -28,7 +29,9 @@
 //! nearest to the three (so a random start that converged to a rotated arrangement gets a rotated
 //! frame, not labels of a frame it does not follow).
 
-use cvt_core::{CsrNeighbourhood, CvtParams, Exclusion, Init, Model, Neighbourhood, Partners, Points, Silent};
+use cvt_core::{
+    CsrNeighbourhood, CvtParams, Exclusion, HarmonicSum, Init, Model, Neighbourhood, Partners, Points, Silent,
+};
 use geometry::rings::face_rings;
 use geometry::sym3::sym3_eigen;
 use geometry::validate::validate_closed_surface;
@@ -74,6 +77,13 @@ pub struct NormalSegParams {
     pub init: NormalInit,
     /// Weigh triangles by area (default) rather than count them.
     pub area_weighted: bool,
+    /// HBECVT: each generator's update (4.9) over its own boundary-enhanced Voronoi cluster
+    /// (default; the thesis' algorithm step 2) or over all triangles ((4.9) as written). Over
+    /// all triangles the generators are soft means, shrunk and tilted toward the other five;
+    /// over the cluster the corner count varies less across random starts on every organic
+    /// fixture (docs/polycube.md).
+    #[serde(default = "cluster_sum")]
+    pub harmonic_sum: HarmonicSum,
     /// Relative energy change to stop at.
     pub epsilon: f64,
     /// Iteration cap of each of the two stages.
@@ -88,10 +98,15 @@ impl Default for NormalSegParams {
             omega: 2,
             init: NormalInit::Pca,
             area_weighted: true,
+            harmonic_sum: HarmonicSum::Cluster,
             epsilon: 1e-4,
             max_iterations: 100,
         }
     }
+}
+
+fn cluster_sum() -> HarmonicSum {
+    HarmonicSum::Cluster
 }
 
 /// The six axis directions, in cluster order of the PCA start: +X, −X, +Y, −Y, +Z, −Z.
@@ -182,6 +197,7 @@ pub fn segment_normals(mesh: &TriMesh, p: &NormalSegParams) -> Result<NormalSegm
             // (4.4) adds λñ; the engine adds 2·(its λ)·ñ.
             lambda: 0.5 * p.lambda,
             init: Init::Given(cvt.generators.clone()),
+            harmonic_sum: p.harmonic_sum,
             ..base
         };
         out = cvt_core::run_excluding(&points, &rings, &hp, &exclusion, &Silent)?;
@@ -193,7 +209,8 @@ pub fn segment_normals(mesh: &TriMesh, p: &NormalSegParams) -> Result<NormalSegm
     };
     let gens: Vec<[f64; 3]> = (0..6).map(|k| [0, 1, 2].map(|j| out.generators[3 * k + j])).collect();
     // The frame from the clusters' weighted mean normals (hard means): HBECVT's harmonic
-    // generators are soft means over all triangles, shrunk and tilted toward the others.
+    // generators are harmonically weighted (under HarmonicSum::All, over all triangles:
+    // shrunk and tilted toward the others).
     let mut means = [[0.0f64; 3]; 6];
     for ((nrm, &w), &l) in normals.iter().zip(&weights).zip(&out.labels) {
         means[l as usize] = geometry::vec3::add(means[l as usize], geometry::vec3::scale(*nrm, w));

@@ -3,7 +3,7 @@
 use geometry::TriMesh;
 use geometry::generate::{box_mesh, icosphere};
 use geometry::vec3::{dot, normalize};
-use mesh_seg::{Method, NormalInit, NormalSegParams, segment_normals};
+use mesh_seg::{HarmonicSum, Method, NormalInit, NormalSegParams, segment_normals};
 
 fn direction(frame: &[[f64; 3]; 3], d: u32) -> [f64; 3] {
     let a = frame[d as usize / 2];
@@ -51,19 +51,28 @@ fn sphere_directions_follow_the_normals_and_never_touch_their_opposites() {
     }
 }
 
-/// The CVT energy falls; HBECVT's need not fall at every step (the hard boundary-enhanced
-/// assignment with the polycube rule is not a descent of (4.6)) but ends below its start.
+/// The CVT energy falls. HBECVT's with (4.9) over all triangles need not fall at every step
+/// (the hard boundary-enhanced assignment with the polycube rule is not a descent of (4.6)) but
+/// ends below its start. The default cluster reading is not a minimiser of (4.6) at all (its
+/// generators are each cluster's weighted means, not the soft means of (4.9) over all
+/// triangles), so for it only convergence is asserted.
 #[test]
 fn classic_and_hbecvt_energies_fall() {
     let mut mesh = icosphere(3);
     // An ellipsoid, so the CVT has something to converge.
     mesh.positions.iter_mut().for_each(|p| *p = [1.5 * p[0], p[1], 0.7 * p[2]]);
-    let seg = segment_normals(&mesh, &NormalSegParams { init: NormalInit::Random { seed: 3 }, ..Default::default() })
-        .unwrap();
-    let e = &seg.cvt_energy;
+    let base = NormalSegParams { init: NormalInit::Random { seed: 3 }, ..Default::default() };
+    let all = segment_normals(&mesh, &NormalSegParams { harmonic_sum: HarmonicSum::All, ..base }).unwrap();
+    let e = &all.cvt_energy;
     assert!(e.last().unwrap() < &e[0], "{e:?}");
-    let h = &seg.hbecvt_energy;
+    let h = &all.hbecvt_energy;
     assert!(h.len() >= 2 && h.last().unwrap() < &h[0], "{h:?}");
+    let own = segment_normals(&mesh, &base).unwrap();
+    assert_eq!(own.cvt_energy, all.cvt_energy);
+    let h = &own.hbecvt_energy;
+    assert!(h.len() >= 2 && h.len() < base.max_iterations, "{h:?}");
+    let rel = (h[h.len() - 1] - h[h.len() - 2]).abs() / h[h.len() - 2];
+    assert!(rel < base.epsilon, "{h:?}");
 }
 
 #[test]
