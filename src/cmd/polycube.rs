@@ -70,6 +70,10 @@ pub struct Args {
     /// direction (.ply, .obj or .off).
     #[arg(long)]
     pub output_map: Option<PathBuf>,
+    /// A picture out (.png): the segmentation's direction colours on the input, from the front
+    /// and the back, dark lines where the chart changes.
+    #[arg(long)]
+    pub render: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -152,6 +156,11 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     if !matches!(geometry::io::extension(&a.output_seg).as_str(), "ply" | "obj" | "off") {
         return Err(input(format!("{}: the segmentation is written as .ply, .obj or .off", a.output_seg.display())));
     }
+    if let Some(f) = &a.render
+        && geometry::io::extension(f) != "png"
+    {
+        return Err(input(format!("--render {}: use .png", f.display())));
+    }
     if let Some(p) = &a.output_polycube
         && geometry::io::extension(p) != "obj"
     {
@@ -207,6 +216,9 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         let mapped = geometry::TriMesh::new(m.positions.clone(), mesh.triangles.clone());
         geometry::io::write_mesh_coloured(path, &mapped, &colours)
             .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &a.render {
+        super::render_views(path, &mesh, &direction_colours(&out.labels))?;
     }
     let runs = match a.runs {
         None => None,
