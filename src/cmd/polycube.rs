@@ -71,7 +71,7 @@ pub struct Args {
     #[arg(long)]
     pub output_map: Option<PathBuf>,
     /// A picture out (.png): the segmentation's direction colours on the input, from the front
-    /// and the back, dark lines where the chart changes.
+    /// and the back.
     #[arg(long)]
     pub render: Option<PathBuf>,
 }

@@ -1,6 +1,6 @@
 //! A small software renderer for looking at results without a viewer: orthographic view of a
-//! triangle mesh with per-face colours, flat Lambert shading and a z-buffer, optional dark
-//! edges where the colour changes (segment boundaries). Pictures for the docs and `--render`
+//! triangle mesh with per-face colours, flat Lambert shading and a z-buffer (no edge lines:
+//! segments show as colour changes). Pictures for the docs and `--render`
 //! options; not a general renderer.
 
 use crate::grid::Grid2;

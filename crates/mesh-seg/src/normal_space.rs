@@ -80,8 +80,9 @@ pub struct NormalSegParams {
     /// HBECVT: each generator's update (4.9) over its own boundary-enhanced Voronoi cluster
     /// (default; the thesis' algorithm step 2) or over all triangles ((4.9) as written). Over
     /// all triangles the generators are soft means, shrunk and tilted toward the other five;
-    /// over the cluster the corner count varies less across random starts on every organic
-    /// fixture (docs/polycube.md).
+    /// over the cluster the corner count varies less across random starts on five organic
+    /// fixtures and ties on two, and two settings without a valid map get one
+    /// (docs/polycube.md).
     #[serde(default = "cluster_sum")]
     pub harmonic_sum: HarmonicSum,
     /// Relative energy change to stop at.

@@ -55,9 +55,11 @@ fn sphere_directions_follow_the_normals_and_never_touch_their_opposites() {
 /// (the hard boundary-enhanced assignment with the polycube rule is not a descent of (4.6)) but
 /// ends below its start. The default cluster reading is not a minimiser of (4.6) at all (its
 /// generators are each cluster's weighted means, not the soft means of (4.9) over all
-/// triangles), so for it only convergence is asserted.
+/// triangles): for it, it stops by the ε rule before the cap, its energy stays within 1 % of
+/// where it started (the ellipsoid's rises 0.4 %), and no triangle touches the opposite
+/// direction.
 #[test]
-fn classic_and_hbecvt_energies_fall() {
+fn cvt_energy_falls_and_hbecvt_settles() {
     let mut mesh = icosphere(3);
     // An ellipsoid, so the CVT has something to converge.
     mesh.positions.iter_mut().for_each(|p| *p = [1.5 * p[0], p[1], 0.7 * p[2]]);
@@ -73,6 +75,8 @@ fn classic_and_hbecvt_energies_fall() {
     assert!(h.len() >= 2 && h.len() < base.max_iterations, "{h:?}");
     let rel = (h[h.len() - 1] - h[h.len() - 2]).abs() / h[h.len() - 2];
     assert!(rel < base.epsilon, "{h:?}");
+    assert!(h.iter().all(|&e| (e - h[0]).abs() < 0.01 * h[0]), "{h:?}");
+    assert_eq!((own.opposite_contacts, all.opposite_contacts), (0, 0));
 }
 
 #[test]
