@@ -142,7 +142,17 @@ fn gho_sheets(
     for s in crate::surfaces::material_surfaces(mesh) {
         // Where the material touches itself at a vertex, its boundary is split into one copy
         // per fan, and the copies held: the flow needs a 2-manifold.
-        let Ok((split, origin)) = geometry::fans::split_fans(&s.surface) else { continue };
+        let (split, origin) = match geometry::fans::split_fans(&s.surface) {
+            Ok(split) => split,
+            Err(e) => {
+                stats.gho_fallbacks += 1;
+                stats.gho_fallback_reasons.push(format!("label {}: splitting its fans: {e}", s.label));
+                for &v in s.vertices.iter().filter(|&&v| owner(v) == Some(s.label)) {
+                    taubin_too[v as usize] = true;
+                }
+                continue;
+            }
+        };
         let mut copies = vec![0u32; s.vertices.len()];
         for &o in &origin {
             copies[o as usize] += 1;
