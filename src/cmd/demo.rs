@@ -65,10 +65,53 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     let superpixels = superpixel_demo(a, ctx)?;
     let eigen = eigen_demo(a, ctx)?;
     let smoothing = smooth_demo(a, ctx)?;
+    let polycube = polycube_demo(a, ctx)?;
     super::to_report(&serde_json::json!({
         "steps": steps, "segmentations": segmentations, "superpixels": superpixels, "eigen": eigen,
-        "smoothing": smoothing,
+        "smoothing": smoothing, "polycube": polycube,
     }))
+}
+
+#[derive(Serialize)]
+struct PolycubeStep {
+    charts: usize,
+    corners: usize,
+    valid: bool,
+    flipped: Option<usize>,
+    outputs: Vec<String>,
+}
+
+/// HBECVT of a stretched sphere's normals into six directions and its polycube — a box: six
+/// charts, eight corners, a bijective map (thesis 4.1–4.2).
+fn polycube_demo(a: &Args, ctx: &super::Ctx) -> Result<PolycubeStep> {
+    let mut mesh = icosphere(4);
+    mesh.positions.iter_mut().for_each(|p| *p = [1.5 * p[0], p[1], 0.7 * p[2]]);
+    let out = polycube::polycube_segmentation(&mesh, &polycube::PolycubeParams::default())?;
+    let flipped = out.mapping.as_ref().map(|m| m.flipped);
+    ctx.say(format!(
+        "ellipsoid polycube (HBECVT): {} charts, {} corners, valid {}, flipped {}",
+        out.charts,
+        out.corners.len(),
+        out.valid,
+        flipped.map_or("-".into(), |f| f.to_string())
+    ));
+    let mut outputs = Vec::new();
+    if let Some(dir) = &a.out {
+        let colours = super::polycube::direction_colours(&out.labels);
+        let path = dir.join("ellipsoid_polycube_seg.ply");
+        io::write_mesh_coloured(&path, &mesh, &Colours::PerFace(colours.clone()))?;
+        outputs.push(path.display().to_string());
+        if let Some(m) = &out.mapping {
+            let path = dir.join("ellipsoid_polycube_map.ply");
+            let mapped = geometry::TriMesh::new(m.positions.clone(), mesh.triangles.clone());
+            io::write_mesh_coloured(&path, &mapped, &Colours::PerFace(colours))?;
+            outputs.push(path.display().to_string());
+        }
+        for p in &outputs {
+            ctx.say(format!("  wrote {p}"));
+        }
+    }
+    Ok(PolycubeStep { charts: out.charts, corners: out.corners.len(), valid: out.valid, flipped, outputs })
 }
 
 #[derive(Serialize)]
