@@ -34,7 +34,8 @@ fn bench(c: &mut Criterion) {
     let pcp = PolycubeParams::default();
     let p = HexParams::default();
     if let Ok(pc) = polycube_segmentation(&mesh, &pcp) {
-        let raw = HexParams { optimise: OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, ..p.optimise }, ..p };
+        let raw =
+            HexParams { optimise: OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, ..p.optimise }, ..p };
         g.bench_function("hex_no_optimise", |b| {
             b.iter(|| black_box(hex_mesh_from_polycube(&mesh, &pc, &raw).map(|o| o.mesh.len())))
         });
@@ -42,7 +43,9 @@ fn bench(c: &mut Criterion) {
             b.iter(|| black_box(hex_mesh_from_polycube(&mesh, &pc, &p).map(|o| o.quality.inverted)))
         });
     }
-    g.bench_function("surface_to_hex", |b| b.iter(|| black_box(hex_mesh(&mesh, &pcp, &p).map(|o| o.1.quality.inverted))));
+    g.bench_function("surface_to_hex", |b| {
+        b.iter(|| black_box(hex_mesh(&mesh, &pcp, &p).map(|o| o.1.quality.inverted)))
+    });
     g.finish();
 }
 

@@ -76,8 +76,33 @@ fn demo_runs_and_writes_viewable_meshes() {
     assert_eq!(r["tets"].as_u64(), Some(0));
     assert_eq!(r["hex_quality"]["inverted"].as_u64(), Some(0));
     assert!(r["hex_quality"]["scaled_jacobian"]["min"].as_f64().expect("min SJ") > 0.3);
+    // Its T-mesh: hexes again, levels as labels, the hanging nodes as cell and point data with
+    // one value per cell and per point, and as many hanging nodes as the report says.
+    let t = hex["tmesh"].clone();
+    let n_t = t["hexes"].as_u64().expect("T-mesh hexes") as usize;
+    let text = std::fs::read_to_string(out.join("sphere_tmesh.vtk")).expect("T-mesh VTK written");
+    let after = |key: &str| -> Vec<&str> { text.split_whitespace().skip_while(|&w| w != key).skip(1).collect() };
+    let points: usize = after("POINTS")[0].parse().expect("points");
+    let types = after("CELL_TYPES");
+    assert_eq!(types[0].parse::<usize>().expect("count"), n_t);
+    assert!(types[1..=n_t].iter().all(|&t| t == "12"));
+    let per_hex = after("hanging_nodes");
+    assert_eq!(&per_hex[..3], ["int", "1", "LOOKUP_TABLE"]);
+    let counts: Vec<u32> = per_hex[4..4 + n_t].iter().map(|c| c.parse().expect("count")).collect();
+    assert!(counts.iter().all(|&c| c <= 18), "a hex has at most 12 edge and 6 face midpoints");
+    let point_data = after("POINT_DATA");
+    assert_eq!(point_data[0].parse::<usize>().expect("points"), points);
+    let flags: Vec<u32> = point_data[7..7 + points].iter().map(|c| c.parse().expect("flag")).collect();
+    let hanging = flags.iter().filter(|&&f| f == 1).count();
+    assert!(flags.iter().all(|&f| f <= 1));
+    assert_eq!(hanging as u64, t["hanging_nodes"].as_u64().expect("hanging"));
+    let levels = t["per_level"].as_array().expect("levels");
+    assert!(levels.len() == 3 && levels[1].as_u64().expect("level 1") > 0, "the sphere is refined: {levels:?}");
+    assert!(hanging > 0 && counts.iter().any(|&c| c > 0));
+    let r = report(&["mesh-info", out.join("sphere_tmesh.vtk").to_str().expect("utf-8")], dir.path());
+    assert_eq!(r["hexes"].as_u64(), Some(n_t as u64));
+    assert_eq!(r["hex_quality"]["inverted"].as_u64(), Some(0));
 }
-
 
 #[test]
 fn usage_and_missing_files_exit_2_with_one_line() {

@@ -123,13 +123,29 @@ struct HexStep {
     inverted: usize,
     hausdorff_rel: f64,
     output: Option<String>,
+    tmesh: TMeshStep,
+}
+
+#[derive(Serialize)]
+struct TMeshStep {
+    hexes: usize,
+    per_level: Vec<usize>,
+    hanging_nodes: usize,
+    min_scaled_jacobian: f64,
+    inverted: usize,
+    hausdorff_rel: f64,
+    output: Option<String>,
 }
 
 /// An all-hex mesh of the generated sphere through its polycube (a cube): lattice, pillow,
-/// optimisation (thesis 4.3).
+/// optimisation (thesis 4.3), and its volumetric T-mesh.
 fn hexmesh_demo(a: &Args, ctx: &super::Ctx) -> Result<HexStep> {
     let mesh = icosphere(3);
-    let p = hexmesh::HexParams { resolution: hexmesh::Resolution::Hexes(2000), ..Default::default() };
+    let p = hexmesh::HexParams {
+        resolution: hexmesh::Resolution::Hexes(2000),
+        tmesh: Some(hexmesh::TMeshParams { tolerance: 0.001, max_levels: 2, ..Default::default() }),
+        ..Default::default()
+    };
     let (_, out) = hexmesh::hex_mesh(&mesh, &polycube::PolycubeParams::default(), &p)?;
     let q = &out.quality;
     ctx.say(format!(
@@ -149,7 +165,35 @@ fn hexmesh_demo(a: &Args, ctx: &super::Ctx) -> Result<HexStep> {
         }
         None => None,
     };
+    let t = out.tmesh.as_ref().ok_or_else(|| anyhow::anyhow!("the T-mesh was not built"))?;
+    ctx.say(format!(
+        "sphere T-mesh: {} hexes ({:?} per level), {} hanging nodes, scaled Jacobian min {:.3}, Hausdorff {:.3} %",
+        t.stats.hexes,
+        t.stats.per_level,
+        t.stats.hanging_nodes,
+        t.stats.quality.scaled_jacobian.min,
+        100.0 * t.stats.hausdorff.relative
+    ));
+    let tmesh_output = match &a.out {
+        Some(dir) => {
+            let path = dir.join("sphere_tmesh.vtk");
+            super::hexmesh::write_tmesh(&path, t)?;
+            ctx.say(format!("  wrote {}", path.display()));
+            Some(path.display().to_string())
+        }
+        None => None,
+    };
+    let tmesh = TMeshStep {
+        hexes: t.stats.hexes,
+        per_level: t.stats.per_level.clone(),
+        hanging_nodes: t.stats.hanging_nodes,
+        min_scaled_jacobian: t.stats.quality.scaled_jacobian.min,
+        inverted: t.stats.quality.inverted,
+        hausdorff_rel: t.stats.hausdorff.relative,
+        output: tmesh_output,
+    };
     Ok(HexStep {
+        tmesh,
         hexes: out.mesh.len(),
         min_scaled_jacobian: q.scaled_jacobian.min,
         mean_scaled_jacobian: q.scaled_jacobian.mean,

@@ -50,6 +50,29 @@ pub struct Args {
     /// The boundary quads out (.vtk, .mesh, or .ply/.obj/.off split into triangles).
     #[arg(long)]
     pub output_boundary: Option<PathBuf>,
+    /// Also the volumetric T-mesh (octree subdivision of the uniform mesh) out (.vtk: levels
+    /// as cell labels, hanging nodes as cell and point data).
+    #[arg(long)]
+    pub tmesh: Option<PathBuf>,
+    /// T-mesh: split boundary cells farther than this from the input (fraction of its
+    /// bounding-box diagonal) [default: 0.002].
+    #[arg(long, requires = "tmesh")]
+    pub tolerance: Option<f64>,
+    /// T-mesh: levels of subdivision at most [default: 3].
+    #[arg(long, requires = "tmesh")]
+    pub tmesh_levels: Option<usize>,
+}
+
+#[derive(Serialize)]
+struct TMeshSummary {
+    #[serde(flatten)]
+    stats: hexmesh::TMeshStats,
+    min_scaled_jacobian: f64,
+    mean_scaled_jacobian: f64,
+    inverted: usize,
+    hausdorff_rel: f64,
+    params: hexmesh::TMeshParams,
+    output: String,
 }
 
 #[derive(Serialize)]
@@ -78,10 +101,24 @@ struct Report {
     /// The polycube (null for the torus primitive).
     polycube: Option<PolycubeSummary>,
     stages: Vec<(String, hexmesh::StageQuality)>,
+    /// The volumetric T-mesh (with --tmesh).
+    tmesh: Option<TMeshSummary>,
     detail: hexmesh::HexOutput,
     params: HexParams,
     seconds: f64,
     output: String,
+}
+
+/// Writes a T-mesh as legacy VTK: its levels as the cell labels, the hanging nodes on each
+/// hex as the cell array `hanging_nodes`, whether each node hangs as the point array
+/// `hanging`.
+pub(crate) fn write_tmesh(path: &std::path::Path, t: &hexmesh::TMesh) -> Result<()> {
+    let mut cells: geometry::CellMesh = t.mesh.clone().into();
+    cells.hex_labels = t.level.iter().map(|&l| i32::from(l)).collect();
+    let per_hex: Vec<i32> = t.hanging_per_hex.iter().map(|&h| i32::from(h)).collect();
+    let per_node: Vec<i32> = t.hanging.iter().map(|&h| i32::from(h)).collect();
+    geometry::io::write_vtk_with_arrays(path, &cells, &[("hanging_nodes", &per_hex)], &[("hanging", &per_node)])
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
@@ -93,6 +130,25 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         && !matches!(geometry::io::extension(b).as_str(), "vtk" | "mesh" | "ply" | "obj" | "off")
     {
         return Err(input(format!("{}: the boundary is written as .vtk, .mesh, .ply, .obj or .off", b.display())));
+    }
+    if let Some(t) = &a.tmesh
+        && geometry::io::extension(t) != "vtk"
+    {
+        return Err(input(format!(
+            "{}: the T-mesh is written as .vtk (its levels and hanging nodes are VTK cell and point data)",
+            t.display()
+        )));
+    }
+    let tmesh_params = a.tmesh.as_ref().map(|_| {
+        let d = hexmesh::TMeshParams::default();
+        hexmesh::TMeshParams {
+            tolerance: a.tolerance.unwrap_or(d.tolerance),
+            max_levels: a.tmesh_levels.unwrap_or(d.max_levels),
+            ..d
+        }
+    });
+    if let Some(t) = &tmesh_params {
+        t.validate().map_err(|e| input(format!("--tolerance / --tmesh-levels: {e}")))?;
     }
     if !(a.lambda >= 0.0) {
         return Err(input(format!("--lambda {} must be ≥ 0", a.lambda)));
@@ -136,6 +192,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         } else {
             defaults.optimise
         },
+        tmesh: tmesh_params,
         ..defaults
     };
     let (out, polycube, primitive) = if genus == Some(1) {
@@ -143,7 +200,8 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         (out, None, "torus")
     } else {
         let pc = polycube_segmentation(&mesh, &pcp).with_context(|| format!("polycube of {name}"))?;
-        let summary = PolycubeSummary { charts: pc.charts, corners: pc.corners.len(), seconds: start.elapsed().as_secs_f64() };
+        let summary =
+            PolycubeSummary { charts: pc.charts, corners: pc.corners.len(), seconds: start.elapsed().as_secs_f64() };
         let out = hex_mesh_from_polycube(&mesh, &pc, &params).with_context(|| format!("hex mesh of {name}"))?;
         (out, Some(summary), "polycube")
     };
@@ -158,6 +216,33 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         };
         geometry::io::write_cell_mesh(path, &cells).with_context(|| format!("writing {}", path.display()))?;
     }
+    let tmesh = match (&out.tmesh, &a.tmesh, tmesh_params) {
+        (Some(t), Some(path), Some(params)) => {
+            write_tmesh(path, t)?;
+            let q = &t.stats.quality;
+            ctx.say(format!(
+                "T-mesh: {} hexes ({:?} per level), {} hanging nodes, min scaled Jacobian {:.3}, {} inverted, Hausdorff {:.3} % (uniform {:.3} % → {:.3} % sampled)",
+                t.stats.hexes,
+                t.stats.per_level,
+                t.stats.hanging_nodes,
+                q.scaled_jacobian.min,
+                q.inverted,
+                100.0 * t.stats.hausdorff.relative,
+                100.0 * t.stats.max_distance_before,
+                100.0 * t.stats.max_distance_after,
+            ));
+            Some(TMeshSummary {
+                stats: t.stats.clone(),
+                min_scaled_jacobian: q.scaled_jacobian.min,
+                mean_scaled_jacobian: q.scaled_jacobian.mean,
+                inverted: q.inverted,
+                hausdorff_rel: t.stats.hausdorff.relative,
+                params,
+                output: path.display().to_string(),
+            })
+        }
+        _ => None,
+    };
     let seconds = start.elapsed().as_secs_f64();
     let q = &out.quality;
     ctx.say(format!(
@@ -185,6 +270,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         primitive,
         polycube,
         stages: out.stages.clone(),
+        tmesh,
         params,
         detail: out,
         seconds,

@@ -25,7 +25,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let t = std::time::Instant::now();
     let (pc, out) = hex_mesh(&mesh, &Default::default(), &p)?;
-    println!("{path}: {} charts, {} corners; lattice {:?}, cell {:.4}", pc.charts, pc.corners.len(), out.lattice, out.cell);
+    println!(
+        "{path}: {} charts, {} corners; lattice {:?}, cell {:.4}",
+        pc.charts,
+        pc.corners.len(),
+        out.lattice,
+        out.cell
+    );
     for (name, s) in &out.stages {
         println!("  {name:>10}: {} hexes, min SJ {:.3}, inverted {}", s.hexes, s.min_scaled_jacobian, s.inverted);
     }
@@ -57,7 +63,13 @@ fn render_boundary(out: &hexmesh::HexOutput, path: &str) -> Result<(), Box<dyn s
         .flat_map(|(i, q)| {
             let sj = geometry::quality::quad_scaled_jacobian(&q.map(|v| b.positions[v as usize]));
             let shade = 20 * ((i * 7919) % 5) as u8;
-            let c = if sj < 0.3 { [230, 30 + shade, 30] } else if sj < 0.5 { [230, 200, 40 + shade] } else { [150 + shade, 150 + shade, 170 + shade] };
+            let c = if sj < 0.3 {
+                [230, 30 + shade, 30]
+            } else if sj < 0.5 {
+                [230, 200, 40 + shade]
+            } else {
+                [150 + shade, 150 + shade, 170 + shade]
+            };
             [c, c]
         })
         .collect();

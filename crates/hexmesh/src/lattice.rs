@@ -230,7 +230,8 @@ impl Lattice {
 
     /// Whether cell `c` (possibly outside the lattice) is inside the solid.
     pub fn is_inside(&self, c: [i64; 3]) -> bool {
-        (0..3).all(|a| c[a] >= 0 && (c[a] as usize) < self.dims[a]) && self.inside[self.cell_index(c.map(|x| x as usize))]
+        (0..3).all(|a| c[a] >= 0 && (c[a] as usize) < self.dims[a])
+            && self.inside[self.cell_index(c.map(|x| x as usize))]
     }
 
     /// Cells inside.

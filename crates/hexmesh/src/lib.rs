@@ -43,6 +43,7 @@ pub mod pillow;
 pub mod pipeline;
 pub mod placement;
 pub mod surface;
+pub mod tmesh;
 pub mod torus;
 pub mod uniform;
 
@@ -51,4 +52,5 @@ pub use lattice::Lattice;
 pub use metrics::Hausdorff;
 pub use optimise::{OptimiseParams, OptimiseStats};
 pub use pipeline::{HexOutput, HexParams, Resolution, StageQuality, hex_mesh, hex_mesh_from_polycube};
+pub use tmesh::{TMesh, TMeshParams, TMeshStats, tmesh};
 pub use torus::torus_hex_mesh;

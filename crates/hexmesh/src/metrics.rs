@@ -35,7 +35,10 @@ pub fn hausdorff(positions: &[[f64; 3]], quads: &[[u32; 4]], input: &TriMesh, in
                 for j in 0..S {
                     let (u, w) = (i as f64 / (S - 1) as f64, j as f64 / (S - 1) as f64);
                     let p = [0, 1, 2].map(|k| {
-                        (1.0 - u) * (1.0 - w) * c[0][k] + u * (1.0 - w) * c[1][k] + u * w * c[2][k] + (1.0 - u) * w * c[3][k]
+                        (1.0 - u) * (1.0 - w) * c[0][k]
+                            + u * (1.0 - w) * c[1][k]
+                            + u * w * c[2][k]
+                            + (1.0 - u) * w * c[3][k]
                     });
                     let d = input_bvh.nearest(p).map_or(0.0, |r| r.0);
                     sum += d;
@@ -58,8 +61,7 @@ pub fn hausdorff(positions: &[[f64; 3]], quads: &[[u32; 4]], input: &TriMesh, in
             [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0)
         }))
         .collect();
-    let input_to_hex =
-        samples.par_iter().map(|&p| hex_bvh.nearest(p).map_or(0.0, |r| r.0)).reduce(|| 0.0, f64::max);
+    let input_to_hex = samples.par_iter().map(|&p| hex_bvh.nearest(p).map_or(0.0, |r| r.0)).reduce(|| 0.0, f64::max);
     let diag = input.bounding_box().diagonal().max(f64::MIN_POSITIVE);
     Hausdorff {
         hex_to_input,

@@ -19,9 +19,9 @@
 //! The vertices are swept in colour classes (no two in a class share a hex), each class in
 //! parallel with exact local objectives: the result does not depend on the thread count.
 
-use geometry::quality::{hex_jacobians, hex_scaled_jacobians};
 use geometry::TriMesh;
 use geometry::closest::TriangleBvh;
+use geometry::quality::{hex_jacobians, hex_scaled_jacobians};
 use geometry::vec3::{cross, det3, norm, normalize, sub};
 use polycube::InverseMap;
 use rayon::prelude::*;
@@ -57,7 +57,17 @@ pub struct OptimiseParams {
 
 impl Default for OptimiseParams {
     fn default() -> Self {
-        OptimiseParams { untangle_passes: 30, passes: 8, sharpness: 20.0, evaluations: 200, active_below: 0.6, floor: 0.8, tail_passes: 30, tail_below: 0.4, tail_evaluations: 300 }
+        OptimiseParams {
+            untangle_passes: 30,
+            passes: 8,
+            sharpness: 20.0,
+            evaluations: 200,
+            active_below: 0.6,
+            floor: 0.8,
+            tail_passes: 30,
+            tail_below: 0.4,
+            tail_evaluations: 300,
+        }
     }
 }
 
@@ -85,6 +95,9 @@ pub enum Freedom {
     Interior,
     /// On the polycube, through the inverse map.
     Surface(BoundaryNode),
+    /// Not at all (a T-mesh's hanging node, held where the subdivision put it on its coarser
+    /// neighbour's edge or face).
+    Fixed,
 }
 
 /// The elements of every node, with the node's corner index in each (CSR).
@@ -148,7 +161,9 @@ impl Local<'_> {
 
     /// Worst scaled Jacobian of hex e.
     fn hex_min(&self, e: usize) -> f64 {
-        hex_scaled_jacobians(&self.hexes[e].map(|u| self.positions[u as usize])).into_iter().fold(f64::INFINITY, f64::min)
+        hex_scaled_jacobians(&self.hexes[e].map(|u| self.positions[u as usize]))
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -214,11 +229,13 @@ pub fn optimise(
     let movable = |v: usize, freedom: &[Freedom]| match &freedom[v] {
         Freedom::Interior => true,
         Freedom::Surface(b) => b.slide != Slide::Fixed,
+        Freedom::Fixed => false,
     };
     let mut pass = 0;
     while pass < p.passes + p.tail_passes {
         let tail = pass >= p.passes;
-        let (below, evaluations) = if tail { (p.tail_below, p.tail_evaluations) } else { (p.active_below, p.evaluations) };
+        let (below, evaluations) =
+            if tail { (p.tail_below, p.tail_evaluations) } else { (p.active_below, p.evaluations) };
         let active: Vec<u32> = if pass == 0 {
             (0..n as u32).filter(|&v| movable(v as usize, freedom)).collect()
         } else {
@@ -309,6 +326,7 @@ pub(crate) fn relocate(
     }
     let (space, origin, dirs): (Space, [f64; 3], Vec<[f64; 3]>) = match own {
         Freedom::Interior => (Space::Free, x0, vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+        Freedom::Fixed => return None,
         Freedom::Surface(b) => match b.slide {
             Slide::Fixed => return None,
             Slide::Surface => {
@@ -421,12 +439,16 @@ fn untangle(
     for _ in 0..p.untangle_passes {
         let inverted: Vec<bool> = hexes
             .par_iter()
-            .map(|h| hex_jacobians(&h.map(|u| positions[u as usize]))[..8].iter().any(|[a, b, c]| !(det3(*a, *b, *c) > 0.0)))
+            .map(|h| {
+                hex_jacobians(&h.map(|u| positions[u as usize]))[..8].iter().any(|[a, b, c]| !(det3(*a, *b, *c) > 0.0))
+            })
             .collect();
         let active: Vec<u32> = (0..n as u32)
             .filter(|&v| {
                 matches!(freedom[v as usize], Freedom::Interior)
-                    && list[start[v as usize] as usize..start[v as usize + 1] as usize].iter().any(|&(e, _)| inverted[e as usize])
+                    && list[start[v as usize] as usize..start[v as usize + 1] as usize]
+                        .iter()
+                        .any(|&(e, _)| inverted[e as usize])
             })
             .collect();
         if active.is_empty() {
@@ -440,7 +462,8 @@ fn untangle(
                 .par_iter()
                 .map(|&v| {
                     let v = v as usize;
-                    let l = nbrs[v].iter().map(|&u| norm(sub(pos[u as usize], pos[v]))).sum::<f64>() / nbrs[v].len().max(1) as f64;
+                    let l = nbrs[v].iter().map(|&u| norm(sub(pos[u as usize], pos[v]))).sum::<f64>()
+                        / nbrs[v].len().max(1) as f64;
                     let beta = 1e-3 * l * l * l;
                     let mine = &list[start[v] as usize..start[v + 1] as usize];
                     let eval = |x: [f64; 3]| {

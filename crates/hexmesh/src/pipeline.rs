@@ -17,6 +17,7 @@ use crate::optimise::{Freedom, OptimiseParams, OptimiseStats, Surface, optimise}
 use crate::pillow::pillow;
 use crate::placement::{boundary_nodes, harmonic_interior, sharp_edges};
 use crate::surface::{QuadOptimiseParams, SurfaceStats, optimise_quads, smooth_surface};
+use crate::tmesh::{TMesh, TMeshParams};
 use crate::uniform::GridMesh;
 
 /// How fine the lattice is.
@@ -54,6 +55,8 @@ pub struct HexParams {
     pub surface_optimise: QuadOptimiseParams,
     /// Optimisation of the minimum scaled Jacobian (passes 0: none).
     pub optimise: OptimiseParams,
+    /// The volumetric T-mesh of the uniform mesh too (None: not built).
+    pub tmesh: Option<TMeshParams>,
 }
 
 impl Default for HexParams {
@@ -66,6 +69,7 @@ impl Default for HexParams {
             surface_iterations: 20,
             surface_optimise: QuadOptimiseParams::default(),
             optimise: OptimiseParams::default(),
+            tmesh: None,
         }
     }
 }
@@ -81,7 +85,7 @@ pub struct StageQuality {
     pub inverted: usize,
 }
 
-fn stage(mesh: &[[f64; 3]], hexes: &[[u32; 8]]) -> StageQuality {
+pub(crate) fn stage(mesh: &[[f64; 3]], hexes: &[[u32; 8]]) -> StageQuality {
     use rayon::prelude::*;
     let (min, inverted) = hexes
         .par_iter()
@@ -120,6 +124,9 @@ pub struct HexOutput {
     pub surface_moves: usize,
     /// CG iterations of the harmonic interior.
     pub harmonic_iterations: usize,
+    /// The volumetric T-mesh, when asked for.
+    #[serde(skip)]
+    pub tmesh: Option<TMesh>,
     /// Seconds per stage: lattice, placement, pillow, optimise, metrics.
     pub seconds: Vec<(String, f64)>,
 }
@@ -169,6 +176,9 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
         if !(f > 0.0 && f <= 1.0) {
             return Err(HexError::InvalidParameter { name, message: format!("{f} (must be in (0, 1])") });
         }
+    }
+    if let Some(t) = &p.tmesh {
+        t.validate()?;
     }
     if !(p.feature_angle >= 0.0 && p.feature_angle <= 180.0) {
         return Err(HexError::InvalidParameter {
@@ -233,11 +243,11 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
         &Surface { bvh: &bvh, mesh, inverse: Some(&inverse) },
         &p.surface_optimise,
     );
-    let fixed: Vec<Option<[f64; 3]>> =
-        nodes.iter().zip(&surface_pos).map(|(b, &x)| b.as_ref().map(|_| x)).collect();
+    let fixed: Vec<Option<[f64; 3]>> = nodes.iter().zip(&surface_pos).map(|(b, &x)| b.as_ref().map(|_| x)).collect();
     let (positions, harmonic_iterations) = harmonic_interior(&grid.hexes, &fixed);
     lap("placement", &mut t);
-    let f = finish(mesh, &bvh, positions, grid.hexes.clone(), grid.quads.clone(), nodes, Some(&inverse), p, &mut seconds);
+    let f =
+        finish(mesh, &bvh, positions, grid.hexes.clone(), grid.quads.clone(), nodes, Some(&inverse), p, &mut seconds)?;
     Ok(HexOutput {
         mesh: f.mesh,
         boundary: f.boundary,
@@ -250,6 +260,7 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
         surface,
         surface_moves,
         harmonic_iterations,
+        tmesh: f.tmesh,
         seconds,
     })
 }
@@ -262,10 +273,12 @@ pub(crate) struct Finished {
     pub quality: HexQuality,
     pub hausdorff: Hausdorff,
     pub optimise: Option<OptimiseStats>,
+    pub tmesh: Option<TMesh>,
 }
 
 /// The stages every hex mesh goes through once its nodes are placed: orientation, pillowing,
-/// optimisation, metrics (`nodes`: each boundary node's freedom, None inside).
+/// optimisation, metrics, the T-mesh when asked for (`nodes`: each boundary node's freedom,
+/// None inside).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn finish(
     mesh: &TriMesh,
@@ -277,7 +290,7 @@ pub(crate) fn finish(
     inverse: Option<&polycube::InverseMap>,
     p: &HexParams,
     seconds: &mut Vec<(String, f64)>,
-) -> Finished {
+) -> Result<Finished, HexError> {
     let mut t = Instant::now();
     let mut lap = |name: &str, t: &mut Instant| {
         seconds.push((name.to_string(), t.elapsed().as_secs_f64()));
@@ -285,8 +298,7 @@ pub(crate) fn finish(
     };
     orient(&positions, &mut hexes, &mut quads);
     let mut stages = vec![("uniform".to_string(), stage(&positions, &hexes))];
-    let mut freedom: Vec<Freedom> =
-        nodes.into_iter().map(|b| b.map_or(Freedom::Interior, Freedom::Surface)).collect();
+    let mut freedom: Vec<Freedom> = nodes.into_iter().map(|b| b.map_or(Freedom::Interior, Freedom::Surface)).collect();
     if p.pillow {
         // Half a boundary edge deep, but no deeper than 0.4 of the way to the medial surface
         // below the node: in a part one or two cells thick the pillows from both sides would
@@ -328,8 +340,17 @@ pub(crate) fn finish(
     let quality = hex_mesh_quality(&hex);
     let hd = hausdorff(&hex.positions, &quads, mesh, bvh);
     lap("metrics", &mut t);
+    let tmesh = p
+        .tmesh
+        .map(|tp| {
+            crate::tmesh::tmesh(&hex.positions, &hex.cells, &quads, &freedom, mesh, bvh, inverse, &tp, &p.optimise)
+        })
+        .transpose()?;
+    if tmesh.is_some() {
+        lap("tmesh", &mut t);
+    }
     let boundary = QuadMesh::new(hex.positions.clone(), quads);
-    Finished { mesh: hex, boundary, stages, quality, hausdorff: hd, optimise: optimise_stats }
+    Ok(Finished { mesh: hex, boundary, stages, quality, hausdorff: hd, optimise: optimise_stats, tmesh })
 }
 
 /// Turns every hex (and boundary quad) over when the whole mesh has negative volume: a lattice

@@ -145,7 +145,9 @@ pub fn smooth_surface(
     let mut stats = SurfaceStats { folded_before, min_sine_before, ..Default::default() };
     // The worst corner of v's quads with v at x (surface normal nv there).
     let worst = |v: usize, x: [f64; 3], nv: [f64; 3], pos: &[[f64; 3]], normal: &[[f64; 3]]| {
-        let at = |u: u32| if u as usize == v { (x, nv, crease[v]) } else { (pos[u as usize], normal[u as usize], crease[u as usize]) };
+        let at = |u: u32| {
+            if u as usize == v { (x, nv, crease[v]) } else { (pos[u as usize], normal[u as usize], crease[u as usize]) }
+        };
         quads_of[v].iter().flat_map(|&k| corner_sines(&quads[k as usize], &at)).fold(f64::INFINITY, f64::min)
     };
     for _ in 0..iterations {
@@ -245,7 +247,11 @@ pub fn optimise_quads(
     let mut normal: Vec<[f64; 3]> = (0..n)
         .into_par_iter()
         .map(|v| {
-            if nodes[v].is_some() { surface.bvh.nearest(pos[v]).map_or([0.0; 3], |(_, f, _)| surface.normal(f)) } else { [0.0; 3] }
+            if nodes[v].is_some() {
+                surface.bvh.nearest(pos[v]).map_or([0.0; 3], |(_, f, _)| surface.normal(f))
+            } else {
+                [0.0; 3]
+            }
         })
         .collect();
     let crease = crease_flags(nodes);
@@ -266,7 +272,13 @@ pub fn optimise_quads(
                     let mine = &list[start[v] as usize..start[v + 1] as usize];
                     let eval = |x: [f64; 3]| {
                         let nv = surface.bvh.nearest(x).map_or(normal[v], |(_, f, _)| surface.normal(f));
-                        let at = |u: u32| if u as usize == v { (x, nv, crease[v]) } else { (pos[u as usize], normal[u as usize], crease[u as usize]) };
+                        let at = |u: u32| {
+                            if u as usize == v {
+                                (x, nv, crease[v])
+                            } else {
+                                (pos[u as usize], normal[u as usize], crease[u as usize])
+                            }
+                        };
                         let mut vals = [0.0f64; 8 * 16];
                         let (mut k, mut min) = (0, f64::INFINITY);
                         for &(e, _) in mine {
@@ -286,7 +298,10 @@ pub fn optimise_quads(
                         let q = quads[e as usize];
                         // Surface nodes do not keep their polycube point up to date.
                         [q[(i as usize + 1) % 4], q[(i as usize + 3) % 4]].map(|u| {
-                            let poly = nodes[u as usize].as_ref().filter(|bu| bu.slide != Slide::Surface).map(|bu| bu.polycube);
+                            let poly = nodes[u as usize]
+                                .as_ref()
+                                .filter(|bu| bu.slide != Slide::Surface)
+                                .map(|bu| bu.polycube);
                             (pos[u as usize], poly)
                         })
                     });

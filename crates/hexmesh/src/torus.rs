@@ -214,9 +214,14 @@ pub fn torus_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
     orient(&positions, &mut hexes, &mut quads);
     let bvh = TriangleBvh::new(mesh);
     let mut seconds = Vec::new();
-    let surface_moves =
-        optimise_quads(&mut positions, &mut nodes, &quads, &Surface { bvh: &bvh, mesh, inverse: None }, &p.surface_optimise);
-    let f = finish(mesh, &bvh, positions, hexes, quads, nodes, None, p, &mut seconds);
+    let surface_moves = optimise_quads(
+        &mut positions,
+        &mut nodes,
+        &quads,
+        &Surface { bvh: &bvh, mesh, inverse: None },
+        &p.surface_optimise,
+    );
+    let f = finish(mesh, &bvh, positions, hexes, quads, nodes, None, p, &mut seconds)?;
     Ok(HexOutput {
         mesh: f.mesh,
         boundary: f.boundary,
@@ -229,6 +234,7 @@ pub fn torus_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
         surface: SurfaceStats::default(),
         surface_moves,
         harmonic_iterations: 0,
+        tmesh: f.tmesh,
         seconds,
     })
 }

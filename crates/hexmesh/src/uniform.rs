@@ -127,7 +127,10 @@ impl GridMesh {
         }
         let (v, e, f) = (on_boundary, edges.len() as i64 / 2, self.quads.len() as i64);
         if v - e + f != 2 {
-            return Err(HexError::NotASolid(format!("the boundary has Euler characteristic {} (a sphere has 2)", v - e + f)));
+            return Err(HexError::NotASolid(format!(
+                "the boundary has Euler characteristic {} (a sphere has 2)",
+                v - e + f
+            )));
         }
         Ok(())
     }

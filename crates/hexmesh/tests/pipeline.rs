@@ -16,7 +16,17 @@ fn params(hexes: usize) -> HexParams {
 
 /// Enclosed volume of a closed triangle surface.
 fn enclosed(m: &geometry::TriMesh) -> f64 {
-    m.triangles.iter().map(|t| tet_signed_volume(&[[0.0; 3], m.positions[t[0] as usize], m.positions[t[1] as usize], m.positions[t[2] as usize]])).sum()
+    m.triangles
+        .iter()
+        .map(|t| {
+            tet_signed_volume(&[
+                [0.0; 3],
+                m.positions[t[0] as usize],
+                m.positions[t[1] as usize],
+                m.positions[t[2] as usize],
+            ])
+        })
+        .sum()
 }
 
 /// Volume of a hex mesh (five tets per hex).
@@ -85,7 +95,12 @@ fn a_box_keeps_its_edges_and_corners() {
     check(&b, &out, 0.3);
     // Sharp polycube edges hold their nodes: the box's corners are hex nodes.
     for c in [[0.0, 0.0, 0.0], [2.0, 1.0, 1.5]] {
-        let nearest = out.mesh.positions.iter().map(|p| (0..3).map(|k| (p[k] - c[k]).powi(2)).sum::<f64>()).fold(f64::INFINITY, f64::min);
+        let nearest = out
+            .mesh
+            .positions
+            .iter()
+            .map(|p| (0..3).map(|k| (p[k] - c[k]).powi(2)).sum::<f64>())
+            .fold(f64::INFINITY, f64::min);
         assert!(nearest.sqrt() < 1e-9, "corner {c:?} is not a node ({})", nearest.sqrt());
     }
 }
@@ -94,9 +109,11 @@ fn a_box_keeps_its_edges_and_corners() {
 fn the_same_mesh_on_one_and_two_threads() {
     let sphere = icosphere(3);
     let run = |threads| {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
-            hex_mesh(&sphere, &PolycubeParams::default(), &params(1500)).unwrap().1
-        })
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| hex_mesh(&sphere, &PolycubeParams::default(), &params(1500)).unwrap().1)
     };
     let (a, b) = (run(1), run(2));
     assert_eq!(a.mesh, b.mesh);

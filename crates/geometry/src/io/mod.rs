@@ -235,6 +235,17 @@ pub fn write_cell_mesh(path: &Path, mesh: &CellMesh) -> Result<()> {
     }
 }
 
+/// Writes a cell mesh as legacy VTK (ASCII) with more integer arrays per cell (after the
+/// labels) and per point; nothing is left at `path` on failure.
+pub fn write_vtk_with_arrays(
+    path: &Path,
+    mesh: &CellMesh,
+    cells: &[vtk::IntArray],
+    points: &[vtk::IntArray],
+) -> Result<()> {
+    atomic::write_atomic(path, |w| vtk::write_with_arrays(w, mesh, cells, points))
+}
+
 /// True when the extension names a volume format.
 pub fn is_volume_path(path: &Path) -> bool {
     matches!(extension(path).as_str(), "nii" | "nii.gz" | "mha" | "mhd" | "inr" | "inr.gz")

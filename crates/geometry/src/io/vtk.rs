@@ -710,8 +710,31 @@ fn check_mesh(mesh: &CellMesh) -> std::io::Result<()> {
     Ok(())
 }
 
-fn write_impl(w: &mut dyn Write, mesh: &CellMesh, binary: bool) -> std::io::Result<()> {
+/// An integer array written after the labels: its name (no spaces) and one value per cell or
+/// per point.
+pub type IntArray<'a> = (&'a str, &'a [i32]);
+
+fn write_impl(
+    w: &mut dyn Write,
+    mesh: &CellMesh,
+    binary: bool,
+    cell_arrays: &[IntArray],
+    point_arrays: &[IntArray],
+) -> std::io::Result<()> {
     check_mesh(mesh)?;
+    let invalid = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
+    for (name, values, want) in cell_arrays
+        .iter()
+        .map(|&(n, v)| (n, v, mesh.num_cells()))
+        .chain(point_arrays.iter().map(|&(n, v)| (n, v, mesh.positions.len())))
+    {
+        if name.is_empty() || name.chars().any(char::is_whitespace) {
+            return Err(invalid(format!("VTK array name '{name}' must be one word")));
+        }
+        if values.len() != want {
+            return Err(invalid(format!("VTK array '{name}' has {} values for {want}", values.len())));
+        }
+    }
     let n = mesh.num_cells();
     let size: usize = cells_in_order(mesh).map(|(_, c, _)| c.len() + 1).sum();
     writeln!(w, "# vtk DataFile Version 3.0")?;
@@ -763,7 +786,26 @@ fn write_impl(w: &mut dyn Write, mesh: &CellMesh, binary: bool) -> std::io::Resu
     writeln!(w, "CELL_DATA {n}")?;
     writeln!(w, "SCALARS label int 1")?;
     writeln!(w, "LOOKUP_TABLE default")?;
-    for (_, _, l) in cells_in_order(mesh) {
+    let labels: Vec<i32> = cells_in_order(mesh).map(|(_, _, l)| l).collect();
+    write_ints(w, &labels, binary)?;
+    for (name, values) in cell_arrays {
+        writeln!(w, "SCALARS {name} int 1")?;
+        writeln!(w, "LOOKUP_TABLE default")?;
+        write_ints(w, values, binary)?;
+    }
+    if !point_arrays.is_empty() {
+        writeln!(w, "POINT_DATA {}", mesh.positions.len())?;
+        for (name, values) in point_arrays {
+            writeln!(w, "SCALARS {name} int 1")?;
+            writeln!(w, "LOOKUP_TABLE default")?;
+            write_ints(w, values, binary)?;
+        }
+    }
+    w.flush()
+}
+
+fn write_ints(w: &mut dyn Write, values: &[i32], binary: bool) -> std::io::Result<()> {
+    for l in values {
         if binary {
             w.write_all(&l.to_be_bytes())?;
         } else {
@@ -773,17 +815,28 @@ fn write_impl(w: &mut dyn Write, mesh: &CellMesh, binary: bool) -> std::io::Resu
     if binary {
         writeln!(w)?;
     }
-    w.flush()
+    Ok(())
 }
 
 /// Writes the mesh with element labels (ASCII).
 pub fn write(w: &mut dyn Write, mesh: &CellMesh) -> std::io::Result<()> {
-    write_impl(w, mesh, false)
+    write_impl(w, mesh, false, &[], &[])
+}
+
+/// Writes the mesh with element labels and more integer arrays per cell (after the labels, so
+/// the labels stay the first) and per point (ASCII).
+pub fn write_with_arrays(
+    w: &mut dyn Write,
+    mesh: &CellMesh,
+    cell_arrays: &[IntArray],
+    point_arrays: &[IntArray],
+) -> std::io::Result<()> {
+    write_impl(w, mesh, false, cell_arrays, point_arrays)
 }
 
 /// Writes the mesh with element labels in legacy BINARY (big-endian).
 pub fn write_binary(w: &mut dyn Write, mesh: &CellMesh) -> std::io::Result<()> {
-    write_impl(w, mesh, true)
+    write_impl(w, mesh, true, &[], &[])
 }
 
 #[cfg(test)]
@@ -817,5 +870,26 @@ CELL_DATA 2\nFIELD FieldData 2\nnames 1 2 float\n0.5 1.5\nMaterialIds 1 2 int\n4
     fn bad_number_names_line() {
         let s = b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 1 double\n0 0\nx\n";
         assert!(matches!(read(s), Err(GeometryError::Parse { location: Location::Line(7), .. })));
+    }
+
+    #[test]
+    fn extra_arrays_follow_the_labels_and_read_back() {
+        let m = CellMesh {
+            positions: (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64]).collect(),
+            hexes: vec![[0, 1, 3, 2, 4, 5, 7, 6]],
+            hex_labels: vec![3],
+            ..Default::default()
+        };
+        let mut out = Vec::new();
+        let hanging = [0, 1, 0, 0, 0, 0, 0, 1];
+        write_with_arrays(&mut out, &m, &[("hanging_nodes", &[2])], &[("hanging", &hanging)]).expect("write");
+        let text = String::from_utf8(out.clone()).expect("utf8");
+        assert!(text.contains("SCALARS hanging_nodes int 1") && text.contains("POINT_DATA 8"));
+        let back = read(&out).expect("read");
+        assert_eq!(back.hexes, m.hexes);
+        assert_eq!(back.hex_labels, vec![3]);
+        let mut sink = Vec::new();
+        assert!(write_with_arrays(&mut sink, &m, &[("two words", &[1])], &[]).is_err());
+        assert!(write_with_arrays(&mut sink, &m, &[], &[("short", &[1])]).is_err());
     }
 }
