@@ -4,6 +4,8 @@
 //! - `hex_no_optimise`: from a built polycube — lattice, boundary through the inverse map,
 //!   surface relaxation and optimisation, harmonic interior, pillowing;
 //! - `hex_from_polycube`: the same plus untangling and the scaled-Jacobian sweeps;
+//! - `hex_from_polycube_tmesh`: `hex_from_polycube` and the volumetric T-mesh of the result
+//!   (default tolerance, three levels): the T-mesh's cost is the difference;
 //! - `surface_to_hex`: everything, the polycube (HBECVT) included.
 
 use std::hint::black_box;
@@ -11,7 +13,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use hexmesh::{HexParams, OptimiseParams, hex_mesh, hex_mesh_from_polycube};
+use hexmesh::{HexParams, OptimiseParams, TMeshParams, hex_mesh, hex_mesh_from_polycube};
 use polycube::{PolycubeParams, polycube_segmentation};
 
 fn fixtures() -> PathBuf {
@@ -41,6 +43,10 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function("hex_from_polycube", |b| {
             b.iter(|| black_box(hex_mesh_from_polycube(&mesh, &pc, &p).map(|o| o.quality.inverted)))
+        });
+        let t = HexParams { tmesh: Some(TMeshParams::default()), ..p };
+        g.bench_function("hex_from_polycube_tmesh", |b| {
+            b.iter(|| black_box(hex_mesh_from_polycube(&mesh, &pc, &t).map(|o| o.tmesh.map(|t| t.stats.hexes))))
         });
     }
     g.bench_function("surface_to_hex", |b| {

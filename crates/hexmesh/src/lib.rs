@@ -15,7 +15,10 @@
 //!    maximisation of a soft minimum of the scaled Jacobians and mean ratios that does not
 //!    lower the mesh's minimum; boundary nodes slide on the surface (projected back), or along
 //!    sharp polycube edges, and the corners of those stay;
-//! 6. [`metrics`]: quality and the two-sided Hausdorff distance to the input.
+//! 6. [`metrics`]: quality and the two-sided Hausdorff distance to the input;
+//! 7. [`tmesh`] (when asked for): the volumetric T-mesh — the result's hexes split into eight,
+//!    recursively, where the boundary is farther from the input than a tolerance; blocks of
+//!    siblings split whole, strongly balanced, hanging nodes marked.
 //!
 //! [`hex_mesh`] runs it all. Tori go through [`torus`] instead: the thesis' primitive of four
 //! cube domains glued end to end, mapped onto the surface from its own axis.

@@ -53,6 +53,9 @@ pub struct OptimiseParams {
     pub tail_below: f64,
     /// The tail sweeps' evaluations per vertex.
     pub tail_evaluations: usize,
+    /// The first sweep moves every vertex (false: only those of hexes below `active_below`,
+    /// as the later ones — for a mesh that is mostly optimised already).
+    pub sweep_all_first: bool,
 }
 
 impl Default for OptimiseParams {
@@ -67,6 +70,7 @@ impl Default for OptimiseParams {
             tail_passes: 30,
             tail_below: 0.4,
             tail_evaluations: 300,
+            sweep_all_first: true,
         }
     }
 }
@@ -236,7 +240,7 @@ pub fn optimise(
         let tail = pass >= p.passes;
         let (below, evaluations) =
             if tail { (p.tail_below, p.tail_evaluations) } else { (p.active_below, p.evaluations) };
-        let active: Vec<u32> = if pass == 0 {
+        let active: Vec<u32> = if pass == 0 && p.sweep_all_first {
             (0..n as u32).filter(|&v| movable(v as usize, freedom)).collect()
         } else {
             let local = Local { positions, hexes, start: &start, list: &list, k: p.sharpness };

@@ -689,15 +689,18 @@ pub fn tmesh(
         .collect();
     // Where pulling new boundary nodes onto the surface turned a leaf inside out (the surface
     // cuts through a thin pillow hex), they are pulled half as far, round by round, over the
-    // whole root — its nodes' placements all depend on its boundary.
+    // whole root — its nodes' placements all depend on its boundary. A root inverted already in
+    // the base mesh is left as it is: its children are inverted whatever the pull.
     let mut by_root: HashMap<u32, Vec<usize>> = HashMap::new();
     for (e, leaf) in leaves.iter().enumerate() {
         by_root.entry(leaf.1).or_default().push(e);
     }
+    let root_ok: Vec<bool> = hexes.iter().map(|h| hex_min_jacobian(&h.map(|v| positions[v as usize])) > 0.0).collect();
     let mut backoff_rounds = 0;
     for _ in 0..8 {
         let bad_roots: std::collections::BTreeSet<u32> = (0..leaves.len())
             .into_par_iter()
+            .filter(|&e| root_ok[leaves[e].1 as usize])
             .filter(|&e| !(hex_min_jacobian(&out_hexes[e].map(|v| t.positions[v as usize])) > 0.0))
             .map(|e| leaves[e].1)
             .collect::<Vec<u32>>()
@@ -726,9 +729,11 @@ pub fn tmesh(
     let held = (0..t.positions.len()).filter(|&v| t.on_surface[v] && t.pull[v] < 1.0).count();
     let subdivided = crate::pipeline::stage(&t.positions, &out_hexes);
     let mut positions = t.positions;
+    // The base mesh is optimised already: only the worst leaves' nodes are swept.
+    let optimise = crate::optimise::OptimiseParams { sweep_all_first: false, ..*optimise };
     let optimise_stats = (optimise.untangle_passes + optimise.passes + optimise.tail_passes > 0).then(|| {
         let surface = crate::optimise::Surface { bvh, mesh, inverse };
-        crate::optimise::optimise(&mut positions, &out_hexes, &mut free, &surface, optimise)
+        crate::optimise::optimise(&mut positions, &out_hexes, &mut free, &surface, &optimise)
     });
     let hex = HexMesh::new(positions, out_hexes);
     let after: Vec<f64> =
