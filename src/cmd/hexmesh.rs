@@ -50,7 +50,7 @@ pub struct Args {
     /// The boundary quads out (.vtk, .mesh, or .ply/.obj/.off split into triangles).
     #[arg(long)]
     pub output_boundary: Option<PathBuf>,
-    /// Also the volumetric T-mesh (octree subdivision of the uniform mesh) out (.vtk: levels
+    /// Also the volumetric T-mesh (octree subdivision of the finished mesh) out (.vtk: levels
     /// as cell labels, hanging nodes as cell and point data).
     #[arg(long)]
     pub tmesh: Option<PathBuf>,
@@ -221,7 +221,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             write_tmesh(path, t)?;
             let q = &t.stats.quality;
             ctx.say(format!(
-                "T-mesh: {} hexes ({:?} per level), {} hanging nodes, min scaled Jacobian {:.3}, {} inverted, Hausdorff {:.3} % (uniform {:.3} % → {:.3} % sampled)",
+                "T-mesh: {} hexes ({:?} per level), {} hanging nodes, min scaled Jacobian {:.3}, {} inverted, Hausdorff {:.3} % (sampled boundary distance {:.3} % → {:.3} %)",
                 t.stats.hexes,
                 t.stats.per_level,
                 t.stats.hanging_nodes,

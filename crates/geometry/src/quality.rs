@@ -23,9 +23,15 @@ const HEX_CORNER_NEIGHBOURS: [[usize; 3]; 8] =
 
 /// The 9 Jacobian matrices of a hex (8 corners, then the centre) as column triples.
 pub fn hex_jacobians(x: &[[f64; 3]; 8]) -> [[[f64; 3]; 3]; 9] {
-    let mut out = [[[0.0; 3]; 3]; 9];
-    for (i, nb) in HEX_CORNER_NEIGHBOURS.iter().enumerate() {
-        out[i] = [sub(x[nb[0]], x[i]), sub(x[nb[1]], x[i]), sub(x[nb[2]], x[i])];
+    std::array::from_fn(|j| hex_jacobian_at(x, j))
+}
+
+/// The Jacobian matrix of a hex at corner `j` (0..8) or at the centre (`j` = 8), as in
+/// [`hex_jacobians`].
+pub fn hex_jacobian_at(x: &[[f64; 3]; 8], j: usize) -> [[f64; 3]; 3] {
+    if j < 8 {
+        let nb = HEX_CORNER_NEIGHBOURS[j];
+        return [sub(x[nb[0]], x[j]), sub(x[nb[1]], x[j]), sub(x[nb[2]], x[j])];
     }
     let axis = |plus: [usize; 4], minus: [usize; 4]| {
         let mut a = [0.0; 3];
@@ -34,7 +40,15 @@ pub fn hex_jacobians(x: &[[f64; 3]; 8]) -> [[[f64; 3]; 3]; 9] {
         }
         scale(a, 0.25)
     };
-    out[8] = [axis([1, 2, 5, 6], [0, 3, 4, 7]), axis([3, 2, 7, 6], [0, 1, 4, 5]), axis([4, 5, 6, 7], [0, 1, 2, 3])];
+    [axis([1, 2, 5, 6], [0, 3, 4, 7]), axis([3, 2, 7, 6], [0, 1, 4, 5]), axis([4, 5, 6, 7], [0, 1, 2, 3])]
+}
+
+/// The Jacobians (corners, then the centre 8) that move with corner `i` of a hex: its own,
+/// its three neighbours', the centre's.
+pub fn hex_jacobians_moving_with(i: usize) -> [usize; 5] {
+    let nb = HEX_CORNER_NEIGHBOURS[i];
+    let mut out = [i, nb[0], nb[1], nb[2], 8];
+    out[..4].sort_unstable();
     out
 }
 

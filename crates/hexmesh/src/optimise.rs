@@ -99,8 +99,8 @@ pub enum Freedom {
     Interior,
     /// On the polycube, through the inverse map.
     Surface(BoundaryNode),
-    /// Not at all (a T-mesh's hanging node, held where the subdivision put it on its coarser
-    /// neighbour's edge or face).
+    /// Not at all (a T-mesh's hanging node, held during the optimisation and put back on its
+    /// coarse edge or face after it).
     Fixed,
 }
 
@@ -134,33 +134,80 @@ struct Local<'a> {
     k: f64,
 }
 
+/// The scaled Jacobian and the signed mean ratio 3·det^(2/3)/|A|² of one Jacobian matrix: the
+/// scaled Jacobian does not see edge lengths, and without the mean ratio a pillow node slides
+/// onto the surface.
+fn terms([a, b, cc]: [[f64; 3]; 3]) -> (f64, f64) {
+    let (la, lb, lc) = (norm(a), norm(b), norm(cc));
+    let det = det3(a, b, cc);
+    let sj = if la == 0.0 || lb == 0.0 || lc == 0.0 { 0.0 } else { det / (la * lb * lc) };
+    let fro = la * la + lb * lb + lc * lc;
+    let mr = if fro > 0.0 { 3.0 * det.signum() * det.abs().cbrt().powi(2) / fro } else { 0.0 };
+    (sj, mr)
+}
+
+/// One of a node's hexes: the node's corner index, the corners, the (sj, mr) of all nine
+/// Jacobians (those that move with the node recomputed on every evaluation).
+type PreparedHex = (usize, [[f64; 3]; 8], [(f64, f64); 9]);
+
+/// What a node's objective needs from its hexes, gathered once per node: their corners, and
+/// the terms of the Jacobians that do not move with it (four of the nine per hex).
+struct Prepared {
+    hexes: Vec<PreparedHex>,
+}
+
 impl Local<'_> {
+    /// v's hexes as they are, for [`Local::eval_prepared`].
+    fn prepare(&self, v: usize) -> Prepared {
+        let hexes = self.list[self.start[v] as usize..self.start[v + 1] as usize]
+            .iter()
+            .map(|&(e, i)| {
+                let c = self.hexes[e as usize].map(|u| self.positions[u as usize]);
+                (i as usize, c, hex_jacobians(&c).map(terms))
+            })
+            .collect();
+        Prepared { hexes }
+    }
+
+    /// (soft minimum, minimum) of v's hexes with v at x: the same numbers as
+    /// [`Local::eval`], from the prepared hexes (only the five moving Jacobians per hex are
+    /// recomputed).
+    fn eval_prepared(&self, prep: &Prepared, x: [f64; 3]) -> (f64, f64) {
+        let mut all: Vec<f64> = Vec::with_capacity(18 * prep.hexes.len());
+        let mut min = f64::INFINITY;
+        for (i, c, fixed) in &prep.hexes {
+            let mut c = *c;
+            c[*i] = x;
+            let mut t = *fixed;
+            for j in geometry::quality::hex_jacobians_moving_with(*i) {
+                t[j] = terms(geometry::quality::hex_jacobian_at(&c, j));
+            }
+            for (sj, mr) in t {
+                min = min.min(sj);
+                all.push(sj);
+                all.push(mr);
+            }
+        }
+        let lowest = all.iter().copied().fold(min, f64::min);
+        (soft_min(&all, lowest, self.k), min)
+    }
+
     /// (soft minimum, minimum) of v's hexes with v at x.
+    #[cfg(test)]
     fn eval(&self, v: usize, x: [f64; 3]) -> (f64, f64) {
-        let mut all = [0.0f64; 18 * 64];
-        let mut n = 0;
+        let mut all = Vec::new();
         let mut min = f64::INFINITY;
         for &(e, i) in &self.list[self.start[v] as usize..self.start[v + 1] as usize] {
             let mut c = self.hexes[e as usize].map(|u| self.positions[u as usize]);
             c[i as usize] = x;
-            for [a, b, cc] in hex_jacobians(&c) {
-                let (la, lb, lc) = (norm(a), norm(b), norm(cc));
-                let det = det3(a, b, cc);
-                let sj = if la == 0.0 || lb == 0.0 || lc == 0.0 { 0.0 } else { det / (la * lb * lc) };
-                // Mean ratio 3·det^(2/3)/|A|², signed: the scaled Jacobian does not see edge
-                // lengths, and without this a pillow node slides onto the surface.
-                let fro = la * la + lb * lb + lc * lc;
-                let mr = if fro > 0.0 { 3.0 * det.signum() * det.abs().cbrt().powi(2) / fro } else { 0.0 };
+            for (sj, mr) in hex_jacobians(&c).map(terms) {
                 min = min.min(sj);
-                if n + 1 < all.len() {
-                    all[n] = sj;
-                    all[n + 1] = mr;
-                    n += 2;
-                }
+                all.push(sj);
+                all.push(mr);
             }
         }
-        let lowest = all[..n].iter().copied().fold(min, f64::min);
-        (soft_min(&all[..n], lowest, self.k), min)
+        let lowest = all.iter().copied().fold(min, f64::min);
+        (soft_min(&all, lowest, self.k), min)
     }
 
     /// Worst scaled Jacobian of hex e.
@@ -275,8 +322,9 @@ pub fn optimise(
                         };
                         (local.positions[u as usize], q)
                     });
+                    let prep = local.prepare(v);
                     relocate(local.positions[v], &freedom[v], &mut around, surface, evaluations, p.floor, &|x| {
-                        local.eval(v, x)
+                        local.eval_prepared(&prep, x)
                     })
                 })
                 .collect();
@@ -533,5 +581,57 @@ impl Surface<'_> {
     pub fn normal(&self, f: usize) -> [f64; 3] {
         let t = self.mesh.triangles[f].map(|v| self.mesh.positions[v as usize]);
         normalize(cross(sub(t[1], t[0]), sub(t[2], t[0])))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prepared_objective_is_the_full_one_bit_for_bit() {
+        // A 2×2×2 block of hexes, jittered, and its centre node moved about.
+        let idx = |i: u32, j: u32, k: u32| i + 3 * (j + 3 * k);
+        let mut positions = Vec::new();
+        let mut seed = 12345u64;
+        let mut jitter = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 0.3
+        };
+        for k in 0..3 {
+            for j in 0..3 {
+                for i in 0..3 {
+                    positions.push([i as f64 + jitter(), j as f64 + jitter(), k as f64 + jitter()]);
+                }
+            }
+        }
+        let mut hexes = Vec::new();
+        for k in 0..2 {
+            for j in 0..2 {
+                for i in 0..2 {
+                    hexes.push([
+                        idx(i, j, k),
+                        idx(i + 1, j, k),
+                        idx(i + 1, j + 1, k),
+                        idx(i, j + 1, k),
+                        idx(i, j, k + 1),
+                        idx(i + 1, j, k + 1),
+                        idx(i + 1, j + 1, k + 1),
+                        idx(i, j + 1, k + 1),
+                    ]);
+                }
+            }
+        }
+        let (start, list) = incidence(positions.len(), &hexes);
+        let local = Local { positions: &positions, hexes: &hexes, start: &start, list: &list, k: 20.0 };
+        for v in [idx(1, 1, 1) as usize, idx(0, 1, 1) as usize, idx(2, 2, 2) as usize] {
+            let prep = local.prepare(v);
+            for step in 0..20 {
+                let x = positions[v].map(|c| c + 0.05 * step as f64 - 0.4 * jitter());
+                let (a, b) = (local.eval(v, x), local.eval_prepared(&prep, x));
+                assert_eq!(a.0.to_bits(), b.0.to_bits());
+                assert_eq!(a.1.to_bits(), b.1.to_bits());
+            }
+        }
     }
 }

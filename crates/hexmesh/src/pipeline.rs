@@ -55,7 +55,7 @@ pub struct HexParams {
     pub surface_optimise: QuadOptimiseParams,
     /// Optimisation of the minimum scaled Jacobian (passes 0: none).
     pub optimise: OptimiseParams,
-    /// The volumetric T-mesh of the uniform mesh too (None: not built).
+    /// The volumetric T-mesh of the finished mesh too (None: not built).
     pub tmesh: Option<TMeshParams>,
 }
 

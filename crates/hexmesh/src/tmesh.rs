@@ -15,9 +15,9 @@
 //!   the input's bounding-box diagonal, up to `max_levels` levels.
 //! - **Pairing rule**: the eight children of a cell form a block and are split all or none
 //!   (4.3), so a split below the root splits the leaf's seven siblings too.
-//! - **Strong balance**: leaves that share a vertex differ by at most one level (2:1 across
-//!   faces, edges and corners, [79, 42]); a split that would break it splits the coarser
-//!   neighbour first, recursively.
+//! - **Strong balance**: leaves that share a point differ by at most one level (2:1 across
+//!   faces, edges and corners, [79, 42]); after each round of splits, coarser leaves next to
+//!   ones two levels finer are split until none is.
 //! - **Placement**: a new node on a cell edge is its midpoint, on a face the Coons patch of the
 //!   face's edges at its centre, inside the transfinite (Coons) interpolation of the cell's
 //!   faces — so a boundary that moved onto the surface carries the nodes under it along.
@@ -69,6 +69,11 @@ impl TMeshParams {
                 message: format!("{} (must be > 0)", self.tolerance),
             });
         }
+        if self.max_hexes == 0 {
+            return Err(HexError::InvalidParameter {
+                name: "T-mesh hexes", message: "at most 0 (must be ≥ 1)".into()
+            });
+        }
         if !(1..=6).contains(&self.max_levels) {
             return Err(HexError::InvalidParameter {
                 name: "T-mesh levels",
@@ -86,7 +91,7 @@ pub struct TMeshStats {
     pub hexes: usize,
     /// Nodes.
     pub vertices: usize,
-    /// Leaves per level (0: cells of the uniform mesh).
+    /// Leaves per level (0: hexes of the base mesh).
     pub per_level: Vec<usize>,
     /// Nodes inside a coarser leaf's edge or face.
     pub hanging_nodes: usize,
@@ -94,17 +99,20 @@ pub struct TMeshStats {
     pub split_for_distance: usize,
     /// Cells split to keep the octree balanced.
     pub split_for_balance: usize,
-    /// Largest sampled distance of a boundary face to the input (relative to the diagonal),
-    /// of the uniform mesh and of the T-mesh.
+    /// Largest sampled distance of a boundary face to the input (relative to the diagonal)
+    /// on the base mesh.
     pub max_distance_before: f64,
     /// The same after subdivision.
     pub max_distance_after: f64,
     /// Boundary faces still above the tolerance (at `max_levels`, or where the optimisation
     /// moved them).
     pub above_tolerance: usize,
-    /// New boundary nodes held short of the surface (pulling them onto it would have turned a
-    /// leaf inside out), and the rounds that took.
-    pub held_off_surface: usize,
+    /// Boundary nodes off the surface (by more than 1e-6 of the diagonal) in the result:
+    /// held short of it where pulling them onto it would have turned a leaf inside out.
+    pub off_surface: usize,
+    /// Inside hanging nodes not back on their coarse edge or face after the optimisation
+    /// (that would have inverted a leaf).
+    pub hanging_off: usize,
     /// Rounds of holding back.
     pub backoff_rounds: usize,
     /// Minimum scaled Jacobian and inverted leaves as subdivided, before the optimisation.
@@ -159,6 +167,8 @@ struct Feature {
     charts: Vec<u32>,
     /// The edge's polycube axis.
     axis: usize,
+    /// On a sharp edge's inside (not a corner of one).
+    edge: bool,
 }
 
 /// VTK hexahedron corners as offsets.
@@ -309,7 +319,9 @@ impl Octree<'_> {
                 let nb = node(self, i.map(|x| if x == 1 { 2 } else { x }));
                 // On a sharp polycube edge: halfway along the edge on the polycube.
                 let on_feature = match (&self.feature[na as usize], &self.feature[nb as usize], inverse) {
-                    (Some(fa), Some(fb), Some(inv)) if self.on_boundary(&k) => {
+                    // Two corners of sharp edges may share two charts across a smooth edge:
+                    // one end must be inside a sharp edge.
+                    (Some(fa), Some(fb), Some(inv)) if self.on_boundary(&k) && (fa.edge || fb.edge) => {
                         let common: Vec<u32> = fa.charts.iter().copied().filter(|c| fb.charts.contains(c)).collect();
                         let q = [0, 1, 2].map(|a| 0.5 * (fa.polycube[a] + fb.polycube[a]));
                         let d = [0, 1, 2].map(|a| (fa.polycube[a] - fb.polycube[a]).abs());
@@ -317,7 +329,7 @@ impl Octree<'_> {
                         (common.len() >= 2)
                             .then(|| {
                                 crate::optimise::on_edge(inv, &common, q)
-                                    .map(|x| (x, Feature { polycube: q, charts: common, axis }))
+                                    .map(|x| (x, Feature { polycube: q, charts: common, axis, edge: true }))
                             })
                             .flatten()
                     }
@@ -579,6 +591,18 @@ pub fn tmesh(
         target: Vec::new(),
         pull: Vec::new(),
     };
+    if let Some(h) = hexes.iter().find(|h| h.iter().any(|&v| v as usize >= positions.len())) {
+        return Err(HexError::InvalidParameter {
+            name: "T-mesh base",
+            message: format!("hex {h:?} names a node past the {} there are", positions.len()),
+        });
+    }
+    if freedom.len() != positions.len() {
+        return Err(HexError::InvalidParameter {
+            name: "T-mesh base",
+            message: format!("{} freedoms for {} nodes", freedom.len(), positions.len()),
+        });
+    }
     // Base nodes keep their numbers.
     let mut corner_of: Vec<Option<(u32, usize)>> = vec![None; positions.len()];
     for (r, h) in hexes.iter().enumerate() {
@@ -586,17 +610,17 @@ pub fn tmesh(
             corner_of[v as usize].get_or_insert((r as u32, ci));
         }
     }
-    if corner_of.iter().any(Option::is_none) || freedom.len() != positions.len() {
+    if corner_of.iter().any(Option::is_none) {
         return Err(HexError::InvalidParameter { name: "T-mesh base", message: "a node is in no hex".into() });
     }
     for (v, c) in corner_of.iter().enumerate() {
         let (r, ci) = c.unwrap_or_default();
         let feature = match &freedom[v] {
             Freedom::Surface(BoundaryNode { polycube, charts, slide: Slide::Edge { axis } }) => {
-                Some(Feature { polycube: *polycube, charts: charts.clone(), axis: *axis })
+                Some(Feature { polycube: *polycube, charts: charts.clone(), axis: *axis, edge: true })
             }
             Freedom::Surface(BoundaryNode { polycube, charts, slide: Slide::Fixed }) => {
-                Some(Feature { polycube: *polycube, charts: charts.clone(), axis: 0 })
+                Some(Feature { polycube: *polycube, charts: charts.clone(), axis: 0, edge: false })
             }
             _ => None,
         };
@@ -608,8 +632,11 @@ pub fn tmesh(
     }
     let (mut split_for_distance, mut split_for_balance) = (0, 0);
     let mut max_before = 0.0;
+    // Leaves the balance makes at coarser levels are checked in the next round.
+    let mut checked: HashSet<Cell> = HashSet::new();
     for level in 0..t.max_levels {
-        let leaves: Vec<Cell> = t.leaves().into_iter().filter(|&(m, _, _)| m == level).collect();
+        let leaves: Vec<Cell> = t.leaves().into_iter().filter(|c| c.0 <= level && !checked.contains(c)).collect();
+        checked.extend(leaves.iter().copied());
         let far: Vec<(Cell, f64)> = leaves.par_iter().map(|&c| (c, t.distance(c, bvh))).collect();
         if level == 0 {
             max_before = far.iter().map(|x| x.1).fold(0.0, f64::max);
@@ -639,6 +666,8 @@ pub fn tmesh(
     let mut level = Vec::with_capacity(leaves.len());
     let mut hanging_per_hex = Vec::with_capacity(leaves.len());
     let mut hanging = vec![false; t.positions.len()];
+    // An inside hanging node's coarse edge or face: its corners.
+    let mut hang_on: Vec<Vec<u32>> = vec![Vec::new(); t.positions.len()];
     let mut boundary: Vec<[u32; 4]> = Vec::new();
     let mut per_level = vec![0usize; t.max_levels as usize + 1];
     for &leaf in &leaves {
@@ -655,6 +684,23 @@ pub fn tmesh(
                     if let Some(&v) = t.index.get(&t.key(r, t.local(leaf, i))) {
                         hanging[v as usize] = true;
                         count += 1;
+                        // A face whose edge is on the boundary has that edge's midpoint pulled
+                        // onto the surface: its centre follows it (the Coons patch), not the
+                        // coarse face's corners, and is left where it is.
+                        let bent = ones == 2
+                            && local_points(1).into_iter().any(|j| {
+                                (0..3).all(|a| if i[a] == 1 { true } else { j[a] == i[a] })
+                                    && t.index
+                                        .get(&t.key(r, t.local(leaf, j)))
+                                        .is_some_and(|&u| t.on_surface[u as usize])
+                            });
+                        if !t.on_surface[v as usize] && !bent && hang_on[v as usize].is_empty() {
+                            hang_on[v as usize] = local_points(0)
+                                .into_iter()
+                                .filter(|j| (0..3).all(|a| i[a] == 1 || j[a] == i[a]))
+                                .map(|j| t.node(&t.key(r, t.local(leaf, j))))
+                                .collect();
+                        }
                     }
                 }
             }
@@ -687,6 +733,13 @@ pub fn tmesh(
             }
         })
         .collect();
+    // The corners of a coarse edge or face with a hanging node inside are held too: the
+    // T-junction stays exactly on it.
+    for corners in &hang_on {
+        for &u in corners {
+            free[u as usize] = Freedom::Fixed;
+        }
+    }
     // Where pulling new boundary nodes onto the surface turned a leaf inside out (the surface
     // cuts through a thin pillow hex), they are pulled half as far, round by round, over the
     // whole root — its nodes' placements all depend on its boundary. A root inverted already in
@@ -726,7 +779,24 @@ pub fn tmesh(
         }
         t.reevaluate(bvh);
     }
-    let held = (0..t.positions.len()).filter(|&v| t.on_surface[v] && t.pull[v] < 1.0).count();
+    // Roots still inverted with no pull left were not inverted by the pull: theirs comes back.
+    let still_bad: Vec<u32> = (0..leaves.len())
+        .filter(|&e| root_ok[leaves[e].1 as usize])
+        .filter(|&e| !(hex_min_jacobian(&out_hexes[e].map(|v| t.positions[v as usize])) > 0.0))
+        .map(|e| leaves[e].1)
+        .collect();
+    if !still_bad.is_empty() {
+        for r in still_bad {
+            for &e in &by_root[&r] {
+                for &v in &out_hexes[e] {
+                    if t.pull[v as usize] == 0.0 {
+                        t.pull[v as usize] = 1.0;
+                    }
+                }
+            }
+        }
+        t.reevaluate(bvh);
+    }
     let subdivided = crate::pipeline::stage(&t.positions, &out_hexes);
     let mut positions = t.positions;
     // The base mesh is optimised already: only the worst leaves' nodes are swept.
@@ -735,6 +805,32 @@ pub fn tmesh(
         let surface = crate::optimise::Surface { bvh, mesh, inverse };
         crate::optimise::optimise(&mut positions, &out_hexes, &mut free, &surface, &optimise)
     });
+    // The optimiser held the inside hanging nodes and their coarse corners; they are put back
+    // exactly on their coarse edge's midpoint or face's centre (a rounding apart from the
+    // subdivision's), unless that inverts a leaf.
+    let (start, list) = crate::optimise::incidence(positions.len(), &out_hexes);
+    let mut hanging_off = 0;
+    for v in 0..positions.len() {
+        if hang_on[v].is_empty() {
+            continue;
+        }
+        let x = [0, 1, 2]
+            .map(|q| hang_on[v].iter().map(|&u| positions[u as usize][q]).sum::<f64>() / hang_on[v].len() as f64);
+        let old = std::mem::replace(&mut positions[v], x);
+        let valid = list[start[v] as usize..start[v + 1] as usize]
+            .iter()
+            .all(|&(e, _)| hex_min_jacobian(&out_hexes[e as usize].map(|u| positions[u as usize])) > 0.0);
+        if !valid {
+            positions[v] = old;
+            hanging_off += 1;
+        }
+    }
+    let off_surface = t
+        .on_surface
+        .iter()
+        .enumerate()
+        .filter(|&(v, &b)| b && bvh.nearest(positions[v]).is_some_and(|(d, _, _)| d > 1e-6 * diagonal))
+        .count();
     let hex = HexMesh::new(positions, out_hexes);
     let after: Vec<f64> =
         boundary.par_iter().map(|q| face_distance(&q.map(|v| hex.positions[v as usize]), bvh)).collect();
@@ -752,7 +848,8 @@ pub fn tmesh(
         max_distance_before: max_before / diagonal,
         max_distance_after: max_after / diagonal,
         above_tolerance,
-        held_off_surface: held,
+        off_surface,
+        hanging_off,
         backoff_rounds,
         subdivided,
         optimise: optimise_stats,

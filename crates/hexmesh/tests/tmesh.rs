@@ -93,7 +93,8 @@ fn a_sphere_tmesh_is_valid_balanced_and_closer_to_the_surface() {
     // Every boundary node on the sphere (radius 1) unless held back.
     let off = t.boundary.iter().flatten().map(|&v| (geometry::vec3::norm(t.mesh.positions[v as usize]) - 1.0).abs());
     let far = off.filter(|&d| d > 0.01).count();
-    assert!(far <= s.held_off_surface, "{far} boundary nodes off the sphere, {} held", s.held_off_surface);
+    assert!(far <= s.off_surface, "{far} boundary nodes off the sphere, {} said", s.off_surface);
+    assert_eq!(s.hanging_off, 0);
     // The leaves fill the base mesh's volume (no overlaps, no gaps) up to the boundary's move
     // onto the sphere.
     let volume = |m: &geometry::HexMesh| -> f64 { (0..m.len()).map(|e| trilinear_volume(&m.corners(e))).sum() };
@@ -104,15 +105,19 @@ fn a_sphere_tmesh_is_valid_balanced_and_closer_to_the_surface() {
 
 #[test]
 fn hanging_nodes_sit_on_their_coarse_edges_and_faces_and_are_counted() {
-    // Without the optimisation nothing moves after the subdivision: an interior leaf's
-    // hanging nodes are exactly its edges' midpoints and its faces' centres.
+    // An interior leaf's hanging nodes are exactly its edges' midpoints and its faces'
+    // centres: as subdivided, and after the optimisation (which moves the coarse corners).
     let none = OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, ..Default::default() };
-    let p = HexParams {
-        optimise: none,
-        ..params(6, TMeshParams { tolerance: 0.0005, max_levels: 2, ..Default::default() })
-    };
-    let out = sphere_tmesh(&p);
-    let t = out.tmesh.as_ref().expect("asked for");
+    let tp = TMeshParams { tolerance: 0.0005, max_levels: 2, ..Default::default() };
+    for p in [HexParams { optimise: none, ..params(6, tp) }, params(6, tp)] {
+        let out = sphere_tmesh(&p);
+        let t = out.tmesh.as_ref().expect("asked for");
+        assert_eq!(t.stats.hanging_off, 0);
+        check_hanging(t);
+    }
+}
+
+fn check_hanging(t: &TMesh) {
     let q = 1e-9;
     let cell = |x: [f64; 3]| x.map(|c| (c / q).round() as i64);
     let mut at: HashMap<[i64; 3], u32> = HashMap::new();
@@ -140,7 +145,16 @@ fn hanging_nodes_sit_on_their_coarse_edges_and_faces_and_are_counted() {
             .iter()
             .map(|e| mean(e))
             .chain(FACES.iter().map(|f| mean(f)))
-            .filter_map(|m| at.get(&cell(m)).copied())
+            .filter_map(|m| {
+                // The node within 1e-9 of m, whichever rounding cell it fell in.
+                let c = cell(m);
+                (0..27).find_map(|d| {
+                    let k = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
+                    at.get(&k)
+                        .copied()
+                        .filter(|&v| geometry::vec3::norm(geometry::vec3::sub(t.mesh.positions[v as usize], m)) < q)
+                })
+            })
             .collect();
         assert_eq!(found.len(), t.hanging_per_hex[e] as usize, "leaf {e}");
         assert!(found.iter().all(|&v| t.hanging[v as usize]));

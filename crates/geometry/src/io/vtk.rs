@@ -710,8 +710,9 @@ fn check_mesh(mesh: &CellMesh) -> std::io::Result<()> {
     Ok(())
 }
 
-/// An integer array written after the labels: its name (no spaces) and one value per cell or
-/// per point.
+/// An integer array written after the labels: its name (one word, not `label`) and one value
+/// per cell — in the file's block order: triangles, quads, tetrahedra, hexahedra — or per
+/// point.
 pub type IntArray<'a> = (&'a str, &'a [i32]);
 
 fn write_impl(
@@ -728,8 +729,8 @@ fn write_impl(
         .map(|&(n, v)| (n, v, mesh.num_cells()))
         .chain(point_arrays.iter().map(|&(n, v)| (n, v, mesh.positions.len())))
     {
-        if name.is_empty() || name.chars().any(char::is_whitespace) {
-            return Err(invalid(format!("VTK array name '{name}' must be one word")));
+        if name.is_empty() || name.chars().any(char::is_whitespace) || name == "label" {
+            return Err(invalid(format!("VTK array name '{name}' must be one word other than 'label'")));
         }
         if values.len() != want {
             return Err(invalid(format!("VTK array '{name}' has {} values for {want}", values.len())));
