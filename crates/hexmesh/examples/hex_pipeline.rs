@@ -2,7 +2,8 @@
 //!
 //! `cargo run --release -p hexmesh --example hex_pipeline -- MESH [HEXES] [PILLOW 0|1] [PASSES]
 //! [SURFACE_ITERATIONS]`; with `RENDER=out.png` also a picture of the boundary quads coloured
-//! by their scaled Jacobian.
+//! by their scaled Jacobian; with `TMESH=tolerance` also the volumetric T-mesh, and with
+//! `RENDER_TMESH=t.png` a picture of its boundary faces coloured by level.
 
 use hexmesh::{HexParams, OptimiseParams, Resolution, hex_mesh};
 
@@ -21,6 +22,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         pillow,
         surface_iterations,
         optimise: OptimiseParams { passes, ..Default::default() },
+        tmesh: match std::env::var("TMESH") {
+            Ok(t) => Some(hexmesh::TMeshParams { tolerance: t.parse()?, ..Default::default() }),
+            Err(_) => None,
+        },
         ..Default::default()
     };
     let t = std::time::Instant::now();
@@ -46,6 +51,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         render_boundary(&out, &path)?;
     }
     println!("  optimise {:?}", out.optimise);
+    if let Some(t) = &out.tmesh {
+        let s = &t.stats;
+        println!(
+            "  T-mesh: {} hexes {:?} per level, {} hanging nodes, min SJ {:.3}, {} inverted, sampled distance {:.3} % → {:.3} %",
+            s.hexes,
+            s.per_level,
+            s.hanging_nodes,
+            s.quality.scaled_jacobian.min,
+            s.quality.inverted,
+            100.0 * s.max_distance_before,
+            100.0 * s.max_distance_after
+        );
+        if let Ok(path) = std::env::var("RENDER_TMESH") {
+            render_tmesh(t, &path)?;
+        }
+    }
     println!("  seconds {:?}, total {:.2}", out.seconds, t.elapsed().as_secs_f64());
     Ok(())
 }
@@ -53,7 +74,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 /// The boundary quads coloured by their scaled Jacobian (red < 0.3, yellow < 0.5, grey
 /// above), each quad's shade varied so the quads can be told apart; four views.
 fn render_boundary(out: &hexmesh::HexOutput, path: &str) -> Result<(), Box<dyn std::error::Error>> {
-    use geometry::render::{View, render, side_by_side};
     let b = &out.boundary;
     let tris: Vec<[u32; 3]> = b.cells.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
     let colours: Vec<[u8; 3]> = b
@@ -73,10 +93,43 @@ fn render_boundary(out: &hexmesh::HexOutput, path: &str) -> Result<(), Box<dyn s
             [c, c]
         })
         .collect();
-    let mesh = geometry::TriMesh::new(b.positions.clone(), tris);
+    four_views(geometry::TriMesh::new(b.positions.clone(), tris), &colours, path)
+}
+
+/// The T-mesh's boundary faces coloured by their leaf's level (grey, blue, green, orange, red);
+/// four views.
+fn render_tmesh(t: &hexmesh::TMesh, path: &str) -> Result<(), Box<dyn std::error::Error>> {
+    const LEVEL: [[u8; 3]; 7] =
+        [[170, 170, 180], [70, 120, 220], [60, 180, 90], [240, 160, 40], [220, 50, 50], [160, 60, 200], [40, 40, 40]];
+    // Each boundary face's leaf: the leaf holding all four corners at the finest level.
+    let mut level_of = std::collections::HashMap::new();
+    for (h, &l) in t.mesh.cells.iter().zip(&t.level) {
+        for f in [[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]] {
+            let mut k = f.map(|i| h[i]);
+            k.sort_unstable();
+            level_of.insert(k, l);
+        }
+    }
+    let mut tris = Vec::new();
+    let mut colours = Vec::new();
+    for (i, q) in t.boundary.iter().enumerate() {
+        let mut k = *q;
+        k.sort_unstable();
+        let l = level_of.get(&k).copied().unwrap_or(0) as usize;
+        let shade = (10 * ((i * 7919) % 3)) as u8;
+        let c = LEVEL[l.min(6)].map(|x| x.saturating_sub(shade));
+        tris.extend([[q[0], q[1], q[2]], [q[0], q[2], q[3]]]);
+        colours.extend([c, c]);
+    }
+    four_views(geometry::TriMesh::new(t.mesh.positions.clone(), tris), &colours, path)
+}
+
+/// Four views of a coloured surface, side by side, as a PNG.
+fn four_views(mesh: geometry::TriMesh, colours: &[[u8; 3]], path: &str) -> Result<(), Box<dyn std::error::Error>> {
+    use geometry::render::{View, render, side_by_side};
     let views: Vec<_> = [30.0, 120.0, 210.0, 300.0]
         .iter()
-        .map(|&azimuth| render(&mesh, &colours, &View { azimuth, size: [600, 600], ..Default::default() }))
+        .map(|&azimuth| render(&mesh, colours, &View { azimuth, size: [600, 600], ..Default::default() }))
         .collect();
     geometry::io::image::write_png_rgb8(std::path::Path::new(path), &side_by_side(&views))?;
     Ok(())
