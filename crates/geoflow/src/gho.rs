@@ -16,8 +16,9 @@
 //! part of the pull toward the area-weighted centroid of the incident faces (thesis (7.11)'s
 //! regularisation), and, by default, the enclosed volume of the output mesh is restored by a
 //! normal offset (a few Newton steps on V). A step is rejected — and retried at Δt/2 — if the
-//! solve fails, a vertex moves more than h̄/2 or a triangle of the output turns over; Δt grows
-//! back after three accepted steps. The flow runs for the time `steps · dt`.
+//! solve fails or a vertex would move more than h̄; an accepted step whose limit surface then
+//! cannot be assembled (a degenerate patch) is taken back and retried at Δt/2 the same way.
+//! Δt grows back after three accepted steps. The flow runs for the time `steps · dt`.
 
 use geometry::vec3::{add, cross, dot, norm, scale, sub};
 use geometry::{Topology, TriMesh};
@@ -163,7 +164,13 @@ pub struct GhoRun {
     t_end: f64,
     dt: f64,
     good: usize,
+    /// The state before the last accepted step, to take it back when the limit surface it
+    /// made cannot be assembled.
+    before: Option<State>,
 }
+
+/// Control points, output positions, time.
+type State = (Vec<[f64; 3]>, Vec<[f64; 3]>, f64);
 
 impl GhoRun {
     /// Checks the input and sets up the flow.
@@ -219,6 +226,7 @@ impl GhoRun {
             t_end: p.dt * p.steps as f64,
             dt: p.dt,
             good: 0,
+            before: None,
         })
     }
 
@@ -244,11 +252,33 @@ impl GhoRun {
         let mut halvings = 0;
         loop {
             let dt_try = self.dt.min((self.t_end - self.t).max(0.0)).max(f64::MIN_POSITIVE);
-            let ops = Discrete::new(&self.plan, &self.x, &self.op)?;
+            let ops = match Discrete::new(&self.plan, &self.x, &self.op) {
+                Ok(ops) => ops,
+                // The last accepted step made a limit surface with a degenerate patch: it is
+                // taken back and retried at half the step, as a rejected step would be. The
+                // input's own limit surface failing is an error.
+                Err(e @ subdiv_iga::SubdivError::DegenerateLimitSurface { .. }) if self.before.is_some() => {
+                    let (x, y, t) = self.before.take().unwrap_or_default();
+                    let reason = format!("the step to t = {:.4} made {e}", self.t);
+                    (self.x, self.y, self.t) = (x, y, t);
+                    self.stats.steps -= 1;
+                    self.stats.dt_halvings += 1;
+                    halvings += 1;
+                    if halvings > p.max_halvings {
+                        return Err(GeoflowError::Diverged { step: self.stats.steps, reason });
+                    }
+                    self.dt *= 0.5;
+                    self.stats.dt_min = self.stats.dt_min.min(self.dt);
+                    self.good = 0;
+                    continue;
+                }
+                Err(e) => return Err(e.into()),
+            };
             match self.ctx.try_step(&ops, &self.x, &self.y, dt_try) {
                 Ok((x1, y1, info)) => {
-                    self.x = x1;
-                    self.y = y1;
+                    let x0 = std::mem::replace(&mut self.x, x1);
+                    let y0 = std::mem::replace(&mut self.y, y1);
+                    self.before = Some((x0, y0, self.t));
                     self.t += dt_try;
                     let st = &mut self.stats;
                     st.steps += 1;
@@ -491,4 +521,36 @@ fn tangential(unit: &TriMesh, topo: &Topology, y: &[[f64; 3]]) -> Vec<[f64; 3]> 
             sub(pull, scale(nv, dot(pull, nv)))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_step_whose_limit_surface_degenerates_is_taken_back_and_retried() {
+        let sphere = geometry::generate::icosphere(2);
+        let p = GhoParams { steps: 4, ..Default::default() };
+        let mut run = GhoRun::new(&sphere, None, true, &p).expect("sphere");
+        run.step().expect("first step");
+        let (t1, halvings) = (run.t, run.stats.dt_halvings);
+        let (x_before, _, t0) = run.before.clone().expect("the state before the step is kept");
+        assert_eq!(t0, 0.0);
+        // As if that step had collapsed the control net to a point: every patch's tangents are
+        // exactly zero.
+        let c = [0.0; 3];
+        run.x.iter_mut().for_each(|x| *x = c);
+        run.step().expect("the collapsed step is taken back and a shorter one taken");
+        assert_eq!(run.stats.steps, 1, "one step taken back, one accepted");
+        assert!(run.stats.dt_halvings > halvings);
+        assert!(run.t > 0.0 && run.t < t1, "a shorter step from t = 0: {} vs {t1}", run.t);
+        assert!(run.x.iter().zip(&x_before).any(|(a, b)| a != b));
+        // Without a step to take back, a degenerate limit surface is the error it is.
+        let mut fresh = GhoRun::new(&sphere, None, true, &p).expect("sphere");
+        fresh.x.iter_mut().for_each(|x| *x = c);
+        assert!(matches!(
+            fresh.step(),
+            Err(GeoflowError::Subdiv(subdiv_iga::SubdivError::DegenerateLimitSurface { .. }))
+        ));
+    }
 }
