@@ -11,6 +11,7 @@ use crate::neighbourhood::Neighbourhood;
 use crate::params::{CvtParams, HarmonicSum, Metric, Model};
 use crate::points::Points;
 use crate::powell::{PowellParams, powell};
+use crate::warmup::warm_up;
 
 /// Points per chunk of every parallel reduction. Fixed, so sums are added in the same order
 /// whatever the number of threads: results are bit-identical for 1 and N threads.
@@ -50,7 +51,8 @@ pub struct CvtOutput {
     /// True when the relative energy change fell below ε before the iteration cap.
     pub converged: bool,
     /// Feature-space iterations at λ = 0 run before the edge term (with `warm_start`): Lloyd,
-    /// or harmonic k-means for HEWCVT under either [`crate::HarmonicSum`].
+    /// then harmonic k-means for HEWCVT under either [`crate::HarmonicSum`], over every
+    /// merge–split trial; on the distinct values of a grey image these are cheap and many.
     pub warmup_iterations: usize,
 }
 
@@ -127,14 +129,14 @@ fn on_a_generator(d: &[f64], u: &mut [f64]) -> f64 {
     f64::INFINITY
 }
 
-struct State<'a> {
-    points: &'a Points<'a>,
-    nbhd: &'a Neighbourhood,
-    p: &'a CvtParams,
-    l: usize,
-    dim: usize,
-    labels: Vec<u32>,
-    gens: Vec<f64>,
+pub(crate) struct State<'a> {
+    pub(crate) points: &'a Points<'a>,
+    pub(crate) nbhd: &'a Neighbourhood,
+    pub(crate) p: &'a CvtParams,
+    pub(crate) l: usize,
+    pub(crate) dim: usize,
+    pub(crate) labels: Vec<u32>,
+    pub(crate) gens: Vec<f64>,
     counts: Option<LabelCounts>,
     /// Unweighted 1-D L2 (grey images): the distance without slices or weight lookups.
     scalar: bool,
@@ -145,9 +147,28 @@ struct State<'a> {
     excluding: bool,
 }
 
-impl State<'_> {
+impl<'a> State<'a> {
+    /// A state without edge term or exclusion: labels all 0 until the first assignment.
+    pub(crate) fn plain(points: &'a Points<'a>, nbhd: &'a Neighbourhood, p: &'a CvtParams, gens: Vec<f64>) -> Self {
+        let (l, dim) = (p.clusters, points.dim());
+        State {
+            points,
+            nbhd,
+            p,
+            l,
+            dim,
+            labels: vec![0; points.len()],
+            gens,
+            counts: None,
+            scalar: dim == 1 && points.dim_weights().is_none() && p.metric == Metric::L2,
+            exclusion: None,
+            partner: vec![NO_PARTNER; l],
+            excluding: false,
+        }
+    }
+
     #[inline]
-    fn d2(&self, i: usize, k: usize) -> f64 {
+    pub(crate) fn d2(&self, i: usize, k: usize) -> f64 {
         if self.scalar {
             let d = self.points.data()[i] - self.gens[k];
             return d * d;
@@ -254,7 +275,7 @@ impl State<'_> {
     /// One assignment sweep. Without an edge term every point is independent. With one, the
     /// colour classes are swept in order: decisions within a class read only counts that no
     /// other member changes, and the class's changes are applied afterwards.
-    fn assign(&mut self, classes: &[Vec<u32>]) -> usize {
+    pub(crate) fn assign(&mut self, classes: &[Vec<u32>]) -> usize {
         if self.counts.is_none() && !(self.excluding && self.exclusion.is_some()) {
             let new: Vec<u32> = (0..self.labels.len())
                 .into_par_iter()
@@ -295,7 +316,7 @@ impl State<'_> {
     /// Energy at the current generators and labels, and the weighted sums for the centroid
     /// update (harmonic memberships over all points or over each point's own cluster, see
     /// [`HarmonicSum`]; or hard means), in one deterministic chunked pass.
-    fn measure(&self, harmonic: bool) -> (f64, Vec<f64>, Vec<f64>) {
+    pub(crate) fn measure(&self, harmonic: bool) -> (f64, Vec<f64>, Vec<f64>) {
         let (l, dim) = (self.l, self.dim);
         let own_cluster = self.p.harmonic_sum == HarmonicSum::Cluster;
         let n = self.labels.len();
@@ -414,7 +435,7 @@ impl State<'_> {
     /// New generators from the sums (L2) or by Powell's method on each cluster's share of the
     /// energy (L∞; the harmonic energy when `harmonic`). A cluster with no mass keeps its
     /// generator.
-    fn update(&mut self, sums: &[f64], mass: &[f64], harmonic: bool) {
+    pub(crate) fn update(&mut self, sums: &[f64], mass: &[f64], harmonic: bool) {
         let dim = self.dim;
         match self.p.metric {
             Metric::L2 => self.update_mean(sums, mass),
@@ -573,7 +594,6 @@ fn run_in_pool(
     let dim = points.dim();
     let gens = initial_generators(points, l, &p.init)?;
     let scalar = dim == 1 && points.dim_weights().is_none() && p.metric == Metric::L2;
-    // Declared before the state, which borrows it during the warm-up.
     let warm_params = CvtParams { harmonic_sum: HarmonicSum::All, ..p.clone() };
     let mut st = State {
         points,
@@ -594,32 +614,11 @@ fn run_in_pool(
     let edge = p.model != Model::Classic && p.lambda > 0.0 && !matches!(nbhd, Neighbourhood::None);
     let mut warmup_iterations = 0;
     if edge && p.warm_start {
-        // The model's own iteration at λ = 0 (Lloyd, or harmonic k-means for HEWCVT) until it
-        // settles, so the edge term starts from clusters that mean something rather than from
-        // the Voronoi cells of random generators: a continuation from λ = 0 to λ. Harmonic
-        // k-means keeps HEWCVT's insensitivity to the seeds (on the 9 %-noise volume it finds
-        // the basin Lloyd misses: docs/segmentation.md). Under HarmonicSum::Cluster too the
-        // warm-up is the soft update over all points: at λ = 0 that is a descent of (3.6) and
-        // the cluster reading is not (measured: 27 of 86 steps went up), and it starts the
-        // cluster reading from harmonic k-means' basin rather than from a flat, seed-dependent
-        // one (9 %-noise volume, 5 seeds: SA 0.9791 against 0.9749, SCV 0.016 % against 1.07 %;
-        // docs/segmentation.md).
-        st.p = &warm_params;
-        let mut prev = f64::INFINITY;
-        for _ in 0..p.max_iterations {
-            let harmonic = p.model == Model::Harmonic;
-            let (e, sums, mass) = st.measure(harmonic);
-            st.update(&sums, &mass, harmonic);
-            warmup_iterations += 1;
-            let c = st.assign(&[]);
-            // Lloyd is done when no label changes; harmonic generators move on without label
-            // changes, so only the energy says when they have settled.
-            if (c == 0 && !harmonic) || ((prev - e) / e).abs() < p.epsilon {
-                break;
-            }
-            prev = e;
-        }
-        st.p = p;
+        // The model at λ = 0 first (crate::warmup says how, and why each step is there).
+        let (gens, iterations) = warm_up(points, &warm_params, std::mem::take(&mut st.gens));
+        st.gens = gens;
+        warmup_iterations = iterations;
+        st.assign(&[]);
     }
     if edge {
         st.counts = Some(LabelCounts::new(nbhd, &st.labels, l));

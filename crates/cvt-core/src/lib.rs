@@ -40,6 +40,12 @@
 //! - HEWCVT: E = Σ_i ρ_i L / Σ_l D_il^{-1}, D_il = d²(x_i, c_l) + 2λñ_l(i) (3.6), with a
 //!   point that sits exactly on a generator contributing 0.
 //!
+//! ## Warm start
+//! With `warm_start` the edge-weighted iterations start from a clustering at λ = 0 (Lloyd, then
+//! harmonic k-means for HEWCVT), checked for the basin with two generators in one class by a
+//! deterministic merge–split trial, and settled on the distinct values of a grey image
+//! (module `warmup`, private; docs/segmentation.md has the measurements).
+//!
 //! ## Edge counts and determinism
 //! n_k(i) is kept for every point and cluster ([`counts`]): computed once by summed-area
 //! tables (square/cube stencils), x-run prefix sums (disk/sphere) or one walk of the lists
@@ -59,6 +65,7 @@ pub mod neighbourhood;
 pub mod params;
 pub mod points;
 pub mod powell;
+mod warmup;
 
 pub use engine::{CvtOutput, Observer, Silent, harmonic_terms, run, run_excluding};
 pub use error::CvtError;

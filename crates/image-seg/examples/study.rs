@@ -2,7 +2,8 @@
 //! truth. `cargo run --release --example study -p image-seg -- IMAGE TRUTH L RUNS OMEGA LAMBDA...`
 //! Environment: `WARM=0` (cold start), `INIT=random`, `HSUM=all|cluster` (HEWCVT's reading,
 //! default cluster as in `SegParams`), `METHODS=ew|hew` (EWCVT and HEWCVT, or HEWCVT only; default all four),
-//! `VERBOSE=1` (each run's final energy, SA and iterations).
+//! `VERBOSE=1` (each run's final energy, SA and iterations), `EPS=ε` (stopping rule, default
+//! 1e-4), `MAXIT=n` (iteration cap, default 100).
 
 use geometry::io;
 use image_seg::{Method, SegParams, features, segment_runs};
@@ -19,6 +20,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     } else {
         image_seg::InitKind::KMeansPlusPlus
     };
+    let epsilon: f64 = std::env::var("EPS").map_or(Ok(1e-4), |v| v.parse())?;
+    let max_iterations: usize = std::env::var("MAXIT").map_or(Ok(100), |v| v.parse())?;
     let lambdas: Vec<f64> = a[5..].iter().map(|s| s.parse()).collect::<Result<_, _>>()?;
     let (data, dims, tdata) = if io::is_volume_path(img) {
         let v = io::read_volume(img)?;
@@ -52,6 +55,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 warm_start: warm,
                 init,
                 harmonic_sum: hs,
+                epsilon,
+                max_iterations,
                 ..Default::default()
             };
             let t0 = std::time::Instant::now();
@@ -80,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             let iters = m.runs.iter().map(|r| r.iterations).sum::<usize>() as f64 / runs as f64;
             println!(
-                "λ={lambda:<6} {method:?}: SA mean {mean:.4} worst {worst:.4} SA6 {mean:.6} SCV {:.3}% dice {:?} iters {iters:.1} ({:.1}s)",
+                "λ={lambda:<6} {method:?}: SA mean {mean:.4} worst {worst:.4} SA6 {mean:.6} SCV {:.5}% dice {:?} iters {iters:.1} ({:.1}s)",
                 m.scv,
                 dice0.iter().map(|d| (d * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
                 t0.elapsed().as_secs_f64()

@@ -31,9 +31,11 @@
 //!
 //! ## Departures from the thesis
 //! - **Warm start** (default): EWCVT/HEWCVT start from the method's own converged λ = 0
-//!   clustering (Lloyd / harmonic k-means) instead of the Voronoi cells of the random
-//!   generators; the thesis' cold start lets the edge term freeze a bad first partition (one
-//!   cluster swallowing the image in a quarter of the random starts on the two-class image).
+//!   clustering (Lloyd / Lloyd then harmonic k-means, with a merge–split check that leaves the
+//!   basin where two generators share the background) instead of the Voronoi cells of the
+//!   random generators; the thesis' cold start lets the edge term freeze a bad first partition
+//!   (one cluster swallowing the image in a quarter of the random starts on the two-class
+//!   image). On the MRI slices and volumes every seed then reaches one HEWCVT labelling.
 //! - **Initialisation**: greedy k-means++ by default, `InitKind::Random` for the thesis'
 //!   protocol.
 //! - The EWCVT energy is reported as Σ(d² + λñ), the energy its assignment descends (see
@@ -42,7 +44,7 @@
 //!   default): the thesis' algorithm step 2 ("for each cluster V_l, determine the cluster
 //!   means by (3.8)") rather than (3.8)'s sum over all pixels, which lets the partial-volume
 //!   pixels between two classes pull both generators (on the MRI phantom slices: mean SA 0.972
-//!   against 0.956, CSF Dice 0.875 against 0.762). Its warm start is harmonic k-means.
+//!   against 0.956, CSF Dice 0.875 against 0.762). Its warm start ends in harmonic k-means.
 //!
 //! Measured results and open questions: `docs/segmentation.md`.
 

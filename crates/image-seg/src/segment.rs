@@ -74,8 +74,9 @@ pub struct SegParams {
     /// Connected segments (face-connected) smaller than this many pixels/voxels are merged into
     /// the neighbouring segment with the longest shared boundary (7.1 step 4); 0 = off.
     pub min_segment: usize,
-    /// Start EWCVT/HEWCVT from the converged λ = 0 clustering of the same seed, Lloyd or
-    /// harmonic k-means (see `cvt_core::CvtParams::warm_start`).
+    /// Start EWCVT/HEWCVT from the converged λ = 0 clustering of the same seed: Lloyd, or
+    /// Lloyd then harmonic k-means, with a merge–split check of the basin (see
+    /// `cvt_core::CvtParams::warm_start`).
     pub warm_start: bool,
     /// HEWCVT: whether each generator's harmonic update (3.8) sums over its own edge-weighted
     /// Voronoi cluster (the default: the more accurate reading on the MRI phantom, slices and
