@@ -77,7 +77,8 @@ pub struct Args {
     /// Count vertices instead of weighing them by area.
     #[arg(long)]
     pub count_weighted: bool,
-    /// Run harmonic k-means to convergence before the boundary term.
+    /// Run the clustering without the boundary term to convergence first (Lloyd then
+    /// harmonic k-means under L2, harmonic k-means under L∞).
     #[arg(long)]
     pub warm_start: bool,
     /// Segmentation out: faces coloured by cluster (.ply with per-vertex `cluster` and the

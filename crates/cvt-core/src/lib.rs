@@ -43,7 +43,7 @@
 //! ## Warm start
 //! With `warm_start` the edge-weighted iterations start from a clustering at λ = 0 (Lloyd, then
 //! harmonic k-means for HEWCVT), checked for the basin with two generators in one class by a
-//! deterministic merge–split trial, and settled on the distinct values of a grey image
+//! deterministic merge–split trial (L ≥ 3, L2 metric), and settled on the distinct values of a grey image
 //! (module `warmup`, private; docs/segmentation.md has the measurements).
 //!
 //! ## Edge counts and determinism

@@ -82,8 +82,8 @@ pub struct CvtParams {
     /// Iteration cap.
     pub max_iterations: usize,
     /// With an edge term: run the model at λ = 0 (Lloyd for EWCVT; Lloyd then harmonic
-    /// k-means for HEWCVT, with either `harmonic_sum`) to convergence first, with a
-    /// merge–split check of its basin, and start the edge-weighted iterations from that
+    /// k-means for HEWCVT, with either `harmonic_sum`, harmonic k-means alone under L∞) to
+    /// convergence first, with a merge–split check of its basin (L ≥ 3, L2), and start the edge-weighted iterations from that
     /// partition instead of from the Voronoi cells of the initial generators. The edge term
     /// freezes whatever partition it starts from; from random generators that is often one
     /// cluster swallowing the image. How and why: the `warmup` module's docs.

@@ -3,7 +3,8 @@
 //!
 //! The edge term freezes whatever partition it starts from, so the basin the warm-up settles
 //! in decides the result. Three things make that basin the same from (almost) every seed:
-//! - **Lloyd first, then harmonic k-means (HEWCVT).** Harmonic k-means from k-means++ seeds
+//! - **Lloyd first, then harmonic k-means (HEWCVT, L2 metric; under L∞ harmonic k-means
+//!   alone, as Lloyd's Powell updates would double the cost).** Harmonic k-means from k-means++ seeds
 //!   fell into a basin with two generators in the background on the 7 %-noise slice for 6 of
 //!   30 seeds; started from Lloyd's fixed point, for none (docs/segmentation.md). Lloyd's
 //!   several nearby fixed points all lead harmonic k-means to one point: its soft memberships
@@ -13,9 +14,13 @@
 //!   state the pair whose merge costs least (Ward: m_a m_b / (m_a + m_b) · |c_a − c_b|²) is
 //!   merged, the cluster with the largest squared error (another one) is split at c ± σ, the
 //!   warm-up runs again from there, and the result is kept if the model's λ = 0 energy fell by
-//!   more than ε. Repeated while it helps (at most L times). Deterministic: no seed is drawn.
+//!   more than ε. Repeated while it helps (at most L times; on the points themselves, at most
+//!   3 × the iteration cap in all). Deterministic: no seed is drawn. Only for L ≥ 3 (a third
+//!   cluster to split) and the L2 metric (Powell's L∞ update is too costly to repeat). With
+//!   several features the split is along c ± (σ_1 … σ_d), a crude direction: a trial that
+//!   splits the wrong way is merely rejected.
 //! - **Distinct values.** For a grey image (one feature, L2, no per-dimension weights) with few
-//!   distinct values (8-bit images have ≤ 256), the warm-up clusters the distinct values
+//!   distinct values (at most 4096 and n / 8; 8-bit images have ≤ 256), the warm-up clusters the distinct values
 //!   weighted by their multiplicity: the same energies, in a few hundred points instead of
 //!   millions, which is what makes the repeated warm-ups affordable on volumes.
 
@@ -26,11 +31,16 @@ use crate::neighbourhood::Neighbourhood;
 use crate::params::{CvtParams, Metric, Model};
 use crate::points::Points;
 
-/// Use the distinct values when there are at most this fraction of the points.
+/// Use the distinct values when there are at most this fraction of the points and at most
+/// [`DISTINCT_MAX`] of them.
 const DISTINCT_FRACTION: usize = 8;
+const DISTINCT_MAX: usize = 4096;
 /// Harmonic k-means' stopping rule and each stage's iteration cap on the distinct values.
 const DISTINCT_EPSILON: f64 = 1e-12;
-const DISTINCT_CAP: usize = 10_000;
+const DISTINCT_CAP: usize = 1000;
+/// On the points themselves, no merge–split trial starts after this many times the
+/// iteration cap has been spent.
+const TRIAL_BUDGET: usize = 3;
 
 /// Generators after the warm-up from `gens`, and the iterations it ran (all stages and trials).
 /// `p` is the caller's run; the warm-up uses its model at λ = 0 with the soft update over
@@ -46,7 +56,12 @@ pub(crate) fn warm_up(points: &Points, warm: &CvtParams, gens: Vec<f64>) -> (Vec
                 // A few hundred points: settle harmonic k-means far below ε, so that every
                 // seed hands the edge stage the same generators, not ones that differ by
                 // where each stopped on its slow final approach.
-                Ok(view) => settle_with_checks(&view, warm, gens, Stop { epsilon: DISTINCT_EPSILON, cap: DISTINCT_CAP }),
+                Ok(view) => settle_with_checks(
+                    &view,
+                    warm,
+                    gens,
+                    Stop { epsilon: DISTINCT_EPSILON, cap: DISTINCT_CAP, budget: usize::MAX },
+                ),
                 Err(_) => settle_with_checks(points, warm, gens, Stop::of(warm)),
             }
         }
@@ -59,11 +74,13 @@ pub(crate) fn warm_up(points: &Points, warm: &CvtParams, gens: Vec<f64>) -> (Vec
 struct Stop {
     epsilon: f64,
     cap: usize,
+    /// No trial starts once the warm-up has run this many iterations.
+    budget: usize,
 }
 
 impl Stop {
     fn of(p: &CvtParams) -> Self {
-        Stop { epsilon: p.epsilon, cap: p.max_iterations }
+        Stop { epsilon: p.epsilon, cap: p.max_iterations, budget: TRIAL_BUDGET.saturating_mul(p.max_iterations) }
     }
 }
 
@@ -77,6 +94,9 @@ fn settle_with_checks(points: &Points, warm: &CvtParams, gens: Vec<f64>, stop: S
         return (st.gens, iterations);
     }
     for _ in 0..st.l {
+        if iterations >= stop.budget {
+            break;
+        }
         let Some(trial) = merge_split(&st) else { break };
         let mut t = State::plain(points, &Neighbourhood::None, warm, trial);
         iterations += settle(&mut t, harmonic, stop);
@@ -90,13 +110,15 @@ fn settle_with_checks(points: &Points, warm: &CvtParams, gens: Vec<f64>, stop: S
     (st.gens, iterations)
 }
 
-/// Lloyd to a fixed point (no label changes), then for HEWCVT harmonic k-means until the
-/// relative energy change is below ε. Leaves every label at its nearest generator.
+/// Lloyd to a fixed point (no label changes; skipped for HEWCVT under L∞), then for HEWCVT
+/// harmonic k-means until the relative energy change is below ε. Leaves every label at its
+/// nearest generator.
 fn settle(st: &mut State, harmonic: bool, stop: Stop) -> usize {
     let cap = stop.cap;
+    let lloyd = !harmonic || st.p.metric == Metric::L2;
     let mut it = 0;
     st.assign(&[]);
-    for _ in 0..cap {
+    for _ in 0..if lloyd { cap } else { 0 } {
         let (_, sums, mass) = st.measure(false);
         st.update(&sums, &mass, false);
         it += 1;
@@ -111,7 +133,8 @@ fn settle(st: &mut State, harmonic: bool, stop: Stop) -> usize {
             st.update(&sums, &mass, true);
             it += 1;
             st.assign(&[]);
-            if ((prev - e) / e).abs() < stop.epsilon {
+            // e = 0: every point sits on a generator (L ≥ the distinct values); nothing moves.
+            if e == 0.0 || ((prev - e) / e).abs() < stop.epsilon {
                 break;
             }
             prev = e;
@@ -173,7 +196,7 @@ fn merge_split(st: &State) -> Option<Vec<f64>> {
 /// when there are more than n / [`DISTINCT_FRACTION`] of them.
 fn distinct_values(points: &Points) -> Option<(Vec<f64>, Vec<f64>)> {
     let n = points.len();
-    let cap = n / DISTINCT_FRACTION;
+    let cap = (n / DISTINCT_FRACTION).min(DISTINCT_MAX);
     let mut index: HashMap<u64, usize> = HashMap::new();
     let mut weights: Vec<f64> = Vec::new();
     let mut values: Vec<f64> = Vec::new();
@@ -186,7 +209,7 @@ fn distinct_values(points: &Points) -> Option<(Vec<f64>, Vec<f64>)> {
             if next >= cap {
                 return None;
             }
-            values.push(x);
+            values.push(if x == 0.0 { 0.0 } else { x });
             weights.push(0.0);
         }
         weights[k] += points.weight(i);
@@ -275,5 +298,18 @@ mod tests {
             done.assign(&[]);
             assert!(done.measure(harmonic).0 < stuck);
         }
+    }
+
+    #[test]
+    fn a_warm_up_with_a_generator_on_every_value_stops_at_once() {
+        // Three distinct values, three clusters: harmonic k-means' energy reaches 0, which the
+        // relative-change rule cannot measure; it must stop rather than run to its cap.
+        let v: Vec<f64> = (0..64).map(|i| [0.0, 0.5, 1.0][i % 3]).collect();
+        let pts = Points::new(&v, 1).unwrap();
+        let p = CvtParams { clusters: 3, ..params(Model::Harmonic) };
+        let (mut gens, iterations) = warm_up(&pts, &p, vec![0.1, 0.4, 0.9]);
+        gens.sort_by(f64::total_cmp);
+        assert_eq!(gens, vec![0.0, 0.5, 1.0]);
+        assert!(iterations < 20, "{iterations} iterations");
     }
 }

@@ -64,7 +64,8 @@ pub struct EigenSegParams {
     pub scale: FeatureScale,
     /// Weigh vertices by area (else every vertex counts 1, as the thesis' sums).
     pub area_weighted: bool,
-    /// Run harmonic k-means (η = 0) to convergence before the edge term.
+    /// Run the η = 0 clustering to convergence before the edge term (cvt-core's warm start:
+    /// Lloyd then harmonic k-means under L2, harmonic k-means alone under L∞).
     pub warm_start: bool,
     /// Stop when the relative energy change is below this.
     pub epsilon: f64,
