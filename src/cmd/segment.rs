@@ -58,16 +58,21 @@ pub struct SegOptions {
     #[arg(long, default_value_t = 0)]
     pub min_segment: usize,
     /// Start the edge-weighted iterations from the random generators' Voronoi cells, as the
-    /// thesis does, instead of from the converged λ = 0 clustering (Lloyd for EWCVT, harmonic
-    /// k-means for HEWCVT).
+    /// thesis does, instead of from the converged λ = 0 clustering (Lloyd for EWCVT, Lloyd
+    /// then harmonic k-means for HEWCVT, with a merge–split check).
     #[arg(long)]
     pub no_warm_start: bool,
     /// HEWCVT: the points each generator's harmonic update (3.8) sums over: cluster (its own
     /// edge-weighted Voronoi cluster, as the thesis' algorithm step 2 reads; the default: the
     /// more accurate on the MRI phantom, docs/segmentation.md) or all (K-harmonic means, the
-    /// stationarity condition of (3.6)). The warm start is harmonic k-means for both.
+    /// stationarity condition of (3.6)). The warm start ends in harmonic k-means for both.
     #[arg(long, value_enum, default_value = "cluster")]
     pub harmonic_sum: HarmonicSumArg,
+    /// With the warm start: reach λ in this many stages (λ/k, 2λ/k, …, λ), each to the
+    /// stopping rule; 1 (the default) goes straight to λ (docs/segmentation.md: four stages
+    /// help on some MRI data and hurt on others).
+    #[arg(long, default_value_t = 1)]
+    pub lambda_stages: usize,
     /// Iteration cap.
     #[arg(long, default_value_t = 100)]
     pub max_iterations: usize,
@@ -103,6 +108,7 @@ impl SegOptions {
             min_segment: self.min_segment,
             warm_start: !self.no_warm_start,
             harmonic_sum: self.harmonic_sum.into(),
+            lambda_stages: self.lambda_stages,
         }
     }
 }
@@ -165,8 +171,11 @@ struct Report {
     init: image_seg::InitKind,
     warm_start: bool,
     harmonic_sum: image_seg::HarmonicSum,
+    lambda_stages: usize,
     dims: [usize; 3],
     iterations: usize,
+    warmup_iterations: usize,
+    stage_iterations: usize,
     converged: bool,
     energy: Vec<f64>,
     generators: Vec<Vec<f64>>,
@@ -263,8 +272,11 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         init: p.init,
         warm_start: p.warm_start,
         harmonic_sum: p.harmonic_sum,
+        lambda_stages: p.lambda_stages,
         dims: seg.dims,
         iterations: seg.iterations,
+        warmup_iterations: seg.warmup_iterations,
+        stage_iterations: seg.stage_iterations,
         converged: seg.converged,
         energy: seg.energy.clone(),
         generators: seg.generators.clone(),

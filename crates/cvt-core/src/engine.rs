@@ -54,6 +54,9 @@ pub struct CvtOutput {
     /// then harmonic k-means for HEWCVT under either [`crate::HarmonicSum`], over every
     /// merge–split trial; on the distinct values of a grey image these are cheap and many.
     pub warmup_iterations: usize,
+    /// Edge-weighted iterations of the stages before the last (`lambda_stages` > 1 with
+    /// `warm_start`); `energy` and `iterations` are the last stage's.
+    pub stage_iterations: usize,
 }
 
 impl CvtOutput {
@@ -585,6 +588,9 @@ fn run_in_pool(
     if p.max_iterations == 0 {
         return Err(invalid("max_iterations", "at least one iteration is needed"));
     }
+    if p.lambda_stages == 0 {
+        return Err(invalid("lambda_stages", "at least one stage (1: straight to λ) is needed"));
+    }
     if let Some(m) = nbhd.num_points().filter(|&m| m != n) {
         return Err(CvtError::SizeMismatch { what: "neighbourhood points", expected: n, got: m });
     }
@@ -595,6 +601,9 @@ fn run_in_pool(
     let gens = initial_generators(points, l, &p.init)?;
     let scalar = dim == 1 && points.dim_weights().is_none() && p.metric == Metric::L2;
     let warm_params = CvtParams { harmonic_sum: HarmonicSum::All, ..p.clone() };
+    let k = p.lambda_stages;
+    let stage_params: Vec<CvtParams> =
+        (1..k).map(|s| CvtParams { lambda: p.lambda * s as f64 / k as f64, ..p.clone() }).collect();
     let mut st = State {
         points,
         nbhd,
@@ -629,6 +638,30 @@ fn run_in_pool(
         None => Vec::new(),
     };
     st.excluding = exclusion.is_some();
+    let mut stage_iterations = 0;
+    if edge && p.warm_start {
+        // The continuation in λ goes on in steps (CvtParams::lambda_stages).
+        let harmonic = p.model == Model::Harmonic;
+        for sp in &stage_params {
+            st.p = sp;
+            let mut prev = f64::NAN;
+            for _ in 0..p.max_iterations {
+                if let Some(ex) = exclusion {
+                    st.partner = ex.partners_for(&st.gens, dim, l);
+                }
+                st.assign(&classes);
+                let (e, sums, mass) = st.measure(harmonic);
+                st.update(&sums, &mass, harmonic);
+                stage_iterations += 1;
+                let rel = if prev != 0.0 { ((prev - e) / prev).abs() } else { (prev - e).abs() };
+                if rel < p.epsilon {
+                    break;
+                }
+                prev = e;
+            }
+        }
+        st.p = p;
+    }
     let mut energy = Vec::new();
     let mut changes = Vec::new();
     let mut converged = false;
@@ -662,5 +695,6 @@ fn run_in_pool(
         iterations,
         converged,
         warmup_iterations,
+        stage_iterations,
     })
 }

@@ -91,6 +91,18 @@ pub struct CvtParams {
     /// HEWCVT: the points each generator's harmonic update sums over (default: all).
     #[serde(default)]
     pub harmonic_sum: HarmonicSum,
+    /// With `warm_start`: reach λ in this many stages, λ/k, 2λ/k, …, λ, each run to the
+    /// stopping rule, the last one being the run whose energies are reported (1: straight
+    /// to λ). A continuation: each stage starts from the previous one's fixed point rather
+    /// than from λ = 0's. On the MRI slices it ended EWCVT at a lower energy every time, but
+    /// HEWCVT's (3.6) mostly at a higher one; neither is always the more accurate
+    /// (docs/segmentation.md).
+    #[serde(default = "one")]
+    pub lambda_stages: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Default for CvtParams {
@@ -105,6 +117,7 @@ impl Default for CvtParams {
             max_iterations: 100,
             warm_start: false,
             harmonic_sum: HarmonicSum::All,
+            lambda_stages: 1,
         }
     }
 }

@@ -281,19 +281,23 @@ fn same_bits_for_one_and_two_threads() {
     let v = noisy_image(64, 48, 0.2, 4);
     let pts = Points::new(&v, 1).unwrap();
     let nb = Neighbourhood::grid([64, 48, 1], StencilShape::Disk, 3).unwrap();
-    let go = |threads: usize, model: Model, sum: HarmonicSum, warm_start: bool| {
+    let go = |threads: usize, model: Model, sum: HarmonicSum, warm_start: bool, lambda_stages: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        let p = CvtParams { harmonic_sum: sum, warm_start, ..params(model, 0.05, 11) };
+        let p = CvtParams { harmonic_sum: sum, warm_start, lambda_stages, ..params(model, 0.05, 11) };
         pool.install(|| run(&pts, &nb, &p, &Silent).unwrap())
     };
-    for (model, sum, warm) in [
-        (Model::EdgeWeighted, HarmonicSum::All, false),
-        (Model::Harmonic, HarmonicSum::All, false),
-        (Model::EdgeWeighted, HarmonicSum::All, true),
-        (Model::Harmonic, HarmonicSum::All, true),
-        (Model::Harmonic, HarmonicSum::Cluster, true),
+    for (model, sum, warm, stages) in [
+        (Model::EdgeWeighted, HarmonicSum::All, false, 1),
+        (Model::Harmonic, HarmonicSum::All, false, 1),
+        (Model::EdgeWeighted, HarmonicSum::All, true, 1),
+        (Model::Harmonic, HarmonicSum::All, true, 1),
+        (Model::Harmonic, HarmonicSum::Cluster, true, 1),
+        (Model::EdgeWeighted, HarmonicSum::All, true, 4),
+        (Model::Harmonic, HarmonicSum::Cluster, true, 4),
     ] {
-        let (a, b) = (go(1, model, sum, warm), go(2, model, sum, warm));
+        let (a, b) = (go(1, model, sum, warm, stages), go(2, model, sum, warm, stages));
+        assert_eq!(a.stage_iterations, b.stage_iterations);
+        assert_eq!(a.stage_iterations > 0, warm && stages > 1);
         assert_eq!(a.labels, b.labels);
         assert_eq!(
             a.generators.iter().map(|g| g.to_bits()).collect::<Vec<_>>(),
@@ -379,6 +383,11 @@ fn bad_input_is_named() {
         run(&pts, &Neighbourhood::None, &p, &Silent),
         Err(CvtError::InvalidParameter { name: "lambda", .. })
     ));
+    let p = CvtParams { clusters: 2, lambda_stages: 0, ..Default::default() };
+    assert!(matches!(
+        run(&pts, &Neighbourhood::None, &p, &Silent),
+        Err(CvtError::InvalidParameter { name: "lambda_stages", .. })
+    ));
     let nb = Neighbourhood::grid([3, 3, 1], StencilShape::Square, 1).unwrap();
     let p = CvtParams { clusters: 2, ..Default::default() };
     assert!(matches!(run(&pts, &nb, &p, &Silent), Err(CvtError::SizeMismatch { .. })));
@@ -423,4 +432,43 @@ fn exclusion_keeps_partner_clusters_apart() {
     let moved: Vec<usize> = (0..n).filter(|&i| out.labels[i] != plain.labels[i]).collect();
     assert!(moved == [19] || moved == [20], "{:?}", out.labels);
     assert_eq!(out.labels[moved[0]], 2);
+}
+
+#[test]
+fn staged_lambda_ends_at_the_same_lambda_and_ewcvt_still_descends() {
+    // λ reached in four stages: the last stage runs at the full λ (its energy, recomputed from
+    // the labels and generators at λ, is the reported one) and EWCVT's energy is
+    // non-increasing through it, as without stages.
+    let v = noisy_image(64, 48, 0.25, 9);
+    let pts = Points::new(&v, 1).unwrap();
+    let nb = Neighbourhood::grid([64, 48, 1], StencilShape::Disk, 2).unwrap();
+    let p = CvtParams { warm_start: true, lambda_stages: 4, ..params(Model::EdgeWeighted, 0.02, 3) };
+    let out = run(&pts, &nb, &p, &Silent).unwrap();
+    assert!(out.stage_iterations >= 3, "{}", out.stage_iterations);
+    assert!(out.energy.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-12)), "{:?}", out.energy);
+    // the reported energy is Σ d² + λ ñ at the full λ
+    let l = |i: usize| out.labels[i] as usize;
+    let (w, h) = (64usize, 48usize);
+    let mut e = 0.0;
+    for i in 0..w * h {
+        let (x, y) = ((i % w) as i64, (i / w) as i64);
+        let mut outside = 0.0;
+        for dy in -2i64..=2 {
+            for dx in -2i64..=2 {
+                let (xx, yy) = (x + dx, y + dy);
+                if (dx, dy) == (0, 0) || dx * dx + dy * dy > 4 || xx < 0 || yy < 0 || xx >= w as i64 || yy >= h as i64 {
+                    continue;
+                }
+                if l((yy as usize) * w + xx as usize) != l(i) {
+                    outside += 1.0;
+                }
+            }
+        }
+        let d = v[i] - out.generators[l(i)];
+        e += d * d + 0.02 * outside;
+    }
+    // the last entry is measured before the final update of the generators, so compare with
+    // the labels' energy at the generators that produced them: within the last step's change
+    let last = *out.energy.last().unwrap();
+    assert!((e - last).abs() <= 1e-3 * last, "recomputed {e} against {last}");
 }

@@ -3,7 +3,8 @@
 //! Environment: `WARM=0` (cold start), `INIT=random`, `HSUM=all|cluster` (HEWCVT's reading,
 //! default cluster as in `SegParams`), `METHODS=ew|hew` (EWCVT and HEWCVT, or HEWCVT only; default all four),
 //! `VERBOSE=1` (each run's final energy, SA and iterations), `EPS=ε` (stopping rule, default
-//! 1e-4), `MAXIT=n` (iteration cap, default 100).
+//! 1e-4), `MAXIT=n` (iteration cap, default 100), `STAGES=k` (λ reached in k stages, default
+//! 1 as in `SegParams`).
 
 use geometry::io;
 use image_seg::{Method, SegParams, features, segment_runs};
@@ -22,6 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let epsilon: f64 = std::env::var("EPS").map_or(Ok(1e-4), |v| v.parse())?;
     let max_iterations: usize = std::env::var("MAXIT").map_or(Ok(100), |v| v.parse())?;
+    let lambda_stages: usize = std::env::var("STAGES").map_or(Ok(1), |v| v.parse())?;
     let lambdas: Vec<f64> = a[5..].iter().map(|s| s.parse()).collect::<Result<_, _>>()?;
     let (data, dims, tdata) = if io::is_volume_path(img) {
         let v = io::read_volume(img)?;
@@ -57,6 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 harmonic_sum: hs,
                 epsilon,
                 max_iterations,
+                lambda_stages,
                 ..Default::default()
             };
             let t0 = std::time::Instant::now();
@@ -76,16 +79,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if std::env::var("VERBOSE").is_ok() {
                 for r in &m.runs {
                     println!(
-                        "  E {:.6} SA {:.4} it {}",
+                        "  E {:.6} SA {:.4} it {} stage it {}",
                         r.energy,
                         r.metrics.as_ref().map_or(0.0, |m| m.sa),
-                        r.iterations
+                        r.iterations,
+                        r.stage_iterations
                     );
                 }
             }
             let iters = m.runs.iter().map(|r| r.iterations).sum::<usize>() as f64 / runs as f64;
+            let stage_iters = m.runs.iter().map(|r| r.stage_iterations).sum::<usize>() as f64 / runs as f64;
             println!(
-                "λ={lambda:<6} {method:?}: SA mean {mean:.4} worst {worst:.4} SA6 {mean:.6} SCV {:.5}% dice {:?} iters {iters:.1} ({:.1}s)",
+                "λ={lambda:<6} {method:?}: SA mean {mean:.4} worst {worst:.4} SA6 {mean:.6} SCV {:.5}% dice {:?} iters {iters:.1} + stages {stage_iters:.1} ({:.1}s)",
                 m.scv,
                 dice0.iter().map(|d| (d * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
                 t0.elapsed().as_secs_f64()

@@ -83,10 +83,19 @@ pub struct SegParams {
     /// volumes, docs/segmentation.md) or over all pixels (`cvt_core::HarmonicSum`).
     #[serde(default = "cluster_sum")]
     pub harmonic_sum: HarmonicSum,
+    /// With the warm start: reach λ in this many stages (`cvt_core::CvtParams::lambda_stages`;
+    /// default 1, straight to λ: four stages raise SA on the MRI slices and two phantom volumes
+    /// but lower it on the two others, docs/segmentation.md).
+    #[serde(default = "one")]
+    pub lambda_stages: usize,
 }
 
 fn cluster_sum() -> HarmonicSum {
     HarmonicSum::Cluster
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Default for SegParams {
@@ -104,6 +113,7 @@ impl Default for SegParams {
             min_segment: 0,
             warm_start: true,
             harmonic_sum: cluster_sum(),
+            lambda_stages: one(),
         }
     }
 }
@@ -129,6 +139,10 @@ pub struct Segmentation {
     pub iterations: usize,
     /// Converged before the cap.
     pub converged: bool,
+    /// Iterations of the λ = 0 warm-up (on the distinct values of a grey image, so cheap).
+    pub warmup_iterations: usize,
+    /// Edge-weighted iterations of the λ stages before the last (`lambda_stages` > 1).
+    pub stage_iterations: usize,
     /// Segments merged by the small-segment step.
     pub merged_segments: usize,
     /// Seed of this run.
@@ -146,6 +160,8 @@ pub struct RunSummary {
     pub energy: f64,
     /// Iterations.
     pub iterations: usize,
+    /// Edge-weighted iterations of the λ stages before the last.
+    pub stage_iterations: usize,
     /// Converged before the cap.
     pub converged: bool,
     /// Metrics against the truth, when one was given.
@@ -214,6 +230,7 @@ fn problem<'a>(
         max_iterations: p.max_iterations,
         warm_start: p.warm_start,
         harmonic_sum: p.harmonic_sum,
+        lambda_stages: p.lambda_stages,
     };
     if !(p.lambda >= 0.0) || !p.lambda.is_finite() {
         return Err(SegError::InvalidParameter {
@@ -244,6 +261,8 @@ fn finish(out: cvt_core::CvtOutput, dims: [usize; 3], p: &SegParams, seed: u64, 
         energy: out.energy,
         iterations: out.iterations,
         converged: out.converged,
+        warmup_iterations: out.warmup_iterations,
+        stage_iterations: out.stage_iterations,
         merged_segments: merged,
         seed,
         seconds: start.elapsed().as_secs_f64(),
@@ -295,6 +314,7 @@ pub fn segment_runs(
                 seed: s.seed,
                 energy: s.energy.last().copied().unwrap_or(f64::NAN),
                 iterations: s.iterations,
+                stage_iterations: s.stage_iterations,
                 converged: s.converged,
                 metrics,
             })

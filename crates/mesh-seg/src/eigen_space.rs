@@ -200,6 +200,7 @@ pub fn segment_eigen(
         max_iterations: p.max_iterations,
         warm_start: p.warm_start,
         harmonic_sum: HarmonicSum::All,
+        lambda_stages: 1,
     };
     let out = cvt_core::run(&points, &nbhd, &cp, &Silent)?;
     let face_labels: Vec<u32> = mesh
