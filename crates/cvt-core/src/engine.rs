@@ -641,50 +641,14 @@ fn run_in_pool(
     let mut stage_iterations = 0;
     if edge && p.warm_start {
         // The continuation in λ goes on in steps (CvtParams::lambda_stages).
-        let harmonic = p.model == Model::Harmonic;
         for sp in &stage_params {
             st.p = sp;
-            let mut prev = f64::NAN;
-            for _ in 0..p.max_iterations {
-                if let Some(ex) = exclusion {
-                    st.partner = ex.partners_for(&st.gens, dim, l);
-                }
-                st.assign(&classes);
-                let (e, sums, mass) = st.measure(harmonic);
-                st.update(&sums, &mass, harmonic);
-                stage_iterations += 1;
-                let rel = if prev != 0.0 { ((prev - e) / prev).abs() } else { (prev - e).abs() };
-                if rel < p.epsilon {
-                    break;
-                }
-                prev = e;
-            }
+            stage_iterations += iterate(&mut st, &classes, exclusion, None, &Silent).0.len();
         }
         st.p = p;
     }
-    let mut energy = Vec::new();
-    let mut changes = Vec::new();
-    let mut converged = false;
-    for t in 0..p.max_iterations {
-        if let Some(ex) = exclusion {
-            st.partner = ex.partners_for(&st.gens, dim, l);
-        }
-        let c = if t == 0 && !edge && exclusion.is_none() { changes0 } else { st.assign(&classes) };
-        let harmonic = p.model == Model::Harmonic;
-        let (e, sums, mass) = st.measure(harmonic);
-        st.update(&sums, &mass, harmonic);
-        observer.iteration(t, e, c);
-        let prev = energy.last().copied();
-        energy.push(e);
-        changes.push(c);
-        if let Some(prev) = prev {
-            let rel = if prev != 0.0 { ((prev - e) / prev).abs() } else { (prev - e).abs() };
-            if rel < p.epsilon {
-                converged = true;
-                break;
-            }
-        }
-    }
+    let first = (!edge && exclusion.is_none()).then_some(changes0);
+    let (energy, changes, converged) = iterate(&mut st, &classes, exclusion, first, observer);
     let iterations = energy.len();
     Ok(CvtOutput {
         labels: st.labels,
@@ -697,4 +661,44 @@ fn run_in_pool(
         warmup_iterations,
         stage_iterations,
     })
+}
+
+/// Iterations at `st.p` until the relative change of the energy is below ε or the cap:
+/// the energy and the points changed per iteration, and whether ε was met. `first` is the
+/// change count of an assignment already made (the plain model's initial one): iteration 0
+/// then does not assign again.
+fn iterate(
+    st: &mut State,
+    classes: &[Vec<u32>],
+    exclusion: Option<&Exclusion>,
+    first: Option<usize>,
+    observer: &dyn Observer,
+) -> (Vec<f64>, Vec<usize>, bool) {
+    let p = st.p;
+    let harmonic = p.model == Model::Harmonic;
+    let (dim, l) = (st.dim, st.l);
+    let mut energy = Vec::new();
+    let mut changes = Vec::new();
+    for t in 0..p.max_iterations {
+        if let Some(ex) = exclusion {
+            st.partner = ex.partners_for(&st.gens, dim, l);
+        }
+        let c = match first {
+            Some(c) if t == 0 => c,
+            _ => st.assign(classes),
+        };
+        let (e, sums, mass) = st.measure(harmonic);
+        st.update(&sums, &mass, harmonic);
+        observer.iteration(t, e, c);
+        let prev = energy.last().copied();
+        energy.push(e);
+        changes.push(c);
+        if let Some(prev) = prev {
+            let rel = if prev != 0.0 { ((prev - e) / prev).abs() } else { (prev - e).abs() };
+            if rel < p.epsilon {
+                return (energy, changes, true);
+            }
+        }
+    }
+    (energy, changes, false)
 }
