@@ -65,7 +65,9 @@ pub struct GhoParams {
     pub levels: u32,
     /// Gauss points per patch: 6, 12 or 16.
     pub quadrature_points: usize,
-    /// How many times a step may be halved in a row before the flow gives up.
+    /// How many times a step may be halved in a row before the flow gives up; Δt never goes
+    /// below `dt / 2^max_halvings` (a flow taken back at the same time again and again ends
+    /// with an error rather than creeping toward it).
     pub max_halvings: u32,
 }
 
@@ -264,7 +266,11 @@ impl GhoRun {
                     self.stats.steps -= 1;
                     self.stats.dt_halvings += 1;
                     halvings += 1;
-                    if halvings > p.max_halvings {
+                    trace(|| format!("step {} t {:.4} dt {:.2e}: taken back: {reason}", self.stats.steps, self.t, self.dt));
+                    // The count in this call is not enough: a flow that degenerates at a fixed
+                    // time t* is taken back once per call and creeps toward t* with ever smaller
+                    // steps (seen on the brain's grey-matter boundary: hours without an error).
+                    if halvings > p.max_halvings || 0.5 * self.dt < self.dt_floor() {
                         return Err(GeoflowError::Diverged { step: self.stats.steps, reason });
                     }
                     self.dt *= 0.5;
@@ -286,6 +292,7 @@ impl GhoRun {
                     st.volume_drift_raw_max = st.volume_drift_raw_max.max(info.drift.abs());
                     st.chi_cases = info.cases;
                     self.good += 1;
+                    trace(|| format!("step {} t {:.4} dt {dt_try:.2e}: accepted", self.stats.steps, self.t));
                     if self.good >= 3 && self.dt < p.dt {
                         self.dt = (2.0 * self.dt).min(p.dt);
                         self.good = 0;
@@ -293,12 +300,10 @@ impl GhoRun {
                     return Ok(());
                 }
                 Err(reason) => {
-                    if std::env::var_os("GEOFLOW_TRACE").is_some() {
-                        eprintln!("step {} t {:.4} dt {dt_try:.2e}: {reason}", self.stats.steps, self.t);
-                    }
+                    trace(|| format!("step {} t {:.4} dt {dt_try:.2e}: {reason}", self.stats.steps, self.t));
                     self.stats.dt_halvings += 1;
                     halvings += 1;
-                    if halvings > p.max_halvings {
+                    if halvings > p.max_halvings || 0.5 * dt_try < self.dt_floor() {
                         return Err(GeoflowError::Diverged { step: self.stats.steps, reason });
                     }
                     self.dt = 0.5 * dt_try;
@@ -307,6 +312,13 @@ impl GhoRun {
                 }
             }
         }
+    }
+
+    /// The smallest Δt the flow may take: `dt / 2^max_halvings`, except where the flow's
+    /// remaining time is itself shorter.
+    fn dt_floor(&self) -> f64 {
+        let p = self.ctx.p;
+        (p.dt * 0.5f64.powi(p.max_halvings as i32)).min(0.5 * (self.t_end - self.t)).max(f64::MIN_POSITIVE)
     }
 
     /// The current surface, in the input's coordinates and orientation; fixed vertices exactly
@@ -320,6 +332,14 @@ impl GhoRun {
             .map(|((&q, &orig), &f)| if f { add(scale(q, self.h_bar), self.centre) } else { orig })
             .collect();
         TriMesh::new(out, self.original.triangles.clone())
+    }
+}
+
+/// A line per step attempt on stderr when `GEOFLOW_TRACE` is set (long runs, e.g. a mesher's
+/// interfaces, otherwise say nothing until they end).
+fn trace(line: impl FnOnce() -> String) {
+    if std::env::var_os("GEOFLOW_TRACE").is_some() {
+        eprintln!("geoflow: {}", line());
     }
 }
 
@@ -552,5 +572,26 @@ mod tests {
             fresh.step(),
             Err(GeoflowError::Subdiv(subdiv_iga::SubdivError::DegenerateLimitSurface { .. }))
         ));
+    }
+
+    #[test]
+    fn a_flow_taken_back_at_every_step_ends_with_an_error_not_a_creep() {
+        // Each call takes the last step back once and then succeeds with a shorter one: counted
+        // per call, the halvings never run out, and the flow creeps on forever.
+        let sphere = geometry::generate::icosphere(2);
+        let p = GhoParams { steps: 4, max_halvings: 3, ..Default::default() };
+        let mut run = GhoRun::new(&sphere, None, true, &p).expect("sphere");
+        run.step().expect("first step");
+        let mut calls = 0;
+        let err = loop {
+            run.x.iter_mut().for_each(|x| *x = [0.0; 3]);
+            calls += 1;
+            assert!(calls <= 10, "still creeping after {calls} take-backs, dt {:.3e}", run.dt);
+            if let Err(e) = run.step() {
+                break e;
+            }
+        };
+        assert!(matches!(err, GeoflowError::Diverged { .. }), "{err}");
+        assert!(run.dt >= p.dt * 0.5f64.powi(p.max_halvings as i32), "dt {:.3e}", run.dt);
     }
 }
