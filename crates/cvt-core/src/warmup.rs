@@ -179,7 +179,9 @@ fn merge_split(st: &State) -> Option<Vec<f64>> {
         }
     }
     let (a, b) = pair?;
-    let s = (0..l).filter(|&k| k != a && k != b && mass[k] > 0.0 && sse[k] > 0.0).max_by(|&x, &y| sse[x].total_cmp(&sse[y]))?;
+    let s = (0..l)
+        .filter(|&k| k != a && k != b && mass[k] > 0.0 && sse[k] > 0.0)
+        .max_by(|&x, &y| sse[x].total_cmp(&sse[y]))?;
     let mut out = st.gens.clone();
     let m = mass[a] + mass[b];
     for j in 0..dim {

@@ -266,7 +266,9 @@ impl GhoRun {
                     self.stats.steps -= 1;
                     self.stats.dt_halvings += 1;
                     halvings += 1;
-                    trace(|| format!("step {} t {:.4} dt {:.2e}: taken back: {reason}", self.stats.steps, self.t, self.dt));
+                    trace(|| {
+                        format!("step {} t {:.4} dt {:.2e}: taken back: {reason}", self.stats.steps, self.t, self.dt)
+                    });
                     // The count in this call is not enough: a flow that degenerates at a fixed
                     // time t* is taken back once per call and creeps toward t* with ever smaller
                     // steps (seen on the brain's grey-matter boundary: hours without an error).
@@ -477,7 +479,7 @@ impl Context {
         for i in (0..n).filter(|&i| free[i]) {
             x1[i] = add(add(x1[i], scale(normals[i], dt * w[i])), scale(tangent[i], tau));
         }
-        let mut y1 = self.hold(&mut x1);
+        let mut y1 = self.hold(&mut x1)?;
         let drift = (self.volume(&y1) - v0) / v0.abs();
         if p.volume_restore {
             let area: f64 = (0..n).filter(|&i| free[i]).map(|i| d[i]).sum();
@@ -490,33 +492,68 @@ impl Context {
                 for i in (0..n).filter(|&i| free[i]) {
                     x1[i] = add(x1[i], scale(normals[i], delta));
                 }
-                y1 = self.hold(&mut x1);
+                y1 = self.hold(&mut x1)?;
             }
         }
         Ok((x1, y1, StepInfo { iterations: s.iterations, drift, cases }))
     }
 
     /// The output of control points `x`, with the fixed vertices held where they were: their own
-    /// control points are corrected so that their limit positions stay (Jacobi passes on the limit
-    /// stencil, whose diagonal 1 − nχ_n dominates), and the positions are then set exactly.
-    fn hold(&self, x: &mut [[f64; 3]]) -> Vec<[f64; 3]> {
+    /// control points are solved for so that their limit positions stay, and the positions are
+    /// then set exactly. The held rows of the limit stencil, (1 − nχ_n) x_v + χ_n Σ x_w, divided
+    /// by χ_n are symmetric (the held block of 3/(8β_n)·I + adjacency), so the correction is a CG
+    /// solve. Jacobi passes were used before: they diverge where held vertices of valence ≤ 5
+    /// neighbour each other (the diagonal 1 − nχ_n is then smaller than the ring's nχ_n) — on the
+    /// brain's grey-matter boundary the held block's Jacobi radius is 1.5, and after ten steps
+    /// a patch lost its tangent plane whatever Δt.
+    fn hold(&self, x: &mut [[f64; 3]]) -> Result<Vec<[f64; 3]>, String> {
         let (unit, topo, free) = (&self.unit, &self.topo, &self.free);
         let mut y = self.limit(x);
         if free.iter().all(|&f| f) {
-            return y;
+            return Ok(y);
         }
-        for _ in 0..4 {
-            for v in (0..x.len()).filter(|&v| !free[v]) {
-                let nv = topo.vertex_vertices.row(v).len();
-                let c = 1.0 - nv as f64 * subdiv_iga::subdivide::limit_weight(nv);
-                x[v] = add(x[v], scale(sub(unit.positions[v], y[v]), 1.0 / c));
+        let held: Vec<usize> = (0..x.len()).filter(|&v| !free[v]).collect();
+        let mut slot = vec![usize::MAX; x.len()];
+        for (k, &v) in held.iter().enumerate() {
+            slot[v] = k;
+        }
+        let chi: Vec<f64> =
+            held.iter().map(|&v| subdiv_iga::subdivide::limit_weight(topo.vertex_vertices.row(v).len())).collect();
+        let diag: Vec<f64> =
+            held.iter().zip(&chi).map(|(&v, &c)| (1.0 - topo.vertex_vertices.row(v).len() as f64 * c) / c).collect();
+        let apply = |d: &[f64], out: &mut [f64]| {
+            for (k, &v) in held.iter().enumerate() {
+                let ring: f64 = topo
+                    .vertex_vertices
+                    .row(v)
+                    .iter()
+                    .map(|&w| slot[w as usize])
+                    .filter(|&j| j != usize::MAX)
+                    .map(|j| d[j])
+                    .sum();
+                out[k] = diag[k] * d[k] + ring;
             }
-            y = self.limit(x);
+        };
+        let scale_len = unit.bounding_box().diagonal().max(1.0);
+        for c in 0..3 {
+            let rhs: Vec<f64> = held.iter().zip(&chi).map(|(&v, &ch)| (unit.positions[v][c] - y[v][c]) / ch).collect();
+            let norm_rhs = rhs.iter().map(|r| r * r).sum::<f64>().sqrt();
+            if norm_rhs <= 1e-15 * scale_len {
+                continue;
+            }
+            let (d, st) = cg(apply, &diag, &rhs, 1e-12, 2000);
+            if !st.converged || d.iter().any(|v| !v.is_finite()) {
+                return Err(format!("the held vertices' control points did not solve ({:.1e})", st.relative_residual));
+            }
+            for (k, &v) in held.iter().enumerate() {
+                x[v][c] += d[k];
+            }
         }
-        for v in (0..x.len()).filter(|&v| !free[v]) {
+        y = self.limit(x);
+        for &v in &held {
             y[v] = unit.positions[v];
         }
-        y
+        Ok(y)
     }
 }
 
@@ -593,5 +630,28 @@ mod tests {
         };
         assert!(matches!(err, GeoflowError::Diverged { .. }), "{err}");
         assert!(run.dt >= p.dt * 0.5f64.powi(p.max_halvings as i32), "dt {:.3e}", run.dt);
+    }
+
+    #[test]
+    fn held_vertices_keep_their_limit_positions_exactly_step_after_step() {
+        // Half the noisy cube held, its corners and edges included (valences 3–6 next to each
+        // other): the limit of the control points must stay on the held positions, not only the
+        // output positions that are set afterwards.
+        let cube = geometry::generate::noisy_cube(3);
+        let fixed: Vec<bool> = cube.positions.iter().map(|p| p[2] < 0.1).collect();
+        let p = GhoParams { steps: 15, ..Default::default() };
+        let mut run = GhoRun::new(&cube, Some(&fixed), true, &p).expect("cube");
+        while !run.done() {
+            run.step().expect("step");
+            let lim = run.ctx.limit(&run.x);
+            let worst = (0..lim.len())
+                .filter(|&v| fixed[v])
+                .map(|v| norm(sub(lim[v], run.ctx.unit.positions[v])))
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-9, "held limit positions off by {worst:.2e} h̄ at t = {}", run.t);
+        }
+        let out = run.output();
+        assert!((0..out.positions.len()).filter(|&v| fixed[v]).all(|v| out.positions[v] == cube.positions[v]));
+        assert!((0..out.positions.len()).any(|v| !fixed[v] && out.positions[v] != cube.positions[v]));
     }
 }

@@ -138,7 +138,9 @@ fn gho_sheets(
         VertexClass::Sheet([inner, _]) => Some(inner),
         _ => None,
     };
-    let mut moves = Vec::new();
+    // Every material's flow input first (surface split at its fans, the held vertices, the
+    // mesh vertex of each copy), so that they can all be written out before the long flows.
+    let mut inputs = Vec::new();
     for s in crate::surfaces::material_surfaces(mesh) {
         // Where the material touches itself at a vertex, its boundary is split into one copy
         // per fan, and the copies held: the flow needs a 2-manifold.
@@ -157,24 +159,41 @@ fn gho_sheets(
         for &o in &origin {
             copies[o as usize] += 1;
         }
-        let vertex = |k: usize| s.vertices[origin[k] as usize];
+        let vertex: Vec<u32> = origin.iter().map(|&o| s.vertices[o as usize]).collect();
         let fixed: Vec<bool> =
-            (0..origin.len()).map(|k| copies[origin[k] as usize] > 1 || owner(vertex(k)) != Some(s.label)).collect();
+            (0..origin.len()).map(|k| copies[origin[k] as usize] > 1 || owner(vertex[k]) != Some(s.label)).collect();
         if fixed.iter().all(|&f| f) {
             continue;
         }
+        inputs.push((s.label, split, vertex, fixed));
+    }
+    // A flow that fails deep inside a long mesher run is reproduced from these alone.
+    if let Some(dir) = std::env::var_os("TETMESH_GHO_DUMP") {
+        for (label, split, _, fixed) in &inputs {
+            let base = std::path::Path::new(&dir).join(format!("gho_input_label{label}"));
+            let held: String = (0..fixed.len()).filter(|&k| fixed[k]).map(|k| format!("{k}\n")).collect();
+            if let Err(e) = geometry::io::write_mesh(&base.with_extension("off"), split)
+                .map_err(|e| e.to_string())
+                .and_then(|_| std::fs::write(base.with_extension("fixed"), held).map_err(|e| e.to_string()))
+            {
+                eprintln!("TETMESH_GHO_DUMP: {e}");
+            }
+        }
+    }
+    let mut moves = Vec::new();
+    for (label, split, vertex, fixed) in inputs {
         match geoflow::gho::gho_flow(&split, Some(&fixed), true, &p.gho) {
             Ok((out, _)) => {
                 stats.gho_materials += 1;
-                for k in (0..origin.len()).filter(|&k| !fixed[k]) {
-                    moves.push((vertex(k), out.positions[k]));
+                for k in (0..vertex.len()).filter(|&k| !fixed[k]) {
+                    moves.push((vertex[k], out.positions[k]));
                 }
             }
             Err(e) => {
                 stats.gho_fallbacks += 1;
-                stats.gho_fallback_reasons.push(format!("label {}: {e}", s.label));
-                for k in (0..origin.len()).filter(|&k| !fixed[k]) {
-                    taubin_too[vertex(k) as usize] = true;
+                stats.gho_fallback_reasons.push(format!("label {label}: {e}"));
+                for k in (0..vertex.len()).filter(|&k| !fixed[k]) {
+                    taubin_too[vertex[k] as usize] = true;
                 }
             }
         }
