@@ -215,7 +215,15 @@ impl GhoRun {
         let y = unit.positions.clone();
         let stats = GhoStats { dt_min: p.dt, refined: plan.is_refined(), ..Default::default() };
         Ok(GhoRun {
-            ctx: Context { v0: unit.signed_volume(), unit, topo, free, anisotropic, p: *p },
+            ctx: Context {
+                v0: unit.signed_volume(),
+                held: Held::new(&unit, &topo, &free),
+                unit,
+                topo,
+                free,
+                anisotropic,
+                p: *p,
+            },
             plan,
             op: Gho { metric: if p.literal { Metric::Literal } else { Metric::Rectified }, floor: p.floor, cap: p.cap },
             original: mesh.clone(),
@@ -360,6 +368,7 @@ struct Context {
     unit: TriMesh,
     topo: Topology,
     free: Vec<bool>,
+    held: Held,
     anisotropic: bool,
     p: GhoParams,
     /// The enclosed volume to keep.
@@ -507,53 +516,69 @@ impl Context {
     /// brain's grey-matter boundary the held block's Jacobi radius is 1.5, and after ten steps
     /// a patch lost its tangent plane whatever Δt.
     fn hold(&self, x: &mut [[f64; 3]]) -> Result<Vec<[f64; 3]>, String> {
-        let (unit, topo, free) = (&self.unit, &self.topo, &self.free);
+        let (unit, topo, held) = (&self.unit, &self.topo, &self.held);
         let mut y = self.limit(x);
-        if free.iter().all(|&f| f) {
+        if held.vertices.is_empty() {
             return Ok(y);
         }
-        let held: Vec<usize> = (0..x.len()).filter(|&v| !free[v]).collect();
-        let mut slot = vec![usize::MAX; x.len()];
-        for (k, &v) in held.iter().enumerate() {
-            slot[v] = k;
-        }
-        let chi: Vec<f64> =
-            held.iter().map(|&v| subdiv_iga::subdivide::limit_weight(topo.vertex_vertices.row(v).len())).collect();
-        let diag: Vec<f64> =
-            held.iter().zip(&chi).map(|(&v, &c)| (1.0 - topo.vertex_vertices.row(v).len() as f64 * c) / c).collect();
         let apply = |d: &[f64], out: &mut [f64]| {
-            for (k, &v) in held.iter().enumerate() {
+            for (k, &v) in held.vertices.iter().enumerate() {
                 let ring: f64 = topo
                     .vertex_vertices
                     .row(v)
                     .iter()
-                    .map(|&w| slot[w as usize])
+                    .map(|&w| held.slot[w as usize])
                     .filter(|&j| j != usize::MAX)
                     .map(|j| d[j])
                     .sum();
-                out[k] = diag[k] * d[k] + ring;
+                out[k] = held.diag[k] * d[k] + ring;
             }
         };
-        let scale_len = unit.bounding_box().diagonal().max(1.0);
         for c in 0..3 {
-            let rhs: Vec<f64> = held.iter().zip(&chi).map(|(&v, &ch)| (unit.positions[v][c] - y[v][c]) / ch).collect();
-            let norm_rhs = rhs.iter().map(|r| r * r).sum::<f64>().sqrt();
-            if norm_rhs <= 1e-15 * scale_len {
+            let rhs: Vec<f64> =
+                held.vertices.iter().zip(&held.chi).map(|(&v, &ch)| (unit.positions[v][c] - y[v][c]) / ch).collect();
+            if rhs.iter().map(|r| r * r).sum::<f64>().sqrt() <= held.negligible {
                 continue;
             }
-            let (d, st) = cg(apply, &diag, &rhs, 1e-12, 2000);
+            let (d, st) = cg(apply, &held.diag, &rhs, 1e-12, 2000);
             if !st.converged || d.iter().any(|v| !v.is_finite()) {
                 return Err(format!("the held vertices' control points did not solve ({:.1e})", st.relative_residual));
             }
-            for (k, &v) in held.iter().enumerate() {
+            for (k, &v) in held.vertices.iter().enumerate() {
                 x[v][c] += d[k];
             }
         }
         y = self.limit(x);
-        for &v in &held {
+        for &v in &held.vertices {
             y[v] = unit.positions[v];
         }
         Ok(y)
+    }
+}
+
+/// The held vertices' rows of the limit stencil divided by χ_n (see `Context::hold`).
+struct Held {
+    vertices: Vec<usize>,
+    /// Each vertex's index among `vertices` (usize::MAX: free).
+    slot: Vec<usize>,
+    chi: Vec<f64>,
+    /// 3/(8β_n) = (1 − nχ_n)/χ_n.
+    diag: Vec<f64>,
+    /// A right-hand side this small needs no solve.
+    negligible: f64,
+}
+
+impl Held {
+    fn new(unit: &TriMesh, topo: &Topology, free: &[bool]) -> Held {
+        let vertices: Vec<usize> = (0..free.len()).filter(|&v| !free[v]).collect();
+        let mut slot = vec![usize::MAX; free.len()];
+        for (k, &v) in vertices.iter().enumerate() {
+            slot[v] = k;
+        }
+        let valence = |v: usize| topo.vertex_vertices.row(v).len();
+        let chi: Vec<f64> = vertices.iter().map(|&v| subdiv_iga::subdivide::limit_weight(valence(v))).collect();
+        let diag = vertices.iter().zip(&chi).map(|(&v, &c)| (1.0 - valence(v) as f64 * c) / c).collect();
+        Held { vertices, slot, chi, diag, negligible: 1e-15 * unit.bounding_box().diagonal().max(1.0) }
     }
 }
 
