@@ -450,9 +450,7 @@ impl Context {
             }
         };
         let (mut w, s) = bicgstab(apply, &precond, &rhs, 1e-8, 1000);
-        if std::env::var_os("GEOFLOW_TRACE").is_some() {
-            eprintln!("  bicgstab {}", s.iterations);
-        }
+        trace(|| format!("  bicgstab {}", s.iterations));
         if !s.converged || w.iter().any(|v| !v.is_finite()) {
             return Err(format!("the step's solve did not converge ({:.1e})", s.relative_residual));
         }
