@@ -4,6 +4,8 @@
 //! - `hex_no_optimise`: from a built polycube — lattice, boundary through the inverse map,
 //!   surface relaxation and optimisation, harmonic interior, pillowing;
 //! - `hex_from_polycube`: the same plus untangling and the scaled-Jacobian sweeps;
+//! - `hex_from_polycube_no_coverage`: the same without the coverage check and the moves
+//!   toward the input (`OptimiseParams::coverage` 0): their cost is the difference;
 //! - `hex_from_polycube_tmesh`: `hex_from_polycube` and the volumetric T-mesh of the result
 //!   (default tolerance, three levels): the T-mesh's cost is the difference;
 //! - `surface_to_hex`: everything, the polycube (HBECVT) included.
@@ -36,13 +38,25 @@ fn bench(c: &mut Criterion) {
     let pcp = PolycubeParams::default();
     let p = HexParams::default();
     if let Ok(pc) = polycube_segmentation(&mesh, &pcp) {
-        let raw =
-            HexParams { optimise: OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, ..p.optimise }, ..p };
+        let raw = HexParams {
+            optimise: OptimiseParams {
+                untangle_passes: 0,
+                passes: 0,
+                tail_passes: 0,
+                coverage_passes: 0,
+                ..p.optimise
+            },
+            ..p
+        };
         g.bench_function("hex_no_optimise", |b| {
             b.iter(|| black_box(hex_mesh_from_polycube(&mesh, &pc, &raw).map(|o| o.mesh.len())))
         });
         g.bench_function("hex_from_polycube", |b| {
             b.iter(|| black_box(hex_mesh_from_polycube(&mesh, &pc, &p).map(|o| o.quality.inverted)))
+        });
+        let uncovered = HexParams { optimise: OptimiseParams { coverage: 0.0, ..p.optimise }, ..p };
+        g.bench_function("hex_from_polycube_no_coverage", |b| {
+            b.iter(|| black_box(hex_mesh_from_polycube(&mesh, &pc, &uncovered).map(|o| o.quality.inverted)))
         });
         let t = HexParams { tmesh: Some(TMeshParams::default()), ..p };
         g.bench_function("hex_from_polycube_tmesh", |b| {

@@ -44,6 +44,11 @@ pub struct Args {
     /// along the edge) are features: their nodes stay on them [default: 60].
     #[arg(long)]
     pub feature_angle: Option<f64>,
+    /// Boundary nodes may not slide so that the input ends farther than this from the hex
+    /// boundary, and nodes whose quads miss it by more move toward it (fraction of the
+    /// bounding-box diagonal; 0: off) [default: 0.005].
+    #[arg(long)]
+    pub coverage: Option<f64>,
     /// The hex mesh out (.vtk legacy or .mesh MEDIT).
     #[arg(long)]
     pub output: PathBuf,
@@ -158,6 +163,11 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     {
         return Err(input(format!("--feature-angle {f} must be in [0, 180] degrees")));
     }
+    if let Some(c) = a.coverage
+        && !(0.0..1.0).contains(&c)
+    {
+        return Err(input(format!("--coverage {c} must be in [0, 1) (a fraction of the bounding-box diagonal)")));
+    }
     let resolution = match (a.hexes, a.cells, a.size) {
         (_, _, Some(h)) if !(h > 0.0 && h.is_finite()) => return Err(input(format!("--size {h} must be > 0"))),
         (_, _, Some(h)) => Resolution::Size(h),
@@ -188,9 +198,9 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         pillow: !a.no_pillow,
         feature_angle: a.feature_angle.unwrap_or(defaults.feature_angle),
         optimise: if a.no_optimize {
-            OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, ..defaults.optimise }
+            OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, coverage_passes: 0, ..defaults.optimise }
         } else {
-            defaults.optimise
+            OptimiseParams { coverage: a.coverage.unwrap_or(defaults.optimise.coverage), ..defaults.optimise }
         },
         tmesh: tmesh_params,
         ..defaults

@@ -3,7 +3,10 @@
 //! `cargo run --release -p hexmesh --example hex_pipeline -- MESH [HEXES] [PILLOW 0|1] [PASSES]
 //! [SURFACE_ITERATIONS]`; with `RENDER=out.png` also a picture of the boundary quads coloured
 //! by their scaled Jacobian; with `TMESH=tolerance` also the volumetric T-mesh, and with
-//! `RENDER_TMESH=t.png` a picture of its boundary faces coloured by level.
+//! `RENDER_TMESH=t.png` a picture of its boundary faces coloured by level; with
+//! `RENDER_GAP=g.png` a picture of the input coloured by its distance to the hex boundary,
+//! and `WORST=1` the ten worst hexes; `COVERAGE` and `COVERAGE_FLOOR` override the
+//! optimiser's.
 
 use hexmesh::{HexParams, OptimiseParams, Resolution, hex_mesh};
 
@@ -21,7 +24,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         resolution: Resolution::Hexes(hexes),
         pillow,
         surface_iterations,
-        optimise: OptimiseParams { passes, ..Default::default() },
+        optimise: OptimiseParams {
+            passes,
+            coverage: env_or("COVERAGE", OptimiseParams::default().coverage)?,
+            coverage_floor: env_or("COVERAGE_FLOOR", OptimiseParams::default().coverage_floor)?,
+            ..Default::default()
+        },
         tmesh: match std::env::var("TMESH") {
             Ok(t) => Some(hexmesh::TMeshParams { tolerance: t.parse()?, ..Default::default() }),
             Err(_) => None,
@@ -50,6 +58,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Ok(path) = std::env::var("RENDER") {
         render_boundary(&out, &path)?;
     }
+    if std::env::var("WORST").is_ok() {
+        let m = &out.mesh;
+        let mut sj: Vec<(f64, usize)> = m
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(e, h)| {
+                let c = h.map(|v| m.positions[v as usize]);
+                (geometry::quality::hex_scaled_jacobians(&c).into_iter().fold(f64::INFINITY, f64::min), e)
+            })
+            .collect();
+        sj.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for &(s, e) in sj.iter().take(10) {
+            let c = m.cells[e].map(|v| m.positions[v as usize]);
+            let centre = [0, 1, 2].map(|k| c.iter().map(|p| p[k]).sum::<f64>() / 8.0);
+            println!("  worst hex {e}: SJ {s:.3} at {centre:.3?}");
+        }
+    }
+    if let Ok(path) = std::env::var("RENDER_GAP") {
+        render_gap(&mesh, &out, &path)?;
+    }
     println!("  optimise {:?}", out.optimise);
     if let Some(t) = &out.tmesh {
         let s = &t.stats;
@@ -69,6 +98,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("  seconds {:?}, total {:.2}", out.seconds, t.elapsed().as_secs_f64());
     Ok(())
+}
+
+/// A number from the environment, or the default.
+fn env_or(name: &str, default: f64) -> Result<f64, Box<dyn std::error::Error>> {
+    Ok(std::env::var(name).map_or(Ok(default), |s| s.parse())?)
 }
 
 /// The boundary quads coloured by their scaled Jacobian (red < 0.3, yellow < 0.5, grey
@@ -94,6 +128,41 @@ fn render_boundary(out: &hexmesh::HexOutput, path: &str) -> Result<(), Box<dyn s
         })
         .collect();
     four_views(geometry::TriMesh::new(b.positions.clone(), tris), &colours, path)
+}
+
+/// The input coloured by each vertex's distance to the hex boundary (grey under 0.5 % of the
+/// diagonal, yellow under 1 %, red above) — where the Hausdorff distance comes from; the worst
+/// vertices are printed.
+fn render_gap(
+    mesh: &geometry::TriMesh,
+    out: &hexmesh::HexOutput,
+    path: &str,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let b = &out.boundary;
+    let tris: Vec<[u32; 3]> = b.cells.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    let bvh = geometry::closest::TriangleBvh::new(&geometry::TriMesh::new(b.positions.clone(), tris));
+    let diag = mesh.bounding_box().diagonal();
+    let d: Vec<f64> = mesh.positions.iter().map(|&p| bvh.nearest(p).map_or(0.0, |r| r.0) / diag).collect();
+    let mut order: Vec<usize> = (0..d.len()).collect();
+    order.sort_by(|&a, &b| d[b].total_cmp(&d[a]));
+    for &v in order.iter().take(8) {
+        println!("  gap {:.3} % at vertex {v} {:?}", 100.0 * d[v], mesh.positions[v]);
+    }
+    let colours: Vec<[u8; 3]> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let m = t.iter().map(|&v| d[v as usize]).fold(0.0, f64::max);
+            if m > 0.01 {
+                [230, 30, 30]
+            } else if m > 0.005 {
+                [230, 200, 40]
+            } else {
+                [160, 160, 175]
+            }
+        })
+        .collect();
+    four_views(mesh.clone(), &colours, path)
 }
 
 /// The T-mesh's boundary faces coloured by their leaf's level (grey, blue, green, orange, red);

@@ -14,7 +14,9 @@
 //! 5. [`optimise`]: untangling (Knupp's objective on the interior nodes), then per-vertex
 //!    maximisation of a soft minimum of the scaled Jacobians and mean ratios that does not
 //!    lower the mesh's minimum; boundary nodes slide on the surface (projected back), or along
-//!    sharp polycube edges, and the corners of those stay;
+//!    sharp polycube edges, and the corners of those stay; [`coverage`]: in the full sweeps a
+//!    boundary node may not leave the input farther than a tolerance from the hex boundary,
+//!    and afterwards the nodes whose quads miss it by more move toward it;
 //! 6. [`metrics`]: quality and the two-sided Hausdorff distance to the input;
 //! 7. [`tmesh`] (when asked for): the volumetric T-mesh — the result's hexes split into eight,
 //!    recursively, where the boundary is farther from the input than a tolerance; blocks of
@@ -38,6 +40,7 @@
 //! ```
 
 pub mod cg;
+pub mod coverage;
 pub mod error;
 pub mod lattice;
 pub mod metrics;

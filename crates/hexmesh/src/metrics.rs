@@ -23,6 +23,19 @@ pub struct Hausdorff {
     pub relative: f64,
 }
 
+/// The input's samples: its vertices, then its triangle centroids.
+pub(crate) fn samples(input: &TriMesh) -> Vec<[f64; 3]> {
+    input
+        .positions
+        .iter()
+        .copied()
+        .chain(input.triangles.iter().map(|t| {
+            let p = t.map(|v| input.positions[v as usize]);
+            [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0)
+        }))
+        .collect()
+}
+
 /// Hausdorff distance between the quads (`positions`, counter-clockwise) and `input`.
 pub fn hausdorff(positions: &[[f64; 3]], quads: &[[u32; 4]], input: &TriMesh, input_bvh: &TriangleBvh) -> Hausdorff {
     const S: usize = 5;
@@ -52,16 +65,8 @@ pub fn hausdorff(positions: &[[f64; 3]], quads: &[[u32; 4]], input: &TriMesh, in
         .fold((0.0, 0.0f64), |(s, m), (a, b)| (s + a, m.max(b)));
     let tris: Vec<[u32; 3]> = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
     let hex_bvh = TriangleBvh::new(&TriMesh::new(positions.to_vec(), tris));
-    let samples: Vec<[f64; 3]> = input
-        .positions
-        .iter()
-        .copied()
-        .chain(input.triangles.iter().map(|t| {
-            let p = t.map(|v| input.positions[v as usize]);
-            [0, 1, 2].map(|k| (p[0][k] + p[1][k] + p[2][k]) / 3.0)
-        }))
-        .collect();
-    let input_to_hex = samples.par_iter().map(|&p| hex_bvh.nearest(p).map_or(0.0, |r| r.0)).reduce(|| 0.0, f64::max);
+    let input_to_hex =
+        samples(input).par_iter().map(|&p| hex_bvh.nearest(p).map_or(0.0, |r| r.0)).reduce(|| 0.0, f64::max);
     let diag = input.bounding_box().diagonal().max(f64::MIN_POSITIVE);
     Hausdorff {
         hex_to_input,

@@ -27,6 +27,7 @@ use polycube::InverseMap;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::coverage::Coverage;
 use crate::placement::{BoundaryNode, Slide};
 
 /// Parameters of [`optimise`].
@@ -56,6 +57,20 @@ pub struct OptimiseParams {
     /// The first sweep moves every vertex (false: only those of hexes below `active_below`,
     /// as the later ones — for a mesh that is mostly optimised already).
     pub sweep_all_first: bool,
+    /// In the full sweeps a boundary node's move is refused when it leaves an input sample
+    /// near its quads farther than this from the hex boundary (relative to the input's
+    /// bounding-box diagonal), or one already beyond farther still ([`crate::coverage`]; 0:
+    /// not checked); the tail sweeps go unchecked. After them, the nodes whose quads still
+    /// miss the input by more move to close the gap.
+    pub coverage: f64,
+    /// Those moves' sweeps at most.
+    pub coverage_passes: usize,
+    /// A move toward the input may lower a node's worst scaled Jacobian when it stays at or
+    /// above this,
+    pub coverage_floor: f64,
+    /// and its worst mean ratio when that stays at or above this (about a 10:1 edge ratio at
+    /// 0.2).
+    pub coverage_ratio_floor: f64,
 }
 
 impl Default for OptimiseParams {
@@ -71,6 +86,10 @@ impl Default for OptimiseParams {
             tail_below: 0.4,
             tail_evaluations: 300,
             sweep_all_first: true,
+            coverage: 0.005,
+            coverage_passes: 10,
+            coverage_floor: 0.35,
+            coverage_ratio_floor: 0.2,
         }
     }
 }
@@ -90,6 +109,8 @@ pub struct OptimiseStats {
     pub min_after: f64,
     /// Moves kept over all sweeps.
     pub moved: usize,
+    /// Moves of boundary nodes toward the input they missed.
+    pub coverage_moves: usize,
 }
 
 /// How a node may move.
@@ -156,6 +177,22 @@ struct Prepared {
     hexes: Vec<PreparedHex>,
 }
 
+/// Calls `f(sj, mr)` for each of the nine Jacobians of each prepared hex, with the node at x
+/// (only the five that move with it recomputed).
+fn each_term(prep: &Prepared, x: [f64; 3], mut f: impl FnMut(f64, f64)) {
+    for (i, c, fixed) in &prep.hexes {
+        let mut c = *c;
+        c[*i] = x;
+        let mut t = *fixed;
+        for j in geometry::quality::hex_jacobians_moving_with(*i) {
+            t[j] = terms(geometry::quality::hex_jacobian_at(&c, j));
+        }
+        for (sj, mr) in t {
+            f(sj, mr);
+        }
+    }
+}
+
 impl Local<'_> {
     /// v's hexes as they are, for [`Local::eval_prepared`].
     fn prepare(&self, v: usize) -> Prepared {
@@ -175,21 +212,21 @@ impl Local<'_> {
     fn eval_prepared(&self, prep: &Prepared, x: [f64; 3]) -> (f64, f64) {
         let mut all: Vec<f64> = Vec::with_capacity(18 * prep.hexes.len());
         let mut min = f64::INFINITY;
-        for (i, c, fixed) in &prep.hexes {
-            let mut c = *c;
-            c[*i] = x;
-            let mut t = *fixed;
-            for j in geometry::quality::hex_jacobians_moving_with(*i) {
-                t[j] = terms(geometry::quality::hex_jacobian_at(&c, j));
-            }
-            for (sj, mr) in t {
-                min = min.min(sj);
-                all.push(sj);
-                all.push(mr);
-            }
-        }
+        each_term(prep, x, |sj, mr| {
+            min = min.min(sj);
+            all.push(sj);
+            all.push(mr);
+        });
         let lowest = all.iter().copied().fold(min, f64::min);
         (soft_min(&all, lowest, self.k), min)
+    }
+
+    /// The smallest scaled Jacobian and the smallest mean ratio of v's hexes with v at x
+    /// (prepared).
+    fn worst_prepared(&self, prep: &Prepared, x: [f64; 3]) -> (f64, f64) {
+        let mut min = (f64::INFINITY, f64::INFINITY);
+        each_term(prep, x, |sj, mr| min = (min.0.min(sj), min.1.min(mr)));
+        min
     }
 
     /// (soft minimum, minimum) of v's hexes with v at x.
@@ -257,6 +294,67 @@ pub(crate) fn colour_classes<const N: usize>(
     classes
 }
 
+/// What a sweep needs besides the positions and freedoms.
+struct Sweeper<'a> {
+    hexes: &'a [[u32; 8]],
+    start: &'a [u32],
+    list: &'a [(u32, u8)],
+    nbrs: &'a [Vec<u32>],
+    surface: &'a Surface<'a>,
+    k: f64,
+}
+
+/// A node's objective (higher is better) and the minimum that must not fall below the floor,
+/// with the node (third argument) at x.
+type Objective<'o> = dyn Fn(&Local, &Prepared, usize, [f64; 3]) -> (f64, f64) + Sync + 'o;
+
+impl Sweeper<'_> {
+    /// One sweep of [`relocate`] over the `active` nodes, in colour classes (each in
+    /// parallel, exact local objectives). Returns the moves kept.
+    fn sweep(
+        &self,
+        positions: &mut [[f64; 3]],
+        freedom: &mut [Freedom],
+        active: &[u32],
+        evaluations: usize,
+        floor: f64,
+        objective: &Objective,
+    ) -> usize {
+        let mut moved = 0;
+        for class in colour_classes(active, self.hexes, self.start, self.list) {
+            let local = Local { positions, hexes: self.hexes, start: self.start, list: self.list, k: self.k };
+            let moves: Vec<Option<Relocated>> = class
+                .par_iter()
+                .map(|&v| {
+                    let v = v as usize;
+                    let mut around = self.nbrs[v].iter().map(|&u| {
+                        // Surface nodes do not keep their polycube point up to date.
+                        let q = match &freedom[u as usize] {
+                            Freedom::Surface(b) if b.slide != Slide::Surface => Some(b.polycube),
+                            _ => None,
+                        };
+                        (local.positions[u as usize], q)
+                    });
+                    let prep = local.prepare(v);
+                    relocate(local.positions[v], &freedom[v], &mut around, self.surface, evaluations, floor, &|x| {
+                        objective(&local, &prep, v, x)
+                    })
+                })
+                .collect();
+            for (&v, m) in class.iter().zip(moves) {
+                if let Some((x, poly)) = m {
+                    positions[v as usize] = x;
+                    if let (Some(q), Freedom::Surface(b)) = (poly, &mut freedom[v as usize]) {
+                        b.polycube = q;
+                    }
+                    moved += 1;
+                }
+            }
+        }
+        moved
+    }
+}
+
 /// Optimises `positions` in place (`freedom` per node; `inverse` needed for surface nodes).
 pub fn optimise(
     positions: &mut [[f64; 3]],
@@ -282,6 +380,21 @@ pub fn optimise(
         Freedom::Surface(b) => b.slide != Slide::Fixed,
         Freedom::Fixed => false,
     };
+    let sweeper = Sweeper { hexes, start: &start, list: &list, nbrs: &nbrs, surface, k: p.sharpness };
+    // The coverage check: the boundary quads and the input's samples, once.
+    let covered = p.coverage > 0.0;
+    let (quads, points) = if covered {
+        (crate::coverage::boundary_quads(hexes), crate::metrics::samples(surface.mesh))
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    let tolerance = p.coverage * surface.mesh.bounding_box().diagonal();
+    // The samples a sweep may watch: those farther than a quarter of the tolerance from the
+    // quads now (most of the input is much closer; checking only these keeps the per-sweep
+    // lists cheap). A sample nearer than that needs the quads moved by a quarter of the
+    // tolerance toward losing it before it is watched.
+    let candidates =
+        if covered { crate::coverage::far_samples(positions, &quads, &points, 0.25 * tolerance) } else { Vec::new() };
     let mut pass = 0;
     while pass < p.passes + p.tail_passes {
         let tail = pass >= p.passes;
@@ -307,37 +420,20 @@ pub fn optimise(
             break;
         }
         stats.passes += 1;
-        let mut moved_this = 0;
-        for class in colour_classes(&active, hexes, &start, &list) {
-            let local = Local { positions, hexes, start: &start, list: &list, k: p.sharpness };
-            let moves: Vec<Option<Relocated>> = class
-                .par_iter()
-                .map(|&v| {
-                    let v = v as usize;
-                    let mut around = nbrs[v].iter().map(|&u| {
-                        // Surface nodes do not keep their polycube point up to date.
-                        let q = match &freedom[u as usize] {
-                            Freedom::Surface(b) if b.slide != Slide::Surface => Some(b.polycube),
-                            _ => None,
-                        };
-                        (local.positions[u as usize], q)
-                    });
-                    let prep = local.prepare(v);
-                    relocate(local.positions[v], &freedom[v], &mut around, surface, evaluations, p.floor, &|x| {
-                        local.eval_prepared(&prep, x)
-                    })
-                })
-                .collect();
-            for (&v, m) in class.iter().zip(moves) {
-                if let Some((x, poly)) = m {
-                    positions[v as usize] = x;
-                    if let (Some(q), Freedom::Surface(b)) = (poly, &mut freedom[v as usize]) {
-                        b.polycube = q;
-                    }
-                    moved_this += 1;
-                }
+        // The tail's few worst hexes go unchecked: their minimum is the mesh's, and the moves
+        // toward the input afterwards may not lower it.
+        let coverage = (covered && !tail).then(|| Coverage::new(positions, &quads, &points, &candidates, tolerance));
+        let is_surface: Vec<bool> = freedom.iter().map(|f| matches!(f, Freedom::Surface(_))).collect();
+        let objective = |local: &Local, prep: &Prepared, v: usize, x: [f64; 3]| {
+            if let Some(c) = &coverage
+                && is_surface[v]
+                && !c.keeps(v as u32, x, local.positions)
+            {
+                return (f64::NEG_INFINITY, f64::NEG_INFINITY);
             }
-        }
+            local.eval_prepared(prep, x)
+        };
+        let moved_this = sweeper.sweep(positions, freedom, &active, evaluations, p.floor, &objective);
         stats.moved += moved_this;
         pass += 1;
         if moved_this == 0 {
@@ -346,6 +442,34 @@ pub fn optimise(
             }
             // Nothing moved: the remaining full sweeps would repeat this one.
             pass = p.passes;
+        }
+    }
+    // Then the boundary nodes whose quads miss the input by more than the tolerance move to
+    // close the gap, as far as their hexes allow: their worst scaled Jacobian and their worst
+    // mean ratio each may not fall, or stays at or above the floor (the mean ratio too, or a
+    // node slides up to its neighbour: the scaled Jacobian does not see edge lengths). The sweeps above only kept
+    // the gaps from growing.
+    if covered {
+        let candidates = crate::coverage::far_samples(positions, &quads, &points, 0.5 * tolerance);
+        for _ in 0..p.coverage_passes {
+            let c = Coverage::new(positions, &quads, &points, &candidates, tolerance);
+            let active: Vec<u32> = c
+                .short(positions)
+                .into_iter()
+                .filter(|&v| matches!(&freedom[v as usize], Freedom::Surface(b) if b.slide != Slide::Fixed))
+                .collect();
+            let (floor, ratio_floor) = (p.coverage_floor, p.coverage_ratio_floor);
+            let objective = |local: &Local, prep: &Prepared, v: usize, x: [f64; 3]| {
+                let (sj0, mr0) = local.worst_prepared(prep, local.positions[v]);
+                let (sj, mr) = local.worst_prepared(prep, x);
+                let kept = (sj >= sj0 || sj >= floor) && (mr >= mr0 || mr >= ratio_floor);
+                (-c.gap(v as u32, x, local.positions), if kept { 1.0 } else { f64::NEG_INFINITY })
+            };
+            let moved = sweeper.sweep(positions, freedom, &active, p.evaluations, 1.0, &objective);
+            stats.coverage_moves += moved;
+            if moved == 0 {
+                break;
+            }
         }
     }
     stats.min_after = global_min(positions);

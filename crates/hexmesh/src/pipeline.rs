@@ -172,7 +172,18 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
             return Err(HexError::InvalidParameter { name, message: format!("{k} (must be > 0)") });
         }
     }
-    for (name, f) in [("optimise floor", o.floor), ("surface floor", q.floor)] {
+    if !(o.coverage >= 0.0 && o.coverage < 1.0) {
+        return Err(HexError::InvalidParameter {
+            name: "coverage",
+            message: format!("{} (must be in [0, 1), relative to the bounding-box diagonal)", o.coverage),
+        });
+    }
+    for (name, f) in [
+        ("optimise floor", o.floor),
+        ("surface floor", q.floor),
+        ("coverage floor", o.coverage_floor),
+        ("coverage ratio floor", o.coverage_ratio_floor),
+    ] {
         if !(f > 0.0 && f <= 1.0) {
             return Err(HexError::InvalidParameter { name, message: format!("{f} (must be in (0, 1])") });
         }
@@ -329,7 +340,7 @@ pub(crate) fn finish(
     }
     lap("pillow", &mut t);
     let o = &p.optimise;
-    let optimise_stats = (o.untangle_passes + o.passes + o.tail_passes > 0).then(|| {
+    let optimise_stats = (o.untangle_passes + o.passes + o.tail_passes + o.coverage_passes > 0).then(|| {
         let surface = Surface { bvh, mesh, inverse };
         let s = optimise(&mut positions, &hexes, &mut freedom, &surface, &p.optimise);
         stages.push(("optimised".to_string(), stage(&positions, &hexes)));

@@ -800,7 +800,9 @@ pub fn tmesh(
     let subdivided = crate::pipeline::stage(&t.positions, &out_hexes);
     let mut positions = t.positions;
     // The base mesh is optimised already: only the worst leaves' nodes are swept.
-    let optimise = crate::optimise::OptimiseParams { sweep_all_first: false, ..*optimise };
+    // No coverage check: a leaf's face against a finer neighbour's is in one hex only, but it
+    // is no boundary face.
+    let optimise = crate::optimise::OptimiseParams { sweep_all_first: false, coverage: 0.0, ..*optimise };
     let optimise_stats = (optimise.untangle_passes + optimise.passes + optimise.tail_passes > 0).then(|| {
         let surface = crate::optimise::Surface { bvh, mesh, inverse };
         crate::optimise::optimise(&mut positions, &out_hexes, &mut free, &surface, &optimise)
