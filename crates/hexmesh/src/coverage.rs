@@ -16,7 +16,9 @@
 //! node watches the samples whose nearest boundary quad is one of its own and that are more
 //! than half the tolerance from it; a move changes only the node's quads, so the check is
 //! local: the sample's distance to them before and after. The lists are rebuilt before every
-//! sweep, from the positions the last one left.
+//! sweep, from the positions the last one left, over the samples that were farther than a
+//! quarter of the tolerance when the sweeps began (most of the input is far closer: no need to
+//! query all of it every sweep).
 
 use geometry::TriMesh;
 use geometry::closest::{TriangleBvh, closest_point_triangle};

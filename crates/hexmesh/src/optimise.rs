@@ -446,9 +446,9 @@ pub fn optimise(
     }
     // Then the boundary nodes whose quads miss the input by more than the tolerance move to
     // close the gap, as far as their hexes allow: their worst scaled Jacobian and their worst
-    // mean ratio each may not fall, or stays at or above the floor (the mean ratio too, or a
-    // node slides up to its neighbour: the scaled Jacobian does not see edge lengths). The sweeps above only kept
-    // the gaps from growing.
+    // mean ratio each may not fall, or stays at or above its floor (the mean ratio too, or a
+    // node slides up to its neighbour: the scaled Jacobian does not see edge lengths). The
+    // sweeps above only kept the gaps from growing.
     if covered {
         let candidates = crate::coverage::far_samples(positions, &quads, &points, 0.5 * tolerance);
         for _ in 0..p.coverage_passes {
