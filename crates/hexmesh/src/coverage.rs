@@ -160,7 +160,7 @@ mod tests {
     use super::*;
 
     /// A 2×1×1 block of hexes (12 nodes), its boundary quads, and one sample 0.3 above the
-    /// middle of its top face, whose nearest quads share the top nodes 4, 5 (x = 1).
+    /// middle of its top face, whose nearest quads share the top nodes 7 and 10 (x = 1).
     fn block() -> (Vec<[f64; 3]>, Vec<[u32; 8]>, Vec<[u32; 4]>) {
         let idx = |i: u32, j: u32, k: u32| i + 3 * (j + 2 * k);
         let mut positions = Vec::new();
@@ -204,7 +204,7 @@ mod tests {
         // nodes of the quads it is nearest to.
         let c = Coverage::new(&positions, &quads, &points, &[0], 0.35);
         let v = top(1, 0);
-        // Pulling node v down by 0.2 takes the top face away from the sample by more than the
+        // Pulling node v down by 0.4 takes the top face away from the sample by more than the
         // tolerance on its side of the quads: refused.
         let down = [1.0, 0.0, 0.6];
         assert!(!c.keeps(v, down, &positions));

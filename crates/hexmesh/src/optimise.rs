@@ -58,7 +58,7 @@ pub struct OptimiseParams {
     /// as the later ones — for a mesh that is mostly optimised already).
     pub sweep_all_first: bool,
     /// In the full sweeps a boundary node's move is refused when it leaves an input sample
-    /// near its quads farther than this from the hex boundary (relative to the input's
+    /// near its quads farther than this from them (relative to the input's
     /// bounding-box diagonal), or one already beyond farther still ([`crate::coverage`]; 0:
     /// not checked); the tail sweeps go unchecked. After them, the nodes whose quads still
     /// miss the input by more move to close the gap.
@@ -421,7 +421,7 @@ pub fn optimise(
         }
         stats.passes += 1;
         // The tail's few worst hexes go unchecked: their minimum is the mesh's, and the moves
-        // toward the input afterwards may not lower it.
+        // toward the input afterwards may lower a node's worst only down to their floor.
         let coverage = (covered && !tail).then(|| Coverage::new(positions, &quads, &points, &candidates, tolerance));
         let is_surface: Vec<bool> = freedom.iter().map(|f| matches!(f, Freedom::Surface(_))).collect();
         let objective = |local: &Local, prep: &Prepared, v: usize, x: [f64; 3]| {

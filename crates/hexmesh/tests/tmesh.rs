@@ -107,7 +107,8 @@ fn a_sphere_tmesh_is_valid_balanced_and_closer_to_the_surface() {
 fn hanging_nodes_sit_on_their_coarse_edges_and_faces_and_are_counted() {
     // An interior leaf's hanging nodes are exactly its edges' midpoints and its faces'
     // centres: as subdivided, and after the optimisation (which moves the coarse corners).
-    let none = OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, ..Default::default() };
+    let none =
+        OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, coverage_passes: 0, ..Default::default() };
     let tp = TMeshParams { tolerance: 0.0005, max_levels: 2, ..Default::default() };
     for p in [HexParams { optimise: none, ..params(6, tp) }, params(6, tp)] {
         let out = sphere_tmesh(&p);
