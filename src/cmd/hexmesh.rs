@@ -49,6 +49,10 @@ pub struct Args {
     /// bounding-box diagonal; 0: off) [default: 0.005].
     #[arg(long)]
     pub coverage: Option<f64>,
+    /// Do not untangle the interior around the hexes the quality sweeps leave inverted all at
+    /// once (Garanzha et al. 2021; on by default, and then the sweeps run again).
+    #[arg(long)]
+    pub no_global_untangle: bool,
     /// The hex mesh out (.vtk legacy or .mesh MEDIT).
     #[arg(long)]
     pub output: PathBuf,
@@ -200,7 +204,11 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         optimise: if a.no_optimize {
             OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, coverage_passes: 0, ..defaults.optimise }
         } else {
-            OptimiseParams { coverage: a.coverage.unwrap_or(defaults.optimise.coverage), ..defaults.optimise }
+            OptimiseParams {
+                coverage: a.coverage.unwrap_or(defaults.optimise.coverage),
+                global_untangle_rings: if a.no_global_untangle { 0 } else { defaults.optimise.global_untangle_rings },
+                ..defaults.optimise
+            }
         },
         tmesh: tmesh_params,
         ..defaults

@@ -12,6 +12,7 @@
 //!   parameter (thesis 7.3), quad scaled Jacobian, triangle aspect ratio, [`quality::Summary`].
 //! - [`io`]: OBJ, OFF, PLY, STL, VTK, MEDIT, PNG/JPEG/TIFF, NIfTI-1, MetaImage, INRIMAGE-4.
 //! - [`validate`]: checks that name the problem and its location.
+//! - [`lbfgs`]: limited-memory BFGS with a backtracking line search (the untanglers).
 //! - [`sym3`]: eigen-decomposition of symmetric 3×3 matrices (principal axes).
 //!
 //! ```
@@ -37,6 +38,7 @@ pub mod generate;
 pub mod grid;
 pub mod info;
 pub mod io;
+pub mod lbfgs;
 pub mod quality;
 pub mod render;
 pub mod rings;

@@ -70,6 +70,45 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         sj.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Where the inverted hexes are: on the boundary (a face among the boundary quads) or
+        // inside, and how many boundary quads are folded or slivers themselves.
+        let b = &out.boundary;
+        let mut on_boundary = std::collections::HashSet::new();
+        for q in &b.cells {
+            let mut k = *q;
+            k.sort_unstable();
+            on_boundary.insert(k);
+        }
+        let faces = [[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]];
+        let (mut inv_b, mut inv_i, mut inv_touch) = (0, 0, 0);
+        let bnodes: std::collections::HashSet<u32> = b.cells.iter().flatten().copied().collect();
+        for &(s, e) in sj.iter().take_while(|x| x.0 <= 0.0) {
+            let _ = s;
+            let h = m.cells[e];
+            let has_face = faces.iter().any(|f| {
+                let mut k = f.map(|i| h[i]);
+                k.sort_unstable();
+                on_boundary.contains(&k)
+            });
+            if has_face {
+                inv_b += 1;
+            } else if h.iter().any(|v| bnodes.contains(v)) {
+                inv_touch += 1;
+            } else {
+                inv_i += 1;
+            }
+        }
+        let quad_sj: Vec<f64> = b
+            .cells
+            .iter()
+            .map(|q| geometry::quality::quad_scaled_jacobian(&q.map(|v| b.positions[v as usize])))
+            .collect();
+        println!(
+            "  inverted: {inv_b} with a boundary face, {inv_touch} touching it, {inv_i} interior; boundary quads SJ<0: {}, <0.2: {}, min {:.3}",
+            quad_sj.iter().filter(|&&s| s < 0.0).count(),
+            quad_sj.iter().filter(|&&s| s < 0.2).count(),
+            quad_sj.iter().copied().fold(f64::INFINITY, f64::min)
+        );
         for &(s, e) in sj.iter().take(10) {
             let c = m.cells[e].map(|v| m.positions[v as usize]);
             let centre = [0, 1, 2].map(|k| c.iter().map(|p| p[k]).sum::<f64>() / 8.0);

@@ -11,7 +11,8 @@
 //!    interior nodes by the discrete harmonic extension; [`surface`]: the boundary quads
 //!    relaxed and optimised on the surface first;
 //! 4. [`pillow`]: one layer of hexes along the boundary, so no hex has two boundary faces;
-//! 5. [`optimise`]: untangling (Knupp's objective on the interior nodes), then per-vertex
+//! 5. [`optimise`]: untangling (Knupp's objective on the interior nodes, then [`untangle`]:
+//!    the interior around what is still inverted, all at once), then per-vertex
 //!    maximisation of a soft minimum of the scaled Jacobians and mean ratios that does not
 //!    lower the mesh's minimum; boundary nodes slide on the surface (projected back), or along
 //!    sharp polycube edges, and the corners of those stay; [`coverage`]: in the full sweeps a
@@ -52,6 +53,7 @@ pub mod surface;
 pub mod tmesh;
 pub mod torus;
 pub mod uniform;
+pub mod untangle;
 
 pub use error::HexError;
 pub use lattice::Lattice;

@@ -36,6 +36,10 @@ use crate::placement::{BoundaryNode, Slide};
 pub struct OptimiseParams {
     /// Untangling sweeps at most (interior nodes, while a hex is inverted).
     pub untangle_passes: usize,
+    /// When the sweeps leave hexes inverted, the interior nodes within this many rings of them
+    /// are untangled together ([`crate::untangle`]) and the sweeps run again (0: not; never
+    /// without sweeps).
+    pub global_untangle_rings: usize,
     /// Quality sweeps over the vertices (all three sweep counts 0: no optimisation).
     pub passes: usize,
     /// Sharpness k of the soft minimum.
@@ -77,6 +81,7 @@ impl Default for OptimiseParams {
     fn default() -> Self {
         OptimiseParams {
             untangle_passes: 30,
+            global_untangle_rings: 3,
             passes: 8,
             sharpness: 20.0,
             evaluations: 200,
@@ -105,6 +110,11 @@ pub struct OptimiseStats {
     pub min_untangled: f64,
     /// Untangling sweeps run.
     pub untangle_passes: usize,
+    /// After the quality sweeps (the last round of them).
+    pub min_after_sweeps: f64,
+    /// The interior untangled all at once, when the sweeps left hexes inverted (then the sweeps
+    /// run again).
+    pub global_untangle: Option<crate::untangle::GlobalUntangle>,
     /// After.
     pub min_after: f64,
     /// Moves kept over all sweeps.
@@ -157,19 +167,42 @@ struct Local<'a> {
 
 /// The scaled Jacobian and the signed mean ratio 3·det^(2/3)/|A|² of one Jacobian matrix: the
 /// scaled Jacobian does not see edge lengths, and without the mean ratio a pillow node slides
-/// onto the surface.
-fn terms([a, b, cc]: [[f64; 3]; 3]) -> (f64, f64) {
-    let (la, lb, lc) = (norm(a), norm(b), norm(cc));
+/// onto the surface. An inverted corner (det ≤ 0) gets det/min(l₁l₂l₃, L) for both, L the
+/// product of its edge lengths before the move (`lengths`): the scaled Jacobian there, never
+/// above it, and it rises only by untangling. Both measures divide by powers of the current
+/// edge lengths, so a negative one rises toward 0 as an edge grows without bound — on fandisk
+/// a node of an inverted hex ran off to seven million times the model's size that way; with L
+/// alone a node could shrink an inverted corner's edges and lower its scaled Jacobian unseen.
+fn terms([a, b, cc]: [[f64; 3]; 3], lengths: f64) -> (f64, f64) {
     let det = det3(a, b, cc);
-    let sj = if la == 0.0 || lb == 0.0 || lc == 0.0 { 0.0 } else { det / (la * lb * lc) };
+    let (la, lb, lc) = (norm(a), norm(b), norm(cc));
+    if det <= 0.0 {
+        let l = (la * lb * lc).min(lengths);
+        let t = if l > 0.0 { det / l } else { 0.0 };
+        return (t, t);
+    }
+    let sj = det / (la * lb * lc);
     let fro = la * la + lb * lb + lc * lc;
-    let mr = if fro > 0.0 { 3.0 * det.signum() * det.abs().cbrt().powi(2) / fro } else { 0.0 };
-    (sj, mr)
+    (sj, 3.0 * det.cbrt().powi(2) / fro)
+}
+
+/// The products of the three edge lengths of the nine Jacobians of a hex (the scale of
+/// [`terms`]' inverted corners).
+fn edge_products(c: &[[f64; 3]; 8]) -> [f64; 9] {
+    hex_jacobians(c).map(|[a, b, cc]| norm(a) * norm(b) * norm(cc))
+}
+
+/// The mean edge length of a hex.
+pub(crate) fn mean_edge(c: &[[f64; 3]; 8]) -> f64 {
+    const EDGES: [[usize; 2]; 12] =
+        [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4], [0, 4], [1, 5], [2, 6], [3, 7]];
+    EDGES.iter().map(|&[a, b]| norm(sub(c[a], c[b]))).sum::<f64>() / 12.0
 }
 
 /// One of a node's hexes: the node's corner index, the corners, the (sj, mr) of all nine
-/// Jacobians (those that move with the node recomputed on every evaluation).
-type PreparedHex = (usize, [[f64; 3]; 8], [(f64, f64); 9]);
+/// Jacobians (those that move with the node recomputed on every evaluation), the edge-length
+/// products of its Jacobians ([`terms`]).
+type PreparedHex = (usize, [[f64; 3]; 8], [(f64, f64); 9], [f64; 9]);
 
 /// What a node's objective needs from its hexes, gathered once per node: their corners, and
 /// the terms of the Jacobians that do not move with it (four of the nine per hex).
@@ -180,12 +213,12 @@ struct Prepared {
 /// Calls `f(sj, mr)` for each of the nine Jacobians of each prepared hex, with the node at x
 /// (only the five that move with it recomputed).
 fn each_term(prep: &Prepared, x: [f64; 3], mut f: impl FnMut(f64, f64)) {
-    for (i, c, fixed) in &prep.hexes {
+    for (i, c, fixed, lengths) in &prep.hexes {
         let mut c = *c;
         c[*i] = x;
         let mut t = *fixed;
         for j in geometry::quality::hex_jacobians_moving_with(*i) {
-            t[j] = terms(geometry::quality::hex_jacobian_at(&c, j));
+            t[j] = terms(geometry::quality::hex_jacobian_at(&c, j), lengths[j]);
         }
         for (sj, mr) in t {
             f(sj, mr);
@@ -200,7 +233,9 @@ impl Local<'_> {
             .iter()
             .map(|&(e, i)| {
                 let c = self.hexes[e as usize].map(|u| self.positions[u as usize]);
-                (i as usize, c, hex_jacobians(&c).map(terms))
+                let lengths = edge_products(&c);
+                let jac = hex_jacobians(&c);
+                (i as usize, c, std::array::from_fn(|j| terms(jac[j], lengths[j])), lengths)
             })
             .collect();
         Prepared { hexes }
@@ -236,8 +271,10 @@ impl Local<'_> {
         let mut min = f64::INFINITY;
         for &(e, i) in &self.list[self.start[v] as usize..self.start[v + 1] as usize] {
             let mut c = self.hexes[e as usize].map(|u| self.positions[u as usize]);
+            let lengths = edge_products(&c);
             c[i as usize] = x;
-            for (sj, mr) in hex_jacobians(&c).map(terms) {
+            let jac = hex_jacobians(&c);
+            for (sj, mr) in (0..9).map(|j| terms(jac[j], lengths[j])) {
                 min = min.min(sj);
                 all.push(sj);
                 all.push(mr);
@@ -395,54 +432,77 @@ pub fn optimise(
     // tolerance toward losing it before it is watched.
     let candidates =
         if covered { crate::coverage::far_samples(positions, &quads, &points, 0.25 * tolerance) } else { Vec::new() };
-    let mut pass = 0;
-    while pass < p.passes + p.tail_passes {
-        let tail = pass >= p.passes;
-        let (below, evaluations) =
-            if tail { (p.tail_below, p.tail_evaluations) } else { (p.active_below, p.evaluations) };
-        let active: Vec<u32> = if pass == 0 && p.sweep_all_first {
-            (0..n as u32).filter(|&v| movable(v as usize, freedom)).collect()
-        } else {
-            let local = Local { positions, hexes, start: &start, list: &list, k: p.sharpness };
-            let bad: Vec<bool> = (0..hexes.len()).into_par_iter().map(|e| local.hex_min(e) < below).collect();
-            (0..n as u32)
-                .filter(|&v| {
-                    movable(v as usize, freedom)
-                        && list[start[v as usize] as usize..start[v as usize + 1] as usize]
-                            .iter()
-                            .any(|&(e, _)| bad[e as usize])
-                })
-                .collect()
-        };
-        // The tail is for the few hexes that decide the minimum; a mesh with many bad hexes has
-        // another problem, and the tail's budget would only spend minutes on it.
-        if active.is_empty() || (tail && active.len() * 100 > n) {
-            break;
-        }
-        stats.passes += 1;
-        // The tail's few worst hexes go unchecked: their minimum is the mesh's, and the moves
-        // toward the input afterwards may lower a node's worst only down to their floor.
-        let coverage = (covered && !tail).then(|| Coverage::new(positions, &quads, &points, &candidates, tolerance));
-        let is_surface: Vec<bool> = freedom.iter().map(|f| matches!(f, Freedom::Surface(_))).collect();
-        let objective = |local: &Local, prep: &Prepared, v: usize, x: [f64; 3]| {
-            if let Some(c) = &coverage
-                && is_surface[v]
-                && !c.keeps(v as u32, x, local.positions)
-            {
-                return (f64::NEG_INFINITY, f64::NEG_INFINITY);
-            }
-            local.eval_prepared(prep, x)
-        };
-        let moved_this = sweeper.sweep(positions, freedom, &active, evaluations, p.floor, &objective);
-        stats.moved += moved_this;
-        pass += 1;
-        if moved_this == 0 {
-            if tail {
+    // The sweeps; then, when hexes are still inverted, the interior around them is untangled
+    // all at once and the sweeps run again from there. Meshes the one-node-at-a-time methods
+    // untangle never get here (and pay nothing for it).
+    for round in 0..2 {
+        if round == 1 {
+            if p.global_untangle_rings == 0 || p.passes + p.tail_passes == 0 || stats.min_after_sweeps > 0.0 {
                 break;
             }
-            // Nothing moved: the remaining full sweeps would repeat this one.
-            pass = p.passes;
+            let interior: Vec<bool> = freedom.iter().map(|f| matches!(f, Freedom::Interior)).collect();
+            let free = crate::untangle::region(positions, hexes, &start, &list, &interior, p.global_untangle_rings);
+            if !free.iter().any(|&f| f) {
+                break;
+            }
+            let g = crate::untangle::untangle(positions, hexes, &start, &list, &free);
+            let kept = g.kept;
+            stats.global_untangle = Some(g);
+            if !kept {
+                break;
+            }
         }
+        let mut pass = 0;
+        while pass < p.passes + p.tail_passes {
+            let tail = pass >= p.passes;
+            let (below, evaluations) =
+                if tail { (p.tail_below, p.tail_evaluations) } else { (p.active_below, p.evaluations) };
+            let active: Vec<u32> = if pass == 0 && p.sweep_all_first {
+                (0..n as u32).filter(|&v| movable(v as usize, freedom)).collect()
+            } else {
+                let local = Local { positions, hexes, start: &start, list: &list, k: p.sharpness };
+                let bad: Vec<bool> = (0..hexes.len()).into_par_iter().map(|e| local.hex_min(e) < below).collect();
+                (0..n as u32)
+                    .filter(|&v| {
+                        movable(v as usize, freedom)
+                            && list[start[v as usize] as usize..start[v as usize + 1] as usize]
+                                .iter()
+                                .any(|&(e, _)| bad[e as usize])
+                    })
+                    .collect()
+            };
+            // The tail is for the few hexes that decide the minimum; a mesh with many bad hexes has
+            // another problem, and the tail's budget would only spend minutes on it.
+            if active.is_empty() || (tail && active.len() * 100 > n) {
+                break;
+            }
+            stats.passes += 1;
+            // The tail's few worst hexes go unchecked: their minimum is the mesh's, and the moves
+            // toward the input afterwards may lower a node's worst only down to their floor.
+            let coverage =
+                (covered && !tail).then(|| Coverage::new(positions, &quads, &points, &candidates, tolerance));
+            let is_surface: Vec<bool> = freedom.iter().map(|f| matches!(f, Freedom::Surface(_))).collect();
+            let objective = |local: &Local, prep: &Prepared, v: usize, x: [f64; 3]| {
+                if let Some(c) = &coverage
+                    && is_surface[v]
+                    && !c.keeps(v as u32, x, local.positions)
+                {
+                    return (f64::NEG_INFINITY, f64::NEG_INFINITY);
+                }
+                local.eval_prepared(prep, x)
+            };
+            let moved_this = sweeper.sweep(positions, freedom, &active, evaluations, p.floor, &objective);
+            stats.moved += moved_this;
+            pass += 1;
+            if moved_this == 0 {
+                if tail {
+                    break;
+                }
+                // Nothing moved: the remaining full sweeps would repeat this one.
+                pass = p.passes;
+            }
+        }
+        stats.min_after_sweeps = global_min(positions);
     }
     // Then the boundary nodes whose quads miss the input by more than the tolerance move to
     // close the gap, as far as their hexes allow: their worst scaled Jacobian and their worst

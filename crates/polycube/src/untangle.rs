@@ -22,6 +22,8 @@
 //! iterations, σ is at least [`SIGMA_MIN`], and a call gives up when ε reaches its floor with
 //! a fold left (no foldover-free placement of that free set exists) or after [`MAX_ROUNDS`].
 
+use geometry::lbfgs::Lbfgs;
+
 /// One chart's problem: triangles over local vertex indices, which of them are free.
 pub struct Problem<'a> {
     /// Triangles (local vertex indices), counter-clockwise in the plane when unfolded.
@@ -172,149 +174,38 @@ impl Scaled<'_> {
     }
 }
 
-/// Reusable L-BFGS state over the free degrees of freedom.
-struct Lbfgs {
-    s: Vec<Vec<f64>>,
-    y: Vec<Vec<f64>>,
-    rho: Vec<f64>,
-    /// Oldest pair's slot, and how many are stored.
-    head: usize,
-    len: usize,
-    q: Vec<f64>,
-    alpha: Vec<f64>,
-    g: Vec<f64>,
-    g_new: Vec<f64>,
-    z0: Vec<f64>,
-    grad_full: Vec<[f64; 2]>,
-}
-
-impl Lbfgs {
-    fn new(dofs: usize, verts: usize) -> Self {
-        Lbfgs {
-            s: vec![vec![0.0; dofs]; MEMORY],
-            y: vec![vec![0.0; dofs]; MEMORY],
-            rho: vec![0.0; MEMORY],
-            head: 0,
-            len: 0,
-            q: vec![0.0; dofs],
-            alpha: vec![0.0; MEMORY],
-            g: vec![0.0; dofs],
-            g_new: vec![0.0; dofs],
-            z0: vec![0.0; dofs],
-            grad_full: vec![[0.0; 2]; verts],
-        }
-    }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// Energy and gradient over the free slots.
-fn eval(p: &Scaled, x: &[[f64; 2]], eps: f64, full: &mut [[f64; 2]], g: &mut [f64]) -> f64 {
-    let e = p.energy(x, eps, Some(full));
-    for (slot, &v) in p.free.iter().enumerate() {
-        g[2 * slot] = full[v][0];
-        g[2 * slot + 1] = full[v][1];
-    }
-    e
-}
-
 fn scatter(p: &Scaled, z: &[f64], x: &mut [[f64; 2]]) {
     for (slot, &v) in p.free.iter().enumerate() {
         x[v] = [z[2 * slot], z[2 * slot + 1]];
     }
 }
 
-/// Minimises E_ε from x by L-BFGS (backtracking Armijo line search) to ‖∇E‖ ≤ GTOL·√dofs or
-/// `iterations`; returns the final energy and the iterations used.
-fn minimise(p: &Scaled, x: &mut [[f64; 2]], eps: f64, iterations: usize, st: &mut Lbfgs) -> (f64, usize) {
-    let n = 2 * p.free.len();
+/// Minimises E_ε from x by L-BFGS ([`geometry::lbfgs`]) to ‖∇E‖ ≤ GTOL·√dofs or `iterations`;
+/// returns the final energy and the iterations used. x ends at the last accepted point.
+fn minimise(
+    p: &Scaled,
+    x: &mut [[f64; 2]],
+    eps: f64,
+    iterations: usize,
+    st: &mut Lbfgs,
+    full: &mut [[f64; 2]],
+) -> (f64, usize) {
     let mut z: Vec<f64> = p.free.iter().flat_map(|&v| x[v]).collect();
-    st.len = 0;
-    st.head = 0;
-    let mut e = eval(p, x, eps, &mut st.grad_full, &mut st.g);
-    let tol = GTOL * (n as f64).sqrt();
-    let mut used = 0;
-    while used < iterations {
-        let gnorm = dot(&st.g, &st.g).sqrt();
-        if gnorm <= tol {
-            break;
-        }
-        used += 1;
-        // Two-loop recursion, newest pair first.
-        st.q.copy_from_slice(&st.g);
-        for i in (0..st.len).rev() {
-            let k = (st.head + i) % MEMORY;
-            let a = st.rho[k] * dot(&st.s[k], &st.q);
-            st.alpha[k] = a;
-            st.q.iter_mut().zip(&st.y[k]).for_each(|(q, y)| *q -= a * y);
-        }
-        let gamma = if st.len > 0 {
-            let k = (st.head + st.len - 1) % MEMORY;
-            dot(&st.s[k], &st.y[k]) / dot(&st.y[k], &st.y[k])
-        } else {
-            1.0 / gnorm
-        };
-        st.q.iter_mut().for_each(|q| *q *= gamma);
-        for i in 0..st.len {
-            let k = (st.head + i) % MEMORY;
-            let b = st.rho[k] * dot(&st.y[k], &st.q);
-            let a = st.alpha[k];
-            st.q.iter_mut().zip(&st.s[k]).for_each(|(q, s)| *q += (a - b) * s);
-        }
-        // q is the ascent direction; fall back to steepest descent when it is not one.
-        let mut slope = -dot(&st.q, &st.g);
-        if !(slope < 0.0) {
-            st.len = 0;
-            let k = 1.0 / gnorm;
-            st.q.iter_mut().zip(&st.g).for_each(|(q, g)| *q = k * g);
-            slope = -gnorm;
-        }
-        st.z0.copy_from_slice(&z);
-        let mut step = 1.0;
-        let mut accepted = None;
-        for _ in 0..40 {
-            z.iter_mut().zip(&st.z0).zip(&st.q).for_each(|((z, z0), q)| *z = z0 - step * q);
-            scatter(p, &z, x);
-            let en = p.energy(x, eps, None);
-            if en.is_finite() && en <= e + 1e-4 * step * slope {
-                accepted = Some(en);
-                break;
+    let tol = GTOL * (z.len() as f64).sqrt();
+    st.minimise(&mut z, iterations, tol, &mut |z, g| {
+        scatter(p, z, x);
+        match g {
+            None => p.energy(x, eps, None),
+            Some(g) => {
+                let e = p.energy(x, eps, Some(full));
+                for (slot, &v) in p.free.iter().enumerate() {
+                    g[2 * slot] = full[v][0];
+                    g[2 * slot + 1] = full[v][1];
+                }
+                e
             }
-            step *= 0.5;
         }
-        if accepted.is_none() {
-            z.copy_from_slice(&st.z0);
-            scatter(p, &z, x);
-            break;
-        }
-        let e_new = eval(p, x, eps, &mut st.grad_full, &mut st.g_new);
-        let sy: f64 = (0..n).map(|i| (z[i] - st.z0[i]) * (st.g_new[i] - st.g[i])).sum();
-        if sy > 1e-300 {
-            // The slot after the newest pair, overwriting the oldest when full.
-            let k = if st.len < MEMORY {
-                st.len += 1;
-                (st.head + st.len - 1) % MEMORY
-            } else {
-                let k = st.head;
-                st.head = (st.head + 1) % MEMORY;
-                k
-            };
-            for i in 0..n {
-                st.s[k][i] = z[i] - st.z0[i];
-                st.y[k][i] = st.g_new[i] - st.g[i];
-            }
-            st.rho[k] = 1.0 / sy;
-        }
-        std::mem::swap(&mut st.g, &mut st.g_new);
-        let stalled = (e - e_new).abs() <= 1e-13 * e.abs();
-        e = e_new;
-        if stalled {
-            break;
-        }
-    }
-    (e, used)
+    })
 }
 
 /// Untangles `x` (free vertices move); true when every triangle ends with det J > 0.
@@ -351,7 +242,8 @@ pub fn untangle(p: &Problem, x: &mut [[f64; 2]]) -> bool {
     if sp.free.is_empty() {
         return sp.min_det(&xs) > 0.0;
     }
-    let mut st = Lbfgs::new(2 * sp.free.len(), xs.len());
+    let mut st = Lbfgs::new(2 * sp.free.len(), MEMORY);
+    let mut full = vec![[0.0; 2]; xs.len()];
     let mut eps = 1.0;
     let mut spent = 0;
     let mut free_rounds = 0;
@@ -359,7 +251,7 @@ pub fn untangle(p: &Problem, x: &mut [[f64; 2]]) -> bool {
     let mut ok = false;
     while spent < BUDGET {
         let e_prev = sp.energy(&xs, eps, None);
-        let (e, used) = minimise(&sp, &mut xs, eps, INNER.min(BUDGET - spent), &mut st);
+        let (e, used) = minimise(&sp, &mut xs, eps, INNER.min(BUDGET - spent), &mut st, &mut full);
         spent += used.max(1);
         let md = sp.min_det(&xs);
         if md > 0.0 {

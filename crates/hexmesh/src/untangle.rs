@@ -1,0 +1,443 @@
+//! Untangling the interior of a hex mesh with its boundary fixed, all free nodes at once: the
+//! method of Garanzha, Kaporin, Kudryavtseva, Protais, Ray and Sokolov, "Foldover-free maps in
+//! 50 lines of code" (ACM TOG 40(4), 2021), in 3D, on the nine Jacobians of each hex (8 corners
+//! and the centre, the ones [`geometry::quality`] measures).
+//!
+//! Knupp's objective in [`crate::optimise`] moves one node at a time. Where a fold spans
+//! several layers no single node's move undoes it, and fandisk and armadillo kept 82 and 26
+//! inverted hexes with no boundary node at all. Here, for each Jacobian J of a hex (relative
+//! to a cube of the hex's mean edge length ℓ, so J is dimensionless),
+//!
+//!   E_ε = Σ (1 − θ) tr(JᵀJ) / χ(det J, ε)^{2/3} + θ (det² J + 1) / χ(det J, ε),
+//!   χ(D, ε) = (D + √(ε² + D²)) / 2,  θ = 1/128,
+//!
+//! is minimised by L-BFGS over the free nodes, with ε lowered between minimisations as the
+//! paper does (and as `polycube::untangle` does for planar charts): χ regularises det J > 0 and
+//! as ε → 0 every Jacobian is pushed to positive volume while the first term keeps the hexes
+//! close to cubes. The free nodes are the interior nodes within a few rings of the inverted
+//! hexes; the result is kept only when fewer hexes are inverted than before.
+
+use geometry::lbfgs::Lbfgs;
+use geometry::quality::hex_jacobian_at;
+use geometry::vec3::{cross, det3, dot};
+use rayon::prelude::*;
+use serde::Serialize;
+
+const THETA: f64 = 1.0 / 128.0;
+/// L-BFGS steps per minimisation (not to convergence, as in `polycube::untangle`: a converged
+/// minimisation at a large ε settles into a shape the folds do not come out of as ε falls).
+const INNER: usize = 200;
+/// L-BFGS steps one call may spend in all.
+const BUDGET: usize = 4000;
+/// Minimisations (ε steps) at most.
+const MAX_ROUNDS: usize = 60;
+/// Floor of the fraction ε shrinks by per minimisation.
+const SIGMA_MIN: f64 = 0.5;
+/// Rounds after the last fold is undone (the shapes polish while ε keeps falling).
+const POLISH: usize = 3;
+/// Rounds without fewer inverted hexes before giving up on the rest, once at least
+/// `MIN_ROUNDS` have run (at the first, large ε the energy is still only regularised and the
+/// count may not move for a while: armadillo's region went from 136 to 0 inverted in 18).
+const STALL: usize = 6;
+const MIN_ROUNDS: usize = 12;
+const MEMORY: usize = 8;
+
+/// What [`untangle`] did.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct GlobalUntangle {
+    /// Free nodes.
+    pub free_nodes: usize,
+    /// The hexes they move.
+    pub hexes: usize,
+    /// Inverted hexes among those (any of the nine Jacobians with det ≤ 0) before,
+    pub inverted_before: usize,
+    /// and after (the same when the result was not kept).
+    pub inverted_after: usize,
+    /// L-BFGS steps spent,
+    pub iterations: usize,
+    /// over this many minimisations (ε values).
+    pub rounds: usize,
+    /// Whether the result was kept (fewer inverted hexes than before).
+    pub kept: bool,
+}
+
+/// Coefficients of node i in column k of Jacobian j: J_j = Σ_i x_i ⊗ COEF[j][i] (columns).
+fn coefficients() -> [[[f64; 3]; 8]; 9] {
+    let mut out = [[[0.0; 3]; 8]; 9];
+    for (j, row) in out.iter_mut().enumerate() {
+        for (i, c) in row.iter_mut().enumerate() {
+            let mut x = [[0.0; 3]; 8];
+            x[i] = [1.0, 0.0, 0.0];
+            let jac = hex_jacobian_at(&x, j);
+            *c = [jac[0][0], jac[1][0], jac[2][0]];
+        }
+    }
+    out
+}
+
+fn chi(d: f64, eps: f64) -> f64 {
+    let r = (eps * eps + d * d).sqrt();
+    // Without cancellation for negative d.
+    if d > 0.0 { 0.5 * (d + r) } else { 0.5 * eps * eps / (r - d) }
+}
+
+fn chi_deriv(d: f64, eps: f64) -> f64 {
+    0.5 * (1.0 + d / (eps * eps + d * d).sqrt())
+}
+
+/// Whether any of the nine Jacobians of hex corners `c` has det ≤ 0.
+pub(crate) fn inverted(c: &[[f64; 3]; 8]) -> bool {
+    (0..9).any(|j| {
+        let [a, b, cc] = hex_jacobian_at(c, j);
+        !(det3(a, b, cc) > 0.0)
+    })
+}
+
+struct Problem<'a> {
+    hexes: &'a [[u32; 8]],
+    /// The hexes that move, and 1/ℓ of each.
+    moving: Vec<u32>,
+    inv_len: Vec<f64>,
+    /// Free slot of each node (u32::MAX: fixed).
+    slot: Vec<u32>,
+    coef: [[[f64; 3]; 8]; 9],
+}
+
+impl Problem<'_> {
+    fn corners(&self, x: &[[f64; 3]], z: &[f64], e: usize) -> [[f64; 3]; 8] {
+        self.hexes[e].map(|u| match self.slot[u as usize] {
+            u32::MAX => x[u as usize],
+            s => {
+                let s = 3 * s as usize;
+                [z[s], z[s + 1], z[s + 2]]
+            }
+        })
+    }
+
+    /// The Jacobians of moving hex m (dimensionless).
+    fn jacobian(&self, c: &[[f64; 3]; 8], m: usize, j: usize) -> [[f64; 3]; 3] {
+        let k = self.inv_len[m];
+        hex_jacobian_at(c, j).map(|col| col.map(|v| v * k))
+    }
+
+    fn min_det(&self, x: &[[f64; 3]], z: &[f64]) -> f64 {
+        self.moving
+            .par_iter()
+            .enumerate()
+            .map(|(m, &e)| {
+                let c = self.corners(x, z, e as usize);
+                (0..9)
+                    .map(|j| {
+                        let [a, b, cc] = self.jacobian(&c, m, j);
+                        det3(a, b, cc)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .reduce(|| f64::INFINITY, f64::min)
+    }
+
+    /// E_ε and, with `grad`, its gradient over the free slots. Per-hex terms are computed in
+    /// parallel and summed in hex order: the same on any thread count.
+    fn energy(&self, x: &[[f64; 3]], z: &[f64], eps: f64, grad: Option<&mut [f64]>) -> f64 {
+        let want = grad.is_some();
+        let per_hex: Vec<(f64, [[f64; 3]; 8])> = self
+            .moving
+            .par_iter()
+            .enumerate()
+            .map(|(m, &e)| {
+                let c = self.corners(x, z, e as usize);
+                let mut g = [[0.0; 3]; 8];
+                let mut en = 0.0;
+                for j in 0..9 {
+                    let [a, b, cc] = self.jacobian(&c, m, j);
+                    let (bc, ca, ab) = (cross(b, cc), cross(cc, a), cross(a, b));
+                    let det = dot(a, bc);
+                    let tr = dot(a, a) + dot(b, b) + dot(cc, cc);
+                    let ch = chi(det, eps);
+                    let c23 = ch.cbrt().powi(2);
+                    let f = tr / c23;
+                    let h = (det * det + 1.0) / ch;
+                    en += (1.0 - THETA) * f + THETA * h;
+                    if !want {
+                        continue;
+                    }
+                    let cd = chi_deriv(det, eps);
+                    // dE/dJ = ks·J + kd·cof J.
+                    let ks = (1.0 - THETA) * 2.0 / c23;
+                    let kd = (1.0 - THETA) * (-2.0 / 3.0) * f * cd / ch + THETA * (2.0 * det - h * cd) / ch;
+                    let k = self.inv_len[m];
+                    let dj = [0, 1, 2].map(|col| {
+                        let (v, cof) = [(a, bc), (b, ca), (cc, ab)][col];
+                        [0, 1, 2].map(|r| k * (ks * v[r] + kd * cof[r]))
+                    });
+                    for (i, gi) in g.iter_mut().enumerate() {
+                        let w = self.coef[j][i];
+                        for r in 0..3 {
+                            gi[r] += dj[0][r] * w[0] + dj[1][r] * w[1] + dj[2][r] * w[2];
+                        }
+                    }
+                }
+                (en, g)
+            })
+            .collect();
+        let mut e = 0.0;
+        for (en, _) in &per_hex {
+            e += en;
+        }
+        if let Some(grad) = grad {
+            grad.iter_mut().for_each(|g| *g = 0.0);
+            for (&h, (_, g)) in self.moving.iter().zip(&per_hex) {
+                for (i, &u) in self.hexes[h as usize].iter().enumerate() {
+                    let s = self.slot[u as usize];
+                    if s != u32::MAX {
+                        let s = 3 * s as usize;
+                        for r in 0..3 {
+                            grad[s + r] += g[i][r];
+                        }
+                    }
+                }
+            }
+        }
+        e
+    }
+}
+
+/// The interior nodes within `rings` rings of the inverted hexes (`interior[v]`: v may move):
+/// ring 0 is the inverted hexes' nodes, each ring adds the nodes of every hex touching the last.
+pub(crate) fn region(
+    positions: &[[f64; 3]],
+    hexes: &[[u32; 8]],
+    start: &[u32],
+    list: &[(u32, u8)],
+    interior: &[bool],
+    rings: usize,
+) -> Vec<bool> {
+    let n = positions.len();
+    let bad: Vec<bool> = hexes.par_iter().map(|h| inverted(&h.map(|u| positions[u as usize]))).collect();
+    let mut near = vec![false; n];
+    let mut front: Vec<u32> = Vec::new();
+    for (h, _) in hexes.iter().zip(&bad).filter(|(_, b)| **b) {
+        for &u in h {
+            if !near[u as usize] {
+                near[u as usize] = true;
+                front.push(u);
+            }
+        }
+    }
+    for _ in 0..rings {
+        let mut next = Vec::new();
+        for &v in &front {
+            for &(e, _) in &list[start[v as usize] as usize..start[v as usize + 1] as usize] {
+                for &u in &hexes[e as usize] {
+                    if !near[u as usize] {
+                        near[u as usize] = true;
+                        next.push(u);
+                    }
+                }
+            }
+        }
+        front = next;
+    }
+    near.iter().zip(interior).map(|(&a, &b)| a && b).collect()
+}
+
+/// Untangles the hexes around the `free` nodes (all free nodes move, the rest stay); keeps the
+/// result only when fewer hexes are inverted than before.
+pub(crate) fn untangle(
+    positions: &mut [[f64; 3]],
+    hexes: &[[u32; 8]],
+    start: &[u32],
+    list: &[(u32, u8)],
+    free: &[bool],
+) -> GlobalUntangle {
+    let n = positions.len();
+    let mut slot = vec![u32::MAX; n];
+    let mut free_nodes = Vec::new();
+    for v in 0..n {
+        if free[v] {
+            slot[v] = free_nodes.len() as u32;
+            free_nodes.push(v);
+        }
+    }
+    let mut touched = vec![false; hexes.len()];
+    for &v in &free_nodes {
+        for &(e, _) in &list[start[v] as usize..start[v + 1] as usize] {
+            touched[e as usize] = true;
+        }
+    }
+    let moving: Vec<u32> = (0..hexes.len() as u32).filter(|&e| touched[e as usize]).collect();
+    let count = |moving: &[u32], pos: &[[f64; 3]]| {
+        moving.par_iter().filter(|&&e| inverted(&hexes[e as usize].map(|u| pos[u as usize]))).count()
+    };
+    let mut stats = GlobalUntangle {
+        free_nodes: free_nodes.len(),
+        hexes: moving.len(),
+        inverted_before: count(&moving, positions),
+        ..Default::default()
+    };
+    stats.inverted_after = stats.inverted_before;
+    if free_nodes.is_empty() || stats.inverted_before == 0 {
+        return stats;
+    }
+    let inv_len = moving
+        .iter()
+        .map(|&e| {
+            let c = hexes[e as usize].map(|u| positions[u as usize]);
+            1.0 / crate::optimise::mean_edge(&c).max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    let p = Problem { hexes, moving, inv_len, slot, coef: coefficients() };
+    let x: &[[f64; 3]] = positions;
+    let mut z: Vec<f64> = free_nodes.iter().flat_map(|&v| x[v]).collect();
+    let dofs = z.len();
+    let mut st = Lbfgs::new(dofs, MEMORY);
+    let gtol = 1e-4 * (dofs as f64).sqrt();
+    let mut eps = 1.0;
+    let mut free_rounds = 0;
+    // The state with the fewest inverted hexes so far; a fold that outlasts STALL rounds of
+    // falling ε is taken to be one the fixed nodes around it do not let undo.
+    let to_positions = |z: &[f64]| {
+        let mut t = x.to_vec();
+        for (s, &v) in free_nodes.iter().enumerate() {
+            t[v] = [z[3 * s], z[3 * s + 1], z[3 * s + 2]];
+        }
+        t
+    };
+    let (mut best, mut best_z, mut since) = (stats.inverted_before, z.clone(), 0);
+    while stats.iterations < BUDGET && stats.rounds < MAX_ROUNDS {
+        let e_prev = p.energy(x, &z, eps, None);
+        let (e, used) =
+            st.minimise(&mut z, INNER.min(BUDGET - stats.iterations), gtol, &mut |z, g| p.energy(x, z, eps, g));
+        stats.iterations += used.max(1);
+        stats.rounds += 1;
+        let md = p.min_det(x, &z);
+        let now = count(&p.moving, &to_positions(&z));
+        if now < best {
+            (best, since) = (now, 0);
+            best_z.copy_from_slice(&z);
+        } else {
+            since += 1;
+            if md <= 0.0 && since >= STALL && stats.rounds >= MIN_ROUNDS {
+                break;
+            }
+        }
+        if md > 0.0 {
+            free_rounds += 1;
+            if free_rounds >= POLISH {
+                break;
+            }
+        }
+        let sigma = (1.0 - e / e_prev).clamp(SIGMA_MIN, 0.9);
+        let mu = (1.0 - sigma) * chi(md, eps);
+        if md <= 0.0 && eps <= 1e-9 {
+            break;
+        }
+        eps = if md < mu { (2.0 * (mu * (mu - md)).sqrt()).max(1e-9) } else { 1e-9 };
+    }
+    // The last state when it is foldover-free (polished), else the one with the fewest folds.
+    let trial = if best == 0 && p.min_det(x, &z) > 0.0 { to_positions(&z) } else { to_positions(&best_z) };
+    let after = count(&p.moving, &trial);
+    if after < stats.inverted_before {
+        positions.copy_from_slice(&trial);
+        stats.inverted_after = after;
+        stats.kept = true;
+    }
+    stats
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+        geometry::vec3::norm(geometry::vec3::sub(a, b))
+    }
+
+    /// A 3×3×3 block of unit cubes (4×4×4 nodes, 8 of them interior).
+    fn block() -> (Vec<[f64; 3]>, Vec<[u32; 8]>) {
+        let id = |i: usize, j: usize, k: usize| (i + 4 * (j + 4 * k)) as u32;
+        let mut pos = Vec::new();
+        for k in 0..4 {
+            for j in 0..4 {
+                for i in 0..4 {
+                    pos.push([i as f64, j as f64, k as f64]);
+                }
+            }
+        }
+        let mut hexes = Vec::new();
+        for k in 0..3 {
+            for j in 0..3 {
+                for i in 0..3 {
+                    hexes.push([
+                        id(i, j, k),
+                        id(i + 1, j, k),
+                        id(i + 1, j + 1, k),
+                        id(i, j + 1, k),
+                        id(i, j, k + 1),
+                        id(i + 1, j, k + 1),
+                        id(i + 1, j + 1, k + 1),
+                        id(i, j + 1, k + 1),
+                    ]);
+                }
+            }
+        }
+        (pos, hexes)
+    }
+
+    /// Two interior nodes swapped and a third pushed into the cell above: several hexes
+    /// inverted, none after; the boundary stays.
+    #[test]
+    fn a_folded_block_is_untangled() {
+        let (mut pos, hexes) = block();
+        let interior: Vec<bool> = pos.iter().map(|p| p.iter().all(|&c| c > 0.5 && c < 2.5)).collect();
+        assert_eq!(interior.iter().filter(|&&b| b).count(), 8);
+        pos.swap(21, 22);
+        pos[25][2] += 1.6;
+        let (start, list) = crate::optimise::incidence(pos.len(), &hexes);
+        let before = hexes.iter().filter(|h| inverted(&h.map(|u| pos[u as usize]))).count();
+        assert!(before >= 4, "{before}");
+        let free = region(&pos, &hexes, &start, &list, &interior, 2);
+        let fixed: Vec<[f64; 3]> = pos.clone();
+        let s = untangle(&mut pos, &hexes, &start, &list, &free);
+        assert!(s.kept && s.inverted_after == 0, "{s:?}");
+        assert_eq!(hexes.iter().filter(|h| inverted(&h.map(|u| pos[u as usize]))).count(), 0);
+        for v in 0..pos.len() {
+            if !free[v] {
+                assert_eq!(pos[v], fixed[v], "fixed node {v} moved");
+            }
+        }
+        // The interior returns near the lattice (the energy prefers cubes).
+        assert!(dist(pos[21], [1.0, 1.0, 1.0]) < 0.3 && dist(pos[25], [1.0, 2.0, 1.0]) < 0.3, "{:?}", &pos[21..27]);
+    }
+
+    /// The gradient matches central differences of the energy.
+    #[test]
+    fn gradient_matches_differences() {
+        let (mut pos, hexes) = block();
+        pos[21] = [1.3, 0.8, 1.4];
+        pos[22] = [1.1, 1.2, 0.7];
+        let free: Vec<bool> = (0..pos.len()).map(|v| v == 21 || v == 22).collect();
+        let (start, list) = crate::optimise::incidence(pos.len(), &hexes);
+        let mut slot = vec![u32::MAX; pos.len()];
+        slot[21] = 0;
+        slot[22] = 1;
+        let moving: Vec<u32> = (0..hexes.len() as u32)
+            .filter(|&e| list[start[21] as usize..start[23] as usize].iter().any(|&(h, _)| h == e))
+            .collect();
+        let inv_len = vec![1.0; moving.len()];
+        let _ = free;
+        let p = Problem { hexes: &hexes, moving, inv_len, slot, coef: coefficients() };
+        let z: Vec<f64> = [pos[21], pos[22]].concat();
+        for eps in [1.0, 0.01] {
+            let mut g = vec![0.0; 6];
+            p.energy(&pos, &z, eps, Some(&mut g));
+            for d in 0..6 {
+                let (mut zp, mut zm) = (z.clone(), z.clone());
+                zp[d] += 1e-6;
+                zm[d] -= 1e-6;
+                let fd = (p.energy(&pos, &zp, eps, None) - p.energy(&pos, &zm, eps, None)) / 2e-6;
+                assert!((fd - g[d]).abs() < 1e-5 * (1.0 + fd.abs()), "eps {eps} dof {d}: {fd} against {}", g[d]);
+            }
+        }
+    }
+}
