@@ -49,8 +49,9 @@ pub struct Args {
     /// bounding-box diagonal; 0: off) [default: 0.005].
     #[arg(long)]
     pub coverage: Option<f64>,
-    /// Do not untangle the interior around the hexes the quality sweeps leave inverted all at
-    /// once (Garanzha et al. 2021; on by default, and then the sweeps run again).
+    /// Do not untangle the hexes the quality sweeps leave inverted with all nodes around them
+    /// at once (Garanzha et al. 2021: the interior, then also the inverted hexes' boundary
+    /// nodes sliding on the surface; on by default, and then the sweeps run again).
     #[arg(long)]
     pub no_global_untangle: bool,
     /// The hex mesh out (.vtk legacy or .mesh MEDIT).

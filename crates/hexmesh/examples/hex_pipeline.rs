@@ -5,7 +5,7 @@
 //! by their scaled Jacobian; with `TMESH=tolerance` also the volumetric T-mesh, and with
 //! `RENDER_TMESH=t.png` a picture of its boundary faces coloured by level; with
 //! `RENDER_GAP=g.png` a picture of the input coloured by its distance to the hex boundary,
-//! and `WORST=1` the ten worst hexes; `COVERAGE` and `COVERAGE_FLOOR` override the
+//! and `WORST=1` the ten worst hexes; `COVERAGE`, `COVERAGE_FLOOR` and `COVERAGE_HARD_FLOOR` override the
 //! optimiser's.
 
 use hexmesh::{HexParams, OptimiseParams, Resolution, hex_mesh};
@@ -28,6 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             passes,
             coverage: env_or("COVERAGE", OptimiseParams::default().coverage)?,
             coverage_floor: env_or("COVERAGE_FLOOR", OptimiseParams::default().coverage_floor)?,
+            coverage_hard_floor: env_or("COVERAGE_HARD_FLOOR", OptimiseParams::default().coverage_hard_floor)?,
             ..Default::default()
         },
         tmesh: match std::env::var("TMESH") {
@@ -82,8 +83,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let faces = [[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]];
         let (mut inv_b, mut inv_i, mut inv_touch) = (0, 0, 0);
         let bnodes: std::collections::HashSet<u32> = b.cells.iter().flatten().copied().collect();
-        for &(s, e) in sj.iter().take_while(|x| x.0 <= 0.0) {
-            let _ = s;
+        for &(_, e) in sj.iter().take_while(|x| x.0 <= 0.0) {
             let h = m.cells[e];
             let has_face = faces.iter().any(|f| {
                 let mut k = f.map(|i| h[i]);

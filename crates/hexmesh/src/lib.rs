@@ -11,11 +11,11 @@
 //!    interior nodes by the discrete harmonic extension; [`surface`]: the boundary quads
 //!    relaxed and optimised on the surface first;
 //! 4. [`pillow`]: one layer of hexes along the boundary, so no hex has two boundary faces;
-//! 5. [`optimise`]: untangling (Knupp's objective on the interior nodes, then [`untangle`]:
-//!    the interior around what is still inverted, all at once), then per-vertex
+//! 5. [`optimise`]: untangling (Knupp's objective on the interior nodes), then per-vertex
 //!    maximisation of a soft minimum of the scaled Jacobians and mean ratios that does not
 //!    lower the mesh's minimum; boundary nodes slide on the surface (projected back), or along
-//!    sharp polycube edges, and the corners of those stay; [`coverage`]: in the full sweeps a
+//!    sharp polycube edges, and the corners of those stay; [`untangle`]: what the sweeps leave
+//!    inverted, the nodes around it all at once, then the sweeps again; [`coverage`]: in the full sweeps a
 //!    boundary node may not leave the input farther than a tolerance from the hex boundary,
 //!    and afterwards the nodes whose quads miss it by more move toward it;
 //! 6. [`metrics`]: quality and the two-sided Hausdorff distance to the input;

@@ -72,6 +72,9 @@ pub struct OptimiseParams {
     /// A move toward the input may lower a node's worst scaled Jacobian when it stays at or
     /// above this,
     pub coverage_floor: f64,
+    /// or this when the node's quads miss a sample by more than twice `coverage` (the 1 %
+    /// Hausdorff target with the default; the minimum scaled Jacobian's target is 0.3),
+    pub coverage_hard_floor: f64,
     /// and its worst mean ratio when that stays at or above this (about a 10:1 edge ratio at
     /// 0.2).
     pub coverage_ratio_floor: f64,
@@ -94,6 +97,7 @@ impl Default for OptimiseParams {
             coverage: 0.005,
             coverage_passes: 10,
             coverage_floor: 0.35,
+            coverage_hard_floor: 0.3,
             coverage_ratio_floor: 0.2,
         }
     }
@@ -113,8 +117,8 @@ pub struct OptimiseStats {
     /// After the quality sweeps (the last round of them).
     pub min_after_sweeps: f64,
     /// The interior untangled all at once, when the sweeps left hexes inverted (then the sweeps
-    /// run again).
-    pub global_untangle: Option<crate::untangle::GlobalUntangle>,
+    /// run again): without and then with the inverted hexes' boundary nodes.
+    pub global_untangle: Vec<crate::untangle::GlobalUntangle>,
     /// After.
     pub min_after: f64,
     /// Moves kept over all sweeps.
@@ -167,7 +171,8 @@ struct Local<'a> {
 
 /// The scaled Jacobian and the signed mean ratio 3·det^(2/3)/|A|² of one Jacobian matrix: the
 /// scaled Jacobian does not see edge lengths, and without the mean ratio a pillow node slides
-/// onto the surface. An inverted corner (det ≤ 0) gets det/min(l₁l₂l₃, L) for both, L the
+/// onto the surface. An inverted Jacobian (det ≤ 0, at a corner or the centre) gets
+/// det/min(l₁l₂l₃, L) for both, L the
 /// product of its edge lengths before the move (`lengths`): the scaled Jacobian there, never
 /// above it, and it rises only by untangling. Both measures divide by powers of the current
 /// edge lengths, so a negative one rises toward 0 as an edge grows without bound — on fandisk
@@ -186,17 +191,10 @@ fn terms([a, b, cc]: [[f64; 3]; 3], lengths: f64) -> (f64, f64) {
     (sj, 3.0 * det.cbrt().powi(2) / fro)
 }
 
-/// The products of the three edge lengths of the nine Jacobians of a hex (the scale of
-/// [`terms`]' inverted corners).
-fn edge_products(c: &[[f64; 3]; 8]) -> [f64; 9] {
-    hex_jacobians(c).map(|[a, b, cc]| norm(a) * norm(b) * norm(cc))
-}
-
-/// The mean edge length of a hex.
-pub(crate) fn mean_edge(c: &[[f64; 3]; 8]) -> f64 {
-    const EDGES: [[usize; 2]; 12] =
-        [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4], [0, 4], [1, 5], [2, 6], [3, 7]];
-    EDGES.iter().map(|&[a, b]| norm(sub(c[a], c[b]))).sum::<f64>() / 12.0
+/// The products of the three edge lengths of Jacobians (the scale of [`terms`]' inverted
+/// corners).
+fn edge_products(jac: &[[[f64; 3]; 3]; 9]) -> [f64; 9] {
+    jac.map(|[a, b, cc]| norm(a) * norm(b) * norm(cc))
 }
 
 /// One of a node's hexes: the node's corner index, the corners, the (sj, mr) of all nine
@@ -233,8 +231,8 @@ impl Local<'_> {
             .iter()
             .map(|&(e, i)| {
                 let c = self.hexes[e as usize].map(|u| self.positions[u as usize]);
-                let lengths = edge_products(&c);
                 let jac = hex_jacobians(&c);
+                let lengths = edge_products(&jac);
                 (i as usize, c, std::array::from_fn(|j| terms(jac[j], lengths[j])), lengths)
             })
             .collect();
@@ -271,7 +269,7 @@ impl Local<'_> {
         let mut min = f64::INFINITY;
         for &(e, i) in &self.list[self.start[v] as usize..self.start[v + 1] as usize] {
             let mut c = self.hexes[e as usize].map(|u| self.positions[u as usize]);
-            let lengths = edge_products(&c);
+            let lengths = edge_products(&hex_jacobians(&c));
             c[i as usize] = x;
             let jac = hex_jacobians(&c);
             for (sj, mr) in (0..9).map(|j| terms(jac[j], lengths[j])) {
@@ -430,26 +428,47 @@ pub fn optimise(
     // quads now (most of the input is much closer; checking only these keeps the per-sweep
     // lists cheap). A sample nearer than that needs the quads moved by a quarter of the
     // tolerance toward losing it before it is watched.
-    let candidates =
+    let mut candidates =
         if covered { crate::coverage::far_samples(positions, &quads, &points, 0.25 * tolerance) } else { Vec::new() };
     // The sweeps; then, when hexes are still inverted, the interior around them is untangled
     // all at once and the sweeps run again from there. Meshes the one-node-at-a-time methods
     // untangle never get here (and pay nothing for it).
-    for round in 0..2 {
-        if round == 1 {
+    for round in 0..3 {
+        if round > 0 {
             if p.global_untangle_rings == 0 || p.passes + p.tail_passes == 0 || stats.min_after_sweeps > 0.0 {
                 break;
             }
+            // First the interior alone; then, if hexes are still inverted, with the boundary
+            // nodes of the inverted hexes sliding on the surface too: a hex on a folded boundary
+            // quad cannot be untangled from inside (homer kept two that way), but boundary
+            // nodes that slide farther than that leave the input uncovered (armadillo's
+            // Hausdorff distance went from 3.3 % to 5.6 % with a ring of them around).
             let interior: Vec<bool> = freedom.iter().map(|f| matches!(f, Freedom::Interior)).collect();
-            let free = crate::untangle::region(positions, hexes, &start, &list, &interior, p.global_untangle_rings);
-            if !free.iter().any(|&f| f) {
+            let sliding: Vec<bool> = if round == 1 {
+                vec![false; n]
+            } else {
+                let on_surface: Vec<bool> =
+                    freedom.iter().map(|f| matches!(f, Freedom::Surface(b) if b.slide == Slide::Surface)).collect();
+                crate::untangle::region(positions, hexes, &start, &list, &on_surface, 0)
+            };
+            if round == 2 && !sliding.iter().any(|&b| b) {
                 break;
             }
-            let g = crate::untangle::untangle(positions, hexes, &start, &list, &free);
+            let inner = crate::untangle::region(positions, hexes, &start, &list, &interior, p.global_untangle_rings);
+            let free: Vec<bool> = inner.iter().zip(&sliding).map(|(&a, &b)| a || b).collect();
+            if !free.iter().any(|&b| b) {
+                continue;
+            }
+            let project = |x: [f64; 3]| surface.bvh.nearest(x).map(|(_, f, q)| (q, surface.normal(f)));
+            let g = crate::untangle::untangle(positions, hexes, &start, &list, &free, &sliding, &project);
             let kept = g.kept;
-            stats.global_untangle = Some(g);
+            stats.global_untangle.push(g);
             if !kept {
-                break;
+                continue;
+            }
+            if round == 2 && covered {
+                // Boundary nodes moved: the samples to watch are those far from the quads now.
+                candidates = crate::coverage::far_samples(positions, &quads, &points, 0.25 * tolerance);
             }
         }
         let mut pass = 0;
@@ -513,15 +532,38 @@ pub fn optimise(
         let candidates = crate::coverage::far_samples(positions, &quads, &points, 0.5 * tolerance);
         for _ in 0..p.coverage_passes {
             let c = Coverage::new(positions, &quads, &points, &candidates, tolerance);
+            // A node of an inverted hex does not move for coverage: its worst not falling would
+            // still let one of its other hexes turn over (fandisk went from 3 to 5 inverted).
+            let local = Local { positions, hexes, start: &start, list: &list, k: p.sharpness };
+            let valid = |v: u32| {
+                list[start[v as usize] as usize..start[v as usize + 1] as usize]
+                    .iter()
+                    .all(|&(e, _)| local.hex_min(e as usize) > 0.0)
+            };
             let active: Vec<u32> = c
                 .short(positions)
                 .into_iter()
-                .filter(|&v| matches!(&freedom[v as usize], Freedom::Surface(b) if b.slide != Slide::Fixed))
+                .filter(|&v| matches!(&freedom[v as usize], Freedom::Surface(b) if b.slide != Slide::Fixed) && valid(v))
                 .collect();
-            let (floor, ratio_floor) = (p.coverage_floor, p.coverage_ratio_floor);
+            // Where the quads miss a sample by more than twice the tolerance (homer's
+            // fingertips: 1.05 % of the diagonal with the floor at 0.35 everywhere), the
+            // quality may be spent down to the hard floor; elsewhere only to the soft one (at
+            // 0.3 everywhere bunny00's minimum fell from 0.35 to 0.30 for no gain).
+            let far: Vec<bool> = {
+                let pos: &[[f64; 3]] = positions;
+                let far: Vec<bool> =
+                    active.par_iter().map(|&v| c.gap(v, pos[v as usize], pos) > 2.0 * tolerance).collect();
+                let mut all = vec![false; n];
+                for (&v, f) in active.iter().zip(far) {
+                    all[v as usize] = f;
+                }
+                all
+            };
+            let ratio_floor = p.coverage_ratio_floor;
             let objective = |local: &Local, prep: &Prepared, v: usize, x: [f64; 3]| {
                 let (sj0, mr0) = local.worst_prepared(prep, local.positions[v]);
                 let (sj, mr) = local.worst_prepared(prep, x);
+                let floor = if far[v] { p.coverage_hard_floor } else { p.coverage_floor };
                 let kept = (sj >= sj0 || sj >= floor) && (mr >= mr0 || mr >= ratio_floor);
                 (-c.gap(v as u32, x, local.positions), if kept { 1.0 } else { f64::NEG_INFINITY })
             };
@@ -744,7 +786,7 @@ pub(crate) fn on_edge(inverse: &InverseMap, charts: &[u32], q: [f64; 3]) -> Opti
 }
 
 /// Two unit tangents of the plane with normal n.
-fn tangents(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+pub(crate) fn tangents(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     let a = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
     let t1 = normalize(cross(n, a));
     (t1, cross(n, t1))

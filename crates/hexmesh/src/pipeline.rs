@@ -182,6 +182,7 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
         ("optimise floor", o.floor),
         ("surface floor", q.floor),
         ("coverage floor", o.coverage_floor),
+        ("coverage hard floor", o.coverage_hard_floor),
         ("coverage ratio floor", o.coverage_ratio_floor),
     ] {
         if !(f > 0.0 && f <= 1.0) {

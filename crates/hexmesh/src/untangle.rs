@@ -1,4 +1,4 @@
-//! Untangling the interior of a hex mesh with its boundary fixed, all free nodes at once: the
+//! Untangling the hexes a mesh's quality sweeps left inverted, all free nodes at once: the
 //! method of Garanzha, Kaporin, Kudryavtseva, Protais, Ray and Sokolov, "Foldover-free maps in
 //! 50 lines of code" (ACM TOG 40(4), 2021), in 3D, on the nine Jacobians of each hex (8 corners
 //! and the centre, the ones [`geometry::quality`] measures).
@@ -14,8 +14,10 @@
 //! is minimised by L-BFGS over the free nodes, with ε lowered between minimisations as the
 //! paper does (and as `polycube::untangle` does for planar charts): χ regularises det J > 0 and
 //! as ε → 0 every Jacobian is pushed to positive volume while the first term keeps the hexes
-//! close to cubes. The free nodes are the interior nodes within a few rings of the inverted
-//! hexes; the result is kept only when fewer hexes are inverted than before.
+//! close to cubes. The free nodes are interior nodes (they move in 3D) and, when the caller
+//! says so, boundary nodes, which move in their tangent plane during a minimisation and are
+//! projected back onto the surface, with a new plane, between minimisations; every other node
+//! stays. The result is kept only when fewer hexes are inverted than before.
 
 use geometry::lbfgs::Lbfgs;
 use geometry::quality::hex_jacobian_at;
@@ -45,8 +47,10 @@ const MEMORY: usize = 8;
 /// What [`untangle`] did.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct GlobalUntangle {
-    /// Free nodes.
+    /// Free nodes,
     pub free_nodes: usize,
+    /// of which on the boundary (sliding on the surface).
+    pub sliding_nodes: usize,
     /// The hexes they move.
     pub hexes: usize,
     /// Inverted hexes among those (any of the nine Jacobians with det ≤ 0) before,
@@ -82,7 +86,9 @@ fn chi(d: f64, eps: f64) -> f64 {
 }
 
 fn chi_deriv(d: f64, eps: f64) -> f64 {
-    0.5 * (1.0 + d / (eps * eps + d * d).sqrt())
+    let r = (eps * eps + d * d).sqrt();
+    // χ′ = χ/r exactly; for negative d, 1 + d/r cancels to 0 once ε ≪ |d|.
+    if d > 0.0 { 0.5 * (1.0 + d / r) } else { chi(d, eps) / r }
 }
 
 /// Whether any of the nine Jacobians of hex corners `c` has det ≤ 0.
@@ -91,6 +97,29 @@ pub(crate) fn inverted(c: &[[f64; 3]; 8]) -> bool {
         let [a, b, cc] = hex_jacobian_at(c, j);
         !(det3(a, b, cc) > 0.0)
     })
+}
+
+/// How each free node moves: x = base + Σ_k z[offset + k]·axis_k, three axes (the coordinate
+/// axes) for an interior node, two (its tangent plane) for a boundary node, which is projected
+/// back onto the surface and given a new plane between minimisations.
+struct Frames {
+    base: Vec<[f64; 3]>,
+    axes: Vec<[[f64; 3]; 3]>,
+    dims: Vec<u8>,
+    offset: Vec<usize>,
+}
+
+impl Frames {
+    fn position(&self, s: usize, z: &[f64]) -> [f64; 3] {
+        let (o, a) = (self.offset[s], &self.axes[s]);
+        let mut x = self.base[s];
+        for k in 0..self.dims[s] as usize {
+            for r in 0..3 {
+                x[r] += z[o + k] * a[k][r];
+            }
+        }
+        x
+    }
 }
 
 struct Problem<'a> {
@@ -104,13 +133,10 @@ struct Problem<'a> {
 }
 
 impl Problem<'_> {
-    fn corners(&self, x: &[[f64; 3]], z: &[f64], e: usize) -> [[f64; 3]; 8] {
+    fn corners(&self, x: &[[f64; 3]], f: &Frames, z: &[f64], e: usize) -> [[f64; 3]; 8] {
         self.hexes[e].map(|u| match self.slot[u as usize] {
             u32::MAX => x[u as usize],
-            s => {
-                let s = 3 * s as usize;
-                [z[s], z[s + 1], z[s + 2]]
-            }
+            s => f.position(s as usize, z),
         })
     }
 
@@ -120,12 +146,12 @@ impl Problem<'_> {
         hex_jacobian_at(c, j).map(|col| col.map(|v| v * k))
     }
 
-    fn min_det(&self, x: &[[f64; 3]], z: &[f64]) -> f64 {
+    fn min_det(&self, x: &[[f64; 3]], f: &Frames, z: &[f64]) -> f64 {
         self.moving
             .par_iter()
             .enumerate()
             .map(|(m, &e)| {
-                let c = self.corners(x, z, e as usize);
+                let c = self.corners(x, f, z, e as usize);
                 (0..9)
                     .map(|j| {
                         let [a, b, cc] = self.jacobian(&c, m, j);
@@ -138,14 +164,14 @@ impl Problem<'_> {
 
     /// E_ε and, with `grad`, its gradient over the free slots. Per-hex terms are computed in
     /// parallel and summed in hex order: the same on any thread count.
-    fn energy(&self, x: &[[f64; 3]], z: &[f64], eps: f64, grad: Option<&mut [f64]>) -> f64 {
+    fn energy(&self, x: &[[f64; 3]], fr: &Frames, z: &[f64], eps: f64, grad: Option<&mut [f64]>) -> f64 {
         let want = grad.is_some();
         let per_hex: Vec<(f64, [[f64; 3]; 8])> = self
             .moving
             .par_iter()
             .enumerate()
             .map(|(m, &e)| {
-                let c = self.corners(x, z, e as usize);
+                let c = self.corners(x, fr, z, e as usize);
                 let mut g = [[0.0; 3]; 8];
                 let mut en = 0.0;
                 for j in 0..9 {
@@ -190,9 +216,10 @@ impl Problem<'_> {
                 for (i, &u) in self.hexes[h as usize].iter().enumerate() {
                     let s = self.slot[u as usize];
                     if s != u32::MAX {
-                        let s = 3 * s as usize;
-                        for r in 0..3 {
-                            grad[s + r] += g[i][r];
+                        let s = s as usize;
+                        let (o, a) = (fr.offset[s], &fr.axes[s]);
+                        for k in 0..fr.dims[s] as usize {
+                            grad[o + k] += dot(g[i], a[k]);
                         }
                     }
                 }
@@ -202,8 +229,8 @@ impl Problem<'_> {
     }
 }
 
-/// The interior nodes within `rings` rings of the inverted hexes (`interior[v]`: v may move):
-/// ring 0 is the inverted hexes' nodes, each ring adds the nodes of every hex touching the last.
+/// The nodes with `interior[v]` within `rings` rings of the inverted hexes: ring 0 is the
+/// inverted hexes' nodes, each ring adds the nodes of every hex touching the last.
 pub(crate) fn region(
     positions: &[[f64; 3]],
     hexes: &[[u32; 8]],
@@ -241,14 +268,33 @@ pub(crate) fn region(
     near.iter().zip(interior).map(|(&a, &b)| a && b).collect()
 }
 
-/// Untangles the hexes around the `free` nodes (all free nodes move, the rest stay); keeps the
-/// result only when fewer hexes are inverted than before.
+/// Where a boundary node slides: the nearest surface point to x and the unit normal there.
+pub(crate) type Project<'a> = dyn Fn([f64; 3]) -> Option<([f64; 3], [f64; 3])> + Sync + 'a;
+
+/// Two unit tangents of the plane with normal n.
+fn tangents(n: [f64; 3]) -> [[f64; 3]; 2] {
+    let (t1, t2) = crate::optimise::tangents(n);
+    [t1, t2]
+}
+
+/// The mean edge length of a hex.
+fn mean_edge(c: &[[f64; 3]; 8]) -> f64 {
+    const EDGES: [[usize; 2]; 12] =
+        [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4], [0, 4], [1, 5], [2, 6], [3, 7]];
+    EDGES.iter().map(|&[a, b]| geometry::vec3::norm(geometry::vec3::sub(c[a], c[b]))).sum::<f64>() / 12.0
+}
+
+/// Untangles the hexes around the `free` nodes (all free nodes move, the rest stay; those
+/// with `slides[v]` in the tangent plane of the surface, projected back by `project` after each
+/// minimisation); keeps the result only when fewer hexes are inverted than before.
 pub(crate) fn untangle(
     positions: &mut [[f64; 3]],
     hexes: &[[u32; 8]],
     start: &[u32],
     list: &[(u32, u8)],
     free: &[bool],
+    slides: &[bool],
+    project: &Project,
 ) -> GlobalUntangle {
     let n = positions.len();
     let mut slot = vec![u32::MAX; n];
@@ -271,6 +317,7 @@ pub(crate) fn untangle(
     };
     let mut stats = GlobalUntangle {
         free_nodes: free_nodes.len(),
+        sliding_nodes: free_nodes.iter().filter(|&&v| slides[v]).count(),
         hexes: moving.len(),
         inverted_before: count(&moving, positions),
         ..Default::default()
@@ -279,42 +326,76 @@ pub(crate) fn untangle(
     if free_nodes.is_empty() || stats.inverted_before == 0 {
         return stats;
     }
-    let inv_len = moving
-        .iter()
-        .map(|&e| {
-            let c = hexes[e as usize].map(|u| positions[u as usize]);
-            1.0 / crate::optimise::mean_edge(&c).max(f64::MIN_POSITIVE)
-        })
-        .collect();
+    let lengths: Vec<f64> =
+        moving.iter().map(|&e| mean_edge(&hexes[e as usize].map(|u| positions[u as usize]))).collect();
+    // A collapsed hex is sized like its neighbours (a thousandth of their mean at least), not
+    // by its own vanishing edges.
+    let floor = 1e-3 * lengths.iter().sum::<f64>() / lengths.len() as f64;
+    if !(floor > 0.0 && floor.is_finite()) {
+        return stats;
+    }
+    let inv_len = lengths.iter().map(|&l| 1.0 / l.max(floor)).collect();
     let p = Problem { hexes, moving, inv_len, slot, coef: coefficients() };
-    let x: &[[f64; 3]] = positions;
-    let mut z: Vec<f64> = free_nodes.iter().flat_map(|&v| x[v]).collect();
-    let dofs = z.len();
+    // The working positions: the fixed nodes as given, the free ones at their frames' bases.
+    let mut work = positions.to_vec();
+    let mut offset = Vec::with_capacity(free_nodes.len());
+    let mut dims = Vec::with_capacity(free_nodes.len());
+    let mut dofs = 0;
+    for &v in &free_nodes {
+        let d = if slides[v] { 2 } else { 3 };
+        offset.push(dofs);
+        dims.push(d as u8);
+        dofs += d;
+    }
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    // New frames at the working positions (boundary nodes projected onto the surface first);
+    // false when a projection fails.
+    let rebase = |work: &mut [[f64; 3]]| -> Option<Frames> {
+        let mut base = Vec::with_capacity(free_nodes.len());
+        let mut axes = Vec::with_capacity(free_nodes.len());
+        for &v in &free_nodes {
+            if slides[v] {
+                let (q, nrm) = project(work[v])?;
+                work[v] = q;
+                let [t1, t2] = tangents(nrm);
+                axes.push([t1, t2, [0.0; 3]]);
+            } else {
+                axes.push(identity);
+            }
+            base.push(work[v]);
+        }
+        Some(Frames { base, axes, dims: dims.clone(), offset: offset.clone() })
+    };
+    let Some(mut frames) = rebase(&mut work) else { return stats };
+    let mut z = vec![0.0; dofs];
     let mut st = Lbfgs::new(dofs, MEMORY);
     let gtol = 1e-4 * (dofs as f64).sqrt();
     let mut eps = 1.0;
     let mut free_rounds = 0;
     // The state with the fewest inverted hexes so far; a fold that outlasts STALL rounds of
     // falling ε is taken to be one the fixed nodes around it do not let undo.
-    let to_positions = |z: &[f64]| {
-        let mut t = x.to_vec();
-        for (s, &v) in free_nodes.iter().enumerate() {
-            t[v] = [z[3 * s], z[3 * s + 1], z[3 * s + 2]];
-        }
-        t
-    };
-    let (mut best, mut best_z, mut since) = (stats.inverted_before, z.clone(), 0);
+    let (mut best, mut best_pos, mut since) = (stats.inverted_before, work.clone(), 0);
     while stats.iterations < BUDGET && stats.rounds < MAX_ROUNDS {
-        let e_prev = p.energy(x, &z, eps, None);
-        let (e, used) =
-            st.minimise(&mut z, INNER.min(BUDGET - stats.iterations), gtol, &mut |z, g| p.energy(x, z, eps, g));
+        let e_prev = p.energy(&work, &frames, &z, eps, None);
+        let (e, used) = st.minimise(&mut z, INNER.min(BUDGET - stats.iterations), gtol, &mut |z, g| {
+            p.energy(&work, &frames, z, eps, g)
+        });
         stats.iterations += used.max(1);
         stats.rounds += 1;
-        let md = p.min_det(x, &z);
-        let now = count(&p.moving, &to_positions(&z));
+        let mut next = work.clone();
+        for (s, &v) in free_nodes.iter().enumerate() {
+            next[v] = frames.position(s, &z);
+        }
+        // A boundary node with no surface point to go to ends the search where it was.
+        let Some(f) = rebase(&mut next) else { break };
+        work = next;
+        frames = f;
+        z.iter_mut().for_each(|z| *z = 0.0);
+        let md = p.min_det(&work, &frames, &z);
+        let now = count(&p.moving, &work);
         if now < best {
             (best, since) = (now, 0);
-            best_z.copy_from_slice(&z);
+            best_pos.copy_from_slice(&work);
         } else {
             since += 1;
             if md <= 0.0 && since >= STALL && stats.rounds >= MIN_ROUNDS {
@@ -335,7 +416,7 @@ pub(crate) fn untangle(
         eps = if md < mu { (2.0 * (mu * (mu - md)).sqrt()).max(1e-9) } else { 1e-9 };
     }
     // The last state when it is foldover-free (polished), else the one with the fewest folds.
-    let trial = if best == 0 && p.min_det(x, &z) > 0.0 { to_positions(&z) } else { to_positions(&best_z) };
+    let trial = if best == 0 && count(&p.moving, &work) == 0 { work } else { best_pos };
     let after = count(&p.moving, &trial);
     if after < stats.inverted_before {
         positions.copy_from_slice(&trial);
@@ -398,7 +479,8 @@ mod tests {
         assert!(before >= 4, "{before}");
         let free = region(&pos, &hexes, &start, &list, &interior, 2);
         let fixed: Vec<[f64; 3]> = pos.clone();
-        let s = untangle(&mut pos, &hexes, &start, &list, &free);
+        let none = vec![false; pos.len()];
+        let s = untangle(&mut pos, &hexes, &start, &list, &free, &none, &|_| None);
         assert!(s.kept && s.inverted_after == 0, "{s:?}");
         assert_eq!(hexes.iter().filter(|h| inverted(&h.map(|u| pos[u as usize]))).count(), 0);
         for v in 0..pos.len() {
@@ -410,13 +492,42 @@ mod tests {
         assert!(dist(pos[21], [1.0, 1.0, 1.0]) < 0.3 && dist(pos[25], [1.0, 2.0, 1.0]) < 0.3, "{:?}", &pos[21..27]);
     }
 
+    /// A boundary node slid across its neighbour on the bottom face (z = 0) folds the quads
+    /// there: from inside nothing helps, and with the bottom face's nodes sliding on their
+    /// plane everything is untangled and they stay on it.
+    #[test]
+    fn a_folded_boundary_quad_needs_its_nodes_to_slide() {
+        let (mut pos, hexes) = block();
+        pos[5] = [2.6, 1.2, 0.0];
+        let interior: Vec<bool> = pos.iter().map(|p| p.iter().all(|&c| c > 0.5 && c < 2.5)).collect();
+        // The bottom face's four inner nodes (its rim stays).
+        let bottom: Vec<bool> = (0..pos.len()).map(|v| [5, 6, 9, 10].contains(&v)).collect();
+        let (start, list) = crate::optimise::incidence(pos.len(), &hexes);
+        let plane = |x: [f64; 3]| Some(([x[0], x[1], 0.0], [0.0, 0.0, -1.0]));
+        let mut inside = pos.clone();
+        let free = region(&pos, &hexes, &start, &list, &interior, 2);
+        let none = vec![false; pos.len()];
+        let s = untangle(&mut inside, &hexes, &start, &list, &free, &none, &plane);
+        assert!(s.inverted_before > 0 && !(s.kept && s.inverted_after == 0), "{s:?}");
+        let sliding = region(&pos, &hexes, &start, &list, &bottom, 0);
+        assert!(sliding[5]);
+        let free: Vec<bool> = free.iter().zip(&sliding).map(|(&a, &b)| a || b).collect();
+        let s = untangle(&mut pos, &hexes, &start, &list, &free, &sliding, &plane);
+        assert!(s.kept && s.inverted_after == 0 && s.sliding_nodes > 0, "{s:?}");
+        for v in 0..pos.len() {
+            if sliding[v] {
+                assert_eq!(pos[v][2], 0.0, "node {v} left the plane");
+            }
+        }
+        assert!(dist(pos[5], [1.0, 1.0, 0.0]) < 0.3, "{:?}", pos[5]);
+    }
+
     /// The gradient matches central differences of the energy.
     #[test]
     fn gradient_matches_differences() {
         let (mut pos, hexes) = block();
         pos[21] = [1.3, 0.8, 1.4];
         pos[22] = [1.1, 1.2, 0.7];
-        let free: Vec<bool> = (0..pos.len()).map(|v| v == 21 || v == 22).collect();
         let (start, list) = crate::optimise::incidence(pos.len(), &hexes);
         let mut slot = vec![u32::MAX; pos.len()];
         slot[21] = 0;
@@ -425,17 +536,25 @@ mod tests {
             .filter(|&e| list[start[21] as usize..start[23] as usize].iter().any(|&(h, _)| h == e))
             .collect();
         let inv_len = vec![1.0; moving.len()];
-        let _ = free;
         let p = Problem { hexes: &hexes, moving, inv_len, slot, coef: coefficients() };
-        let z: Vec<f64> = [pos[21], pos[22]].concat();
+        // Node 21 moves in 3D, node 22 in a tilted plane (as a boundary node does).
+        let t = geometry::vec3::normalize([0.3, -0.5, 0.8]);
+        let [t1, t2] = tangents(t);
+        let fr = Frames {
+            base: vec![pos[21], pos[22]],
+            axes: vec![[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [t1, t2, [0.0; 3]]],
+            dims: vec![3, 2],
+            offset: vec![0, 3],
+        };
+        let z = vec![0.05, -0.02, 0.1, 0.07, -0.04];
         for eps in [1.0, 0.01] {
-            let mut g = vec![0.0; 6];
-            p.energy(&pos, &z, eps, Some(&mut g));
-            for d in 0..6 {
+            let mut g = vec![0.0; 5];
+            p.energy(&pos, &fr, &z, eps, Some(&mut g));
+            for d in 0..5 {
                 let (mut zp, mut zm) = (z.clone(), z.clone());
                 zp[d] += 1e-6;
                 zm[d] -= 1e-6;
-                let fd = (p.energy(&pos, &zp, eps, None) - p.energy(&pos, &zm, eps, None)) / 2e-6;
+                let fd = (p.energy(&pos, &fr, &zp, eps, None) - p.energy(&pos, &fr, &zm, eps, None)) / 2e-6;
                 assert!((fd - g[d]).abs() < 1e-5 * (1.0 + fd.abs()), "eps {eps} dof {d}: {fd} against {}", g[d]);
             }
         }
