@@ -98,6 +98,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 inv_i += 1;
             }
         }
+        let far = m.positions.iter().map(|p| geometry::vec3::norm(*p)).fold(0.0, f64::max);
+        let bad = m.positions.iter().filter(|p| !p.iter().all(|c| c.is_finite())).count();
+        println!("  largest |node| {far:.3e}, non-finite nodes {bad}");
         let quad_sj: Vec<f64> = b
             .cells
             .iter()

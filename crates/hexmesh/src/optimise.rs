@@ -696,7 +696,7 @@ pub(crate) fn relocate(
 
 /// Untangling (Knupp's objective): each interior node of an inverted hex minimises
 /// `Σ max(0, β − α_j)` over the corner Jacobian determinants α_j of its hexes, β = 10⁻³ℓ³ (ℓ
-/// its mean edge length). A corner's determinant is six times a tetrahedron's volume, affine
+/// its mean edge length, at most twice what it was when the untangling started). A corner's determinant is six times a tetrahedron's volume, affine
 /// in each node's position, so the objective is convex per node and a compass search finds its
 /// minimum (as far as its evaluation budget and smallest step reach); the centre Jacobian,
 /// cubic in the position, is left to the quality sweeps. Boundary
@@ -714,6 +714,14 @@ fn untangle(
 ) -> usize {
     let n = positions.len();
     let mut passes = 0;
+    // β follows the node's mean edge length, but not beyond twice its value before the sweeps:
+    // a node that had moved away from its neighbours got a larger β, which pushed it farther
+    // still (on diplodocus one ended 6·10¹² model sizes out). (β from the starting length alone
+    // changed every mesh's path; homer's minimum went from 0.30 to 0.17.)
+    let mean_edge = |pos: &[[f64; 3]], v: usize| {
+        nbrs[v].iter().map(|&u| norm(sub(pos[u as usize], pos[v]))).sum::<f64>() / nbrs[v].len().max(1) as f64
+    };
+    let cap: Vec<f64> = (0..n).into_par_iter().map(|v| 2.0 * mean_edge(positions, v)).collect();
     for _ in 0..p.untangle_passes {
         let inverted: Vec<bool> = hexes
             .par_iter()
@@ -740,8 +748,7 @@ fn untangle(
                 .par_iter()
                 .map(|&v| {
                     let v = v as usize;
-                    let l = nbrs[v].iter().map(|&u| norm(sub(pos[u as usize], pos[v]))).sum::<f64>()
-                        / nbrs[v].len().max(1) as f64;
+                    let l = mean_edge(pos, v).min(cap[v]);
                     let beta = 1e-3 * l * l * l;
                     let mine = &list[start[v] as usize..start[v + 1] as usize];
                     let eval = |x: [f64; 3]| {

@@ -350,12 +350,21 @@ pub(crate) fn untangle(
     let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     // New frames at the working positions (boundary nodes projected onto the surface first);
     // false when a projection fails.
-    let rebase = |work: &mut [[f64; 3]]| -> Option<Frames> {
+    // A boundary node whose tangent-plane position is farther than this from its surface
+    // point has gone over a fold of the surface (across a sulcus of the brain surfaces: pial's
+    // Hausdorff distance went from 3 % to 7.9 % by such jumps); it goes back to where it was.
+    let jump = 0.5 * floor * 1e3;
+    let rebase = |work: &mut [[f64; 3]], before: Option<&Frames>| -> Option<Frames> {
         let mut base = Vec::with_capacity(free_nodes.len());
         let mut axes = Vec::with_capacity(free_nodes.len());
-        for &v in &free_nodes {
+        for (s, &v) in free_nodes.iter().enumerate() {
             if slides[v] {
-                let (q, nrm) = project(work[v])?;
+                let (mut q, mut nrm) = project(work[v])?;
+                if let Some(b) = before
+                    && geometry::vec3::norm(geometry::vec3::sub(q, work[v])) > jump
+                {
+                    (q, nrm) = project(b.base[s])?;
+                }
                 work[v] = q;
                 let [t1, t2] = tangents(nrm);
                 axes.push([t1, t2, [0.0; 3]]);
@@ -366,8 +375,13 @@ pub(crate) fn untangle(
         }
         Some(Frames { base, axes, dims: dims.clone(), offset: offset.clone() })
     };
-    let Some(mut frames) = rebase(&mut work) else { return stats };
+    let Some(mut frames) = rebase(&mut work, None) else { return stats };
     let mut z = vec![0.0; dofs];
+    // An energy that is not finite to begin with (coordinates so large that tr JᵀJ overflows)
+    // gives the line search nothing to compare with.
+    if !p.energy(&work, &frames, &z, 1.0, None).is_finite() {
+        return stats;
+    }
     let mut st = Lbfgs::new(dofs, MEMORY);
     let gtol = 1e-4 * (dofs as f64).sqrt();
     let mut eps = 1.0;
@@ -387,7 +401,7 @@ pub(crate) fn untangle(
             next[v] = frames.position(s, &z);
         }
         // A boundary node with no surface point to go to ends the search where it was.
-        let Some(f) = rebase(&mut next) else { break };
+        let Some(f) = rebase(&mut next, Some(&frames)) else { break };
         work = next;
         frames = f;
         z.iter_mut().for_each(|z| *z = 0.0);
