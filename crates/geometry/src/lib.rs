@@ -12,7 +12,8 @@
 //!   parameter (thesis 7.3), quad scaled Jacobian, triangle aspect ratio, [`quality::Summary`].
 //! - [`io`]: OBJ, OFF, PLY, STL, VTK, MEDIT, PNG/JPEG/TIFF, NIfTI-1, MetaImage, INRIMAGE-4.
 //! - [`validate`]: checks that name the problem and its location.
-//! - [`lbfgs`]: limited-memory BFGS with a backtracking line search (the untanglers).
+//! - [`lbfgs`]: limited-memory BFGS with a backtracking line search, and [`foldover`]: the
+//!   foldover-free barrier χ and its ε schedule (the untanglers).
 //! - [`sym3`]: eigen-decomposition of symmetric 3×3 matrices (principal axes).
 //!
 //! ```
@@ -34,6 +35,7 @@ pub mod colour;
 pub mod csr;
 pub mod error;
 pub mod fans;
+pub mod foldover;
 pub mod generate;
 pub mod grid;
 pub mod info;

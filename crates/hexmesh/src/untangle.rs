@@ -19,6 +19,7 @@
 //! projected back onto the surface, with a new plane, between minimisations; every other node
 //! stays. The result is kept only when fewer hexes are inverted than before.
 
+use geometry::foldover::{chi, next_eps};
 use geometry::lbfgs::Lbfgs;
 use geometry::quality::hex_jacobian_at;
 use geometry::vec3::{cross, det3, dot};
@@ -77,12 +78,6 @@ fn coefficients() -> [[[f64; 3]; 8]; 9] {
         }
     }
     out
-}
-
-fn chi(d: f64, eps: f64) -> f64 {
-    let r = (eps * eps + d * d).sqrt();
-    // Without cancellation for negative d.
-    if d > 0.0 { 0.5 * (d + r) } else { 0.5 * eps * eps / (r - d) }
 }
 
 fn chi_deriv(d: f64, eps: f64) -> f64 {
@@ -422,12 +417,8 @@ pub(crate) fn untangle(
                 break;
             }
         }
-        let sigma = (1.0 - e / e_prev).clamp(SIGMA_MIN, 0.9);
-        let mu = (1.0 - sigma) * chi(md, eps);
-        if md <= 0.0 && eps <= 1e-9 {
-            break;
-        }
-        eps = if md < mu { (2.0 * (mu * (mu - md)).sqrt()).max(1e-9) } else { 1e-9 };
+        let Some(next) = next_eps(e, e_prev, md, eps, SIGMA_MIN) else { break };
+        eps = next;
     }
     // The last state when it is foldover-free (polished), else the one with the fewest folds.
     let trial = if best == 0 && count(&p.moving, &work) == 0 { work } else { best_pos };

@@ -22,6 +22,7 @@
 //! iterations, σ is at least [`SIGMA_MIN`], and a call gives up when ε reaches its floor with
 //! a fold left (no foldover-free placement of that free set exists) or after [`MAX_ROUNDS`].
 
+use geometry::foldover::{chi, next_eps};
 use geometry::lbfgs::Lbfgs;
 
 /// One chart's problem: triangles over local vertex indices, which of them are free.
@@ -92,11 +93,6 @@ pub fn rest_shape(a: [f64; 3], b: [f64; 3], c: [f64; 3], k: f64) -> ([[f64; 2]; 
     let m = [[p1[0], p2[0]], [p1[1], p2[1]]];
     let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
     ([[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]], 0.5 * det.abs())
-}
-
-fn chi(d: f64, eps: f64) -> f64 {
-    let r = (eps * eps + d * d).sqrt();
-    if d > 0.0 { 0.5 * (d + r) } else { 0.5 * eps * eps / (r - d) }
 }
 
 fn chi_deriv(d: f64, eps: f64) -> f64 {
@@ -267,14 +263,10 @@ pub fn untangle(p: &Problem, x: &mut [[f64; 2]]) -> bool {
         }
         // The paper's schedule: shrink ε in proportion to the energy decrease, and to what the
         // smallest determinant allows.
-        let sigma = (1.0 - e / e_prev).clamp(SIGMA_MIN, 0.9);
-        let mu = (1.0 - sigma) * chi(md, eps);
-        if md <= 0.0 && eps <= 1e-9 {
-            // ε is at its floor with a fold left: this free set has no foldover-free placement
-            // (e.g. a vertex whose neighbours are all fixed and do not see each other).
-            break;
-        }
-        eps = if md < mu { (2.0 * (mu * (mu - md)).sqrt()).max(1e-9) } else { 1e-9 };
+        // None: ε is at its floor with a fold left, and this free set has no foldover-free
+        // placement (e.g. a vertex whose neighbours are all fixed and do not see each other).
+        let Some(next) = next_eps(e, e_prev, md, eps, SIGMA_MIN) else { break };
+        eps = next;
         rounds += 1;
         if rounds >= MAX_ROUNDS {
             break;
