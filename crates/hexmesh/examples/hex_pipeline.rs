@@ -70,8 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut relabelled = vec![0.0f64; pc.charts];
         for (f, &c) in pc.chart_of_face.iter().enumerate() {
             let d = pc.chart_directions[c as usize] as usize;
-            let sign = if d.is_multiple_of(2) { 1.0 } else { -1.0 };
-            let axis = frame[d / 2].map(|x| sign * x);
+            let axis = polycube::direction_vector(d as u32, &frame);
             let angle = geometry::vec3::dot(normals[f], axis).clamp(-1.0, 1.0).acos().to_degrees();
             let s = &mut stats[c as usize];
             s.0 += areas[f];
@@ -99,18 +98,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let normals = mesh.face_normals()?;
         let areas = mesh.face_areas();
         let frame = pc.segmentation.frame;
-        let turn_to = |c: usize, d: u32| {
-            let sign = if d.is_multiple_of(2) { 1.0 } else { -1.0 };
-            let axis = frame[d as usize / 2].map(|x| sign * x);
-            let (mut a, mut t) = (0.0, 0.0);
-            for (f, &ch) in raw.of_face.iter().enumerate() {
-                if ch as usize == c {
-                    a += areas[f];
-                    t += areas[f] * geometry::vec3::dot(normals[f], axis).clamp(-1.0, 1.0).acos().to_degrees();
-                }
-            }
-            t / a
-        };
+        let turns = raw.mean_turns(&normals, &frame, &areas);
+        let turn_to = |c: usize, d: u32| turns[c][d as usize];
         for c in 0..raw.len() {
             if raw.neighbours[c].len() < 4 {
                 let turns: Vec<(u32, f64)> = raw.neighbours[c]

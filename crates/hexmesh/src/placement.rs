@@ -58,18 +58,24 @@ pub fn sharp_edges(mesh: &TriMesh, st: &Structure, angle: f64) -> Result<Vec<boo
         .edges
         .iter()
         .map(|e| {
-            let path: Vec<usize> = e
+            let mut path: Vec<usize> = e
                 .path
                 .windows(2)
                 .filter_map(|w| topo.edges.binary_search(&[w[0].min(w[1]), w[0].max(w[1])]).ok())
                 .collect();
             let along: Vec<f64> = path.iter().filter_map(|&i| turn(i)).collect();
-            let beside: Vec<f64> = path
+            path.sort_unstable();
+            // A triangle at a bend of the path holds two of its edges: its third edge is one
+            // edge beside the path, counted once.
+            let mut beside: Vec<usize> = path
                 .iter()
                 .flat_map(|&i| topo.edge_faces.row(i).iter().flat_map(|&f| topo.face_edges[f as usize]))
-                .filter(|&j| !path.contains(&(j as usize)))
-                .filter_map(|j| turn(j as usize))
+                .map(|j| j as usize)
+                .filter(|j| path.binary_search(j).is_err())
                 .collect();
+            beside.sort_unstable();
+            beside.dedup();
+            let beside: Vec<f64> = beside.into_iter().filter_map(turn).collect();
             is_crease(&along, &beside, angle)
         })
         .collect())

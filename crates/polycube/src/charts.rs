@@ -8,7 +8,7 @@
 //! by the thesis as singularities). A chart can map onto a planar polygon only if it is a
 //! topological disk: Euler characteristic V − E + F = 1 and one boundary loop.
 
-use geometry::vec3::{norm, sub};
+use geometry::vec3::{dot, norm, sub};
 use geometry::{Topology, TriMesh};
 use serde::Serialize;
 
@@ -57,6 +57,32 @@ impl Charts {
     pub fn is_disk(&self, c: usize) -> bool {
         self.euler[c] == 1 && self.boundary_loops[c] == 1
     }
+
+    /// How far each chart's faces turn from each of the six directions: the area-weighted mean
+    /// angle in degrees between the face normals and [`direction_vector`]`(d, frame)`, indexed
+    /// `[chart][d]`. One pass over the faces.
+    pub fn mean_turns(&self, normals: &[[f64; 3]], frame: &[[f64; 3]; 3], areas: &[f64]) -> Vec<[f64; 6]> {
+        let axes: [[f64; 3]; 6] = std::array::from_fn(|d| direction_vector(d as u32, frame));
+        let mut sum = vec![[0.0; 6]; self.len()];
+        let mut area = vec![0.0; self.len()];
+        for (f, &c) in self.of_face.iter().enumerate() {
+            area[c as usize] += areas[f];
+            for (d, axis) in axes.iter().enumerate() {
+                sum[c as usize][d] += areas[f] * dot(normals[f], *axis).clamp(-1.0, 1.0).acos().to_degrees();
+            }
+        }
+        sum.iter().zip(&area).map(|(s, &a)| s.map(|t| if a > 0.0 { t / a } else { 0.0 })).collect()
+    }
+}
+
+/// +1 for the directions 0, 2, 4 (+X +Y +Z), −1 for 1, 3, 5.
+pub fn direction_sign(d: u32) -> f64 {
+    if d.is_multiple_of(2) { 1.0 } else { -1.0 }
+}
+
+/// The unit vector of direction `d` (0..6: +X −X +Y −Y +Z −Z in `frame`).
+pub fn direction_vector(d: u32, frame: &[[f64; 3]; 3]) -> [f64; 3] {
+    frame[(d / 2) as usize].map(|x| direction_sign(d) * x)
 }
 
 /// The charts of `labels` (a direction per triangle) on a closed mesh.

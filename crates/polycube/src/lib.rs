@@ -43,7 +43,7 @@ pub mod structure;
 pub mod untangle;
 pub mod valence;
 
-pub use charts::{Charts, Corner, charts};
+pub use charts::{Charts, Corner, charts, direction_sign, direction_vector};
 pub use constraints::{Enforced, RepairParams, Violation, enforce};
 pub use error::PolycubeError;
 pub use inverse::{InverseMap, SurfacePoint};

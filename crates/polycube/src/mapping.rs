@@ -19,7 +19,7 @@ use geometry::{Topology, TriMesh};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::charts::Charts;
+use crate::charts::{Charts, direction_sign};
 use crate::structure::Structure;
 
 /// Min, area-weighted mean and max of a per-triangle measure.
@@ -71,7 +71,7 @@ fn plane_axes(a: usize) -> (usize, usize) {
 /// normal is +e_a (counter-clockwise in (u, v) seen from outside), −1 for −e_a.
 fn chart_frame(d: u32) -> (usize, usize, f64) {
     let (u, w) = plane_axes((d / 2) as usize);
-    (u, w, if d.is_multiple_of(2) { 1.0 } else { -1.0 })
+    (u, w, direction_sign(d))
 }
 
 /// Maps every vertex onto the polycube.

@@ -21,7 +21,7 @@ use geometry::vec3::{dot, norm, sub};
 use geometry::{Topology, TriMesh};
 use serde::Serialize;
 
-use crate::charts::Charts;
+use crate::charts::{Charts, direction_sign, direction_vector};
 
 /// One polycube edge: the boundary curve between two charts from one corner to the next.
 #[derive(Debug, Clone, Serialize)]
@@ -333,7 +333,7 @@ pub fn structure(
     let (pos, polys) = st.polygons();
     for (c, poly) in polys.iter().enumerate() {
         let (u, v) = ((axis(ch.direction[c]) + 1) % 3, (axis(ch.direction[c]) + 2) % 3);
-        let sign = if ch.direction[c].is_multiple_of(2) { 1.0 } else { -1.0 };
+        let sign = direction_sign(ch.direction[c]);
         let pts: Vec<[f64; 2]> = poly.iter().map(|&i| [pos[i as usize][u], sign * pos[i as usize][v]]).collect();
         if !simple_ccw(&pts) {
             return Err(StructureProblem::BadPolygon { chart: c as u32 });
@@ -356,11 +356,7 @@ fn edge_orientation(
     frame: &[[f64; 3]; 3],
     e: &PolycubeEdge,
 ) -> Option<(f64, f64)> {
-    let dir = |c: u32| -> [f64; 3] {
-        let d = ch.direction[c as usize];
-        let a = frame[axis(d)];
-        if d.is_multiple_of(2) { a } else { a.map(|v| -v) }
-    };
+    let dir = |c: u32| direction_vector(ch.direction[c as usize], frame);
     let (n, n2) = (dir(e.charts[0]), dir(e.charts[1]));
     let centroid = |f: usize| -> [f64; 3] {
         let t = mesh.triangles[f];

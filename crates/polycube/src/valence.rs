@@ -44,13 +44,15 @@ pub fn give_sides(
         let ch = charts(mesh, topo, labels);
         let before = violations(mesh, topo, &ch, min_neighbours).len();
         let mut done = false;
+        let mut turns = None;
         for c in 0..ch.len() {
             if ch.neighbours[c].len() >= min_neighbours || ch.neighbours[c].len() < 2 || !ch.is_disk(c) {
                 continue;
             }
+            let turns = turns.get_or_insert_with(|| ch.mean_turns(normals, frame, &areas));
             let best = ch.neighbours[c]
                 .iter()
-                .map(|&(n, _)| mean_angle(&ch, c, ch.direction[n as usize], normals, frame, &areas))
+                .map(|&(n, _)| turns[c][ch.direction[n as usize] as usize])
                 .fold(f64::INFINITY, f64::min);
             if best <= MERGE_ANGLE {
                 continue;
@@ -76,26 +78,6 @@ pub fn give_sides(
         }
     }
     given
-}
-
-/// Area-weighted mean angle (degrees) between chart `c`'s face normals and direction `d`.
-fn mean_angle(ch: &Charts, c: usize, d: u32, normals: &[[f64; 3]], frame: &[[f64; 3]; 3], areas: &[f64]) -> f64 {
-    let axis = direction_vector(d, frame);
-    let (mut a, mut t) = (0.0, 0.0);
-    for (f, &cf) in ch.of_face.iter().enumerate() {
-        if cf as usize == c {
-            let w = areas[f];
-            a += w;
-            t += w * dot(normals[f], axis).clamp(-1.0, 1.0).acos().to_degrees();
-        }
-    }
-    if a > 0.0 { t / a } else { 0.0 }
-}
-
-/// The unit vector of direction `d` (0..6: +X −X +Y −Y +Z −Z in the frame).
-fn direction_vector(d: u32, frame: &[[f64; 3]; 3]) -> [f64; 3] {
-    let s = if d.is_multiple_of(2) { 1.0 } else { -1.0 };
-    frame[(d / 2) as usize].map(|x| s * x)
 }
 
 /// Cuts a band of direction ±b into chart c's main neighbour from the apex of their shared
@@ -242,6 +224,7 @@ fn trace(
     w: usize,
 ) -> Option<Vec<u32>> {
     let mut path = vec![start];
+    let mut on_path = std::collections::HashSet::from([start]);
     let mut at = start;
     for _ in 0..10_000 {
         let next = topo
@@ -249,7 +232,7 @@ fn trace(
             .row(at as usize)
             .iter()
             .copied()
-            .filter(|&u| on_w(u) && !on_c(u) && !path.contains(&u))
+            .filter(|&u| on_w(u) && !on_c(u) && !on_path.contains(&u))
             .map(|u| {
                 let d = sub(p[u as usize], p[at as usize]);
                 (u, dot(d, t) / norm(d).max(f64::MIN_POSITIVE))
@@ -260,6 +243,7 @@ fn trace(
         }
         let u = next.0;
         path.push(u);
+        on_path.insert(u);
         if topo.vertex_faces.row(u as usize).iter().any(|&f| ch.of_face[f as usize] as usize != w) {
             return Some(path);
         }
