@@ -6,7 +6,7 @@
 //! `RENDER_TMESH=t.png` a picture of its boundary faces coloured by level; with
 //! `RENDER_GAP=g.png` a picture of the input coloured by its distance to the hex boundary,
 //! and `WORST=1` the ten worst hexes; `RENDER_CHARTS=c.png` the input coloured by polycube
-//! chart (`RAW=1`: before the repairs), `CHARTS=1` how far each chart's normals turn from its axis; `ELEVATION=-40` views the pictures from below; `COVERAGE`, `COVERAGE_FLOOR` and `COVERAGE_HARD_FLOOR` override the
+//! chart (`RAW=1`: before the repairs), `CHARTS=1` how far each chart's normals turn from its axis; `ELEVATION=-40` views the pictures from below, `FOCUS=x,y,z,r` shows only what lies within r of a point; `EDGES_OF=c` prints chart c's polycube edges against their curves on the surface; `COVERAGE`, `COVERAGE_FLOOR` and `COVERAGE_HARD_FLOOR` override the
 //! optimiser's.
 
 use hexmesh::{HexParams, OptimiseParams, Resolution, hex_mesh};
@@ -90,6 +90,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 100.0 * relabelled[c] / s.0
             );
         }
+    }
+    if let (Ok(c), Some(st)) = (std::env::var("EDGES_OF"), pc.structure.as_ref()) {
+        // The polycube edges of one chart: length on the polycube against the span of the
+        // surface curve along the edge's axis (frame coordinates).
+        let c: u32 = c.parse()?;
+        let frame = pc.segmentation.frame;
+        for e in st.edges.iter().filter(|e| e.charts.contains(&c)) {
+            let [p, q] = e.corners.map(|v| st.corner_position[&v]);
+            let [x, y] = e.corners.map(|v| mesh.positions[v as usize]);
+            let span = geometry::vec3::dot(geometry::vec3::sub(y, x), frame[e.axis]);
+            let length: f64 = e
+                .path
+                .windows(2)
+                .map(|w| {
+                    geometry::vec3::norm(geometry::vec3::sub(
+                        mesh.positions[w[1] as usize],
+                        mesh.positions[w[0] as usize],
+                    ))
+                })
+                .sum();
+            println!(
+                "  edge {:?} axis {}: polycube {:.4}, surface span {span:.4}, curve length {length:.4}",
+                e.charts,
+                e.axis,
+                q[e.axis] - p[e.axis]
+            );
+        }
+        println!("  heights {:?}", st.heights.iter().map(|h| (h * 1e4).round() / 1e4).collect::<Vec<_>>());
     }
     if std::env::var("CHARTS").is_ok() {
         // The charts of the segmentation before the repairs: what was merged.
@@ -317,6 +345,20 @@ fn chart_colour(c: u32) -> [u8; 3] {
 /// Four views of a coloured surface, side by side, as a PNG.
 fn four_views(mesh: geometry::TriMesh, colours: &[[u8; 3]], path: &str) -> Result<(), Box<dyn std::error::Error>> {
     use geometry::render::{View, render, side_by_side};
+    // FOCUS=x,y,z,r: only the triangles within r of the point (a close-up).
+    let (mesh, colours) = match std::env::var("FOCUS") {
+        Ok(f) => {
+            let v: Vec<f64> = f.split(',').map(str::parse).collect::<Result<_, _>>()?;
+            let [x, y, z, r] = v[..] else { return Err("FOCUS=x,y,z,r".into()) };
+            let near = |i: u32| geometry::vec3::norm(geometry::vec3::sub(mesh.positions[i as usize], [x, y, z])) <= r;
+            let keep: Vec<usize> =
+                (0..mesh.triangles.len()).filter(|&t| mesh.triangles[t].iter().all(|&i| near(i))).collect();
+            let tris = keep.iter().map(|&t| mesh.triangles[t]).collect();
+            (geometry::TriMesh::new(mesh.positions.clone(), tris), keep.iter().map(|&t| colours[t]).collect())
+        }
+        Err(_) => (mesh, colours.to_vec()),
+    };
+    let colours = &colours;
     let views: Vec<_> = [30.0, 120.0, 210.0, 300.0]
         .iter()
         .map(|&azimuth| {

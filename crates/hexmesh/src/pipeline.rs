@@ -122,6 +122,8 @@ pub struct HexOutput {
     pub surface: SurfaceStats,
     /// Moves kept by the boundary quads' optimisation.
     pub surface_moves: usize,
+    /// Which polycube edges were held as features.
+    pub features: crate::placement::Features,
     /// CG iterations of the harmonic interior.
     pub harmonic_iterations: usize,
     /// The volumetric T-mesh, when asked for.
@@ -233,8 +235,8 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
     }
     let grid = GridMesh::new(&lattice)?;
     lap("lattice", &mut t);
-    let sharp = sharp_edges(mesh, st, p.feature_angle.to_radians())?;
-    let (fixed, mut nodes) = boundary_nodes(&grid, &lattice, &inverse, st, &sharp)?;
+    let features = sharp_edges(mesh, st, p.feature_angle.to_radians())?;
+    let (fixed, mut nodes) = boundary_nodes(&grid, &lattice, &inverse, st, &features.sharp)?;
     let bvh = TriangleBvh::new(mesh);
     let mut surface_pos: Vec<[f64; 3]> = fixed.iter().map(|p| p.unwrap_or([0.0; 3])).collect();
     let surface = smooth_surface(
@@ -271,6 +273,7 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
         optimise: f.optimise,
         surface,
         surface_moves,
+        features,
         harmonic_iterations,
         tmesh: f.tmesh,
         seconds,

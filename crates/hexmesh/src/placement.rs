@@ -9,7 +9,7 @@
 //! along that edge; everywhere else it slides freely on the surface.
 
 use geometry::TriMesh;
-use geometry::vec3::dot;
+use geometry::vec3::{dot, norm, sub};
 use polycube::{InverseMap, Structure};
 use rayon::prelude::*;
 
@@ -45,16 +45,30 @@ pub struct BoundaryNode {
     pub slide: Slide,
 }
 
+/// Which polycube edges are features.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Features {
+    /// Per polycube edge: held as a feature (its nodes slide along it).
+    #[serde(skip)]
+    pub sharp: Vec<bool>,
+    /// Edges held.
+    pub held: usize,
+    /// Creases not held because the polycube stretches them more than [`STRETCH`] times.
+    pub stretched: usize,
+}
+
 /// Which polycube edges are sharp: [`is_crease`] of the input's normal turns across the mesh
-/// edges of the edge's path and across the other edges of the path's triangles.
-pub fn sharp_edges(mesh: &TriMesh, st: &Structure, angle: f64) -> Result<Vec<bool>, HexError> {
+/// edges of the edge's path and across the other edges of the path's triangles, where the
+/// polycube does not stretch the edge more than [`STRETCH`] times its curve on the surface.
+pub fn sharp_edges(mesh: &TriMesh, st: &Structure, angle: f64) -> Result<Features, HexError> {
     let topo = geometry::Topology::new(mesh).map_err(polycube::PolycubeError::from)?;
     let normals = mesh.face_normals().map_err(polycube::PolycubeError::from)?;
     let turn = |i: usize| match topo.edge_faces.row(i) {
         &[a, b] => Some(dot(normals[a as usize], normals[b as usize]).clamp(-1.0, 1.0).acos()),
         _ => None,
     };
-    Ok(st
+    let mut stretched = 0;
+    let sharp: Vec<bool> = st
         .edges
         .iter()
         .map(|e| {
@@ -76,10 +90,30 @@ pub fn sharp_edges(mesh: &TriMesh, st: &Structure, angle: f64) -> Result<Vec<boo
             beside.sort_unstable();
             beside.dedup();
             let beside: Vec<f64> = beside.into_iter().filter_map(turn).collect();
-            is_crease(&along, &beside, angle)
+            let [a, b] = e.corners.map(|v| st.corner_position[&v]);
+            let curve: f64 = e
+                .path
+                .windows(2)
+                .map(|w| norm(sub(mesh.positions[w[1] as usize], mesh.positions[w[0] as usize])))
+                .sum();
+            let crease = is_crease(&along, &beside, angle);
+            let held = crease && norm(sub(b, a)) <= STRETCH * curve;
+            stretched += usize::from(crease && !held);
+            held
         })
-        .collect())
+        .collect();
+    Ok(Features { held: sharp.iter().filter(|&&s| s).count(), sharp, stretched })
 }
+
+/// A crease is held only where its polycube edge is at most this many times as long as its
+/// curve on the surface. Farther stretched, the lattice crams its nodes along the curve. On
+/// fandisk the band that gives the fan's chart its fourth side ends at the flat face in a
+/// crease of 0.036 whose polycube edge is 0.278 long (17 cells). The top face's quads were
+/// pinched toward it, and a corner of the quad at the polycube corner, both of its edges on
+/// the one straight crease, turned past 180°: one hex stayed inverted (min SJ −0.012). With
+/// the crease not held: 0 inverted, min SJ 0.040, the same Hausdorff distance (0.50 %).
+/// The other meshes of the regress cases came out the same.
+pub const STRETCH: f64 = 4.0;
 
 /// Whether a path is a crease line of the input, from the normal turns (radians) across its
 /// mesh edges (`along`) and across the other edges of its triangles (`beside`): more than
@@ -263,5 +297,31 @@ mod tests {
         assert_eq!(slide_of(&[1, 2, 4], &[], &sharp), (Slide::Edge { axis: 0 }, vec![1, 2]));
         // A corner where two meet: fixed.
         assert_eq!(slide_of(&[1, 2, 3], &[], &sharp).0, Slide::Fixed);
+    }
+}
+
+#[cfg(test)]
+mod stretch_tests {
+    use super::*;
+
+    /// A box's twelve edges are creases; stretch the polycube along one axis past
+    /// [`STRETCH`] and the four edges along that axis are no longer held, the rest still are.
+    #[test]
+    fn creases_are_not_held_where_the_polycube_stretches_them() {
+        let mesh = geometry::generate::box_mesh([1.0, 1.0, 1.0], 3);
+        let pc = polycube::polycube_segmentation(&mesh, &Default::default()).unwrap();
+        let mut st = pc.structure.clone().unwrap();
+        let angle = 60f64.to_radians();
+        assert_eq!(st.edges.len(), 12);
+        let before = sharp_edges(&mesh, &st, angle).unwrap();
+        assert!(before.sharp.iter().all(|&s| s));
+        assert_eq!((before.held, before.stretched), (12, 0));
+        let axis = st.edges[0].axis;
+        st.corner_position.values_mut().for_each(|p| p[axis] *= 1.2 * STRETCH);
+        let after = sharp_edges(&mesh, &st, angle).unwrap();
+        assert_eq!((after.held, after.stretched), (8, 4));
+        for (e, s) in st.edges.iter().zip(&after.sharp) {
+            assert_eq!(*s, e.axis != axis, "edge {:?} along {}", e.charts, e.axis);
+        }
     }
 }

@@ -233,6 +233,7 @@ pub fn torus_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
         optimise: f.optimise,
         surface: SurfaceStats::default(),
         surface_moves,
+        features: Default::default(),
         harmonic_iterations: 0,
         tmesh: f.tmesh,
         seconds,
