@@ -236,7 +236,7 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
     let grid = GridMesh::new(&lattice)?;
     lap("lattice", &mut t);
     let features = sharp_edges(mesh, st, p.feature_angle.to_radians())?;
-    let (fixed, mut nodes) = boundary_nodes(&grid, &lattice, &inverse, st, &features.sharp)?;
+    let (fixed, mut nodes) = boundary_nodes(&grid, &lattice, &inverse, st, &features)?;
     let bvh = TriangleBvh::new(mesh);
     let mut surface_pos: Vec<[f64; 3]> = fixed.iter().map(|p| p.unwrap_or([0.0; 3])).collect();
     let surface = smooth_surface(

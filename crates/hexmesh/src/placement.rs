@@ -55,7 +55,14 @@ pub struct Features {
     pub held: usize,
     /// Creases not held because the polycube stretches them more than [`STRETCH`] times.
     pub stretched: usize,
+    /// Corners where exactly two held edges meet and run on as one straight crease on the
+    /// surface (their tangents more than [`STRAIGHT`] apart): the chart triples there, sorted.
+    pub straight: Vec<Vec<u32>>,
 }
+
+/// Two held edges at a corner whose surface tangents are more than this far apart (degrees)
+/// are one crease running straight on.
+pub const STRAIGHT: f64 = 150.0;
 
 /// Which polycube edges are sharp: [`is_crease`] of the input's normal turns across the mesh
 /// edges of the edge's path and across the other edges of the path's triangles, where the
@@ -102,7 +109,47 @@ pub fn sharp_edges(mesh: &TriMesh, st: &Structure, angle: f64) -> Result<Feature
             held
         })
         .collect();
-    Ok(Features { held: sharp.iter().filter(|&&s| s).count(), sharp, stretched })
+    let straight = straight_corners(mesh, st, &sharp);
+    Ok(Features { held: sharp.iter().filter(|&&s| s).count(), sharp, stretched, straight })
+}
+
+/// The chart triples of the corners where exactly two held edges meet at more than
+/// [`STRAIGHT`]: the crease runs on through the corner, and the chart on its one side has a
+/// polycube corner where the surface has none. Held fixed there, the quad in that corner has
+/// both its edges on one straight line.
+fn straight_corners(mesh: &TriMesh, st: &Structure, sharp: &[bool]) -> Vec<Vec<u32>> {
+    let p = &mesh.positions;
+    // The tangent of an edge's curve at its end `v`: toward its point a quarter of the way along.
+    let tangent = |e: &polycube::structure::PolycubeEdge, v: u32| {
+        let path: Vec<u32> = if e.corners[0] == v { e.path.clone() } else { e.path.iter().rev().copied().collect() };
+        let total: f64 = path.windows(2).map(|w| norm(sub(p[w[1] as usize], p[w[0] as usize]))).sum();
+        let mut run = 0.0;
+        let mut at = path[path.len() - 1];
+        for w in path.windows(2) {
+            run += norm(sub(p[w[1] as usize], p[w[0] as usize]));
+            if run >= 0.25 * total {
+                at = w[1];
+                break;
+            }
+        }
+        let d = sub(p[at as usize], p[v as usize]);
+        d.map(|x| x / norm(d).max(f64::MIN_POSITIVE))
+    };
+    let mut out: Vec<Vec<u32>> = Vec::new();
+    for &v in st.corner_position.keys() {
+        let held: Vec<&polycube::structure::PolycubeEdge> =
+            st.edges.iter().zip(sharp).filter(|&(e, &s)| s && e.corners.contains(&v)).map(|(e, _)| e).collect();
+        if let [a, b] = held[..]
+            && dot(tangent(a, v), tangent(b, v)) < STRAIGHT.to_radians().cos()
+        {
+            let mut charts: Vec<u32> =
+                st.edges.iter().filter(|e| e.corners.contains(&v)).flat_map(|e| e.charts).collect();
+            charts.sort_unstable();
+            charts.dedup();
+            out.push(charts);
+        }
+    }
+    out
 }
 
 /// A crease is held only where its polycube edge is at most this many times as long as its
@@ -165,8 +212,9 @@ pub fn boundary_nodes(
     lattice: &Lattice,
     inverse: &InverseMap,
     st: &Structure,
-    sharp: &[bool],
+    features: &Features,
 ) -> Result<BoundaryNodes, HexError> {
+    let sharp = &features.sharp;
     let mut axes = vec![0u8; grid.nodes.len()];
     for (q, &d) in grid.quads.iter().zip(&grid.quad_direction) {
         for &v in q {
@@ -192,7 +240,14 @@ pub fn boundary_nodes(
             let p = lattice.polycube_point(grid.nodes[v]);
             let Some(sp) = inverse.locate(p) else { return Some(Err(())) };
             let free: Vec<usize> = (0..3).filter(|a| axes[v] & (1 << a) == 0).collect();
-            let (slide, charts) = slide_of(&inverse.charts_at(p), &free, &sharp_pairs);
+            let at = inverse.charts_at(p);
+            // At a polycube corner the straight crease runs through, fixing the node gives the
+            // quad of the one-sided chart's corner a 180° angle; sliding lets it round off.
+            let (slide, charts) = if at.len() >= 3 && features.straight.contains(&at) {
+                (Slide::Surface, at)
+            } else {
+                slide_of(&at, &free, &sharp_pairs)
+            };
             Some(Ok((sp.position, BoundaryNode { polycube: p, charts, slide })))
         })
         .collect();
@@ -323,5 +378,50 @@ mod stretch_tests {
         for (e, s) in st.edges.iter().zip(&after.sharp) {
             assert_eq!(*s, e.axis != axis, "edge {:?} along {}", e.charts, e.axis);
         }
+    }
+}
+
+#[cfg(test)]
+mod straight_tests {
+    use super::*;
+    use polycube::structure::{PolycubeEdge, Structure};
+
+    fn structure(edges: Vec<PolycubeEdge>) -> Structure {
+        let corner_position =
+            [(0u32, [0.0; 3]), (2, [1.0, 0.0, 0.0]), (4, [-1.0, 0.0, 0.0]), (5, [0.0, 1.0, 0.0])].into_iter().collect();
+        Structure {
+            heights: vec![0.0; 3],
+            edges,
+            loops: Vec::new(),
+            corner_position,
+            min_edge_length: 1.0,
+            delta: 0.1,
+            turned_edges: 0,
+        }
+    }
+
+    /// Corner 0 with a crease running through it along x (0→2 and 0→4) and a third edge
+    /// along y (0→5): straight only when exactly the two x edges are held.
+    #[test]
+    fn a_crease_running_straight_through_a_corner_is_listed() {
+        let positions = vec![
+            [0.0, 0.0, 0.0],
+            [0.5, 0.01, 0.0],
+            [1.0, 0.0, 0.0],
+            [-0.5, -0.01, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        let mesh = TriMesh::new(positions, Vec::new());
+        let edge =
+            |charts, path: Vec<u32>| PolycubeEdge { charts, corners: [path[0], *path.last().unwrap()], path, axis: 0 };
+        // The x edges are stored in both directions to check the tangent is taken from corner 0.
+        let st = structure(vec![edge([1, 2], vec![0, 1, 2]), edge([1, 3], vec![4, 3, 0]), edge([2, 3], vec![0, 5])]);
+        assert_eq!(straight_corners(&mesh, &st, &[true, true, false]), vec![vec![1, 2, 3]]);
+        // Three held edges: a true corner of the surface, fixed as before.
+        assert!(straight_corners(&mesh, &st, &[true, true, true]).is_empty());
+        // Two held edges at a right angle: a corner of the crease, fixed as before.
+        assert!(straight_corners(&mesh, &st, &[true, false, true]).is_empty());
+        assert!(straight_corners(&mesh, &st, &[false, false, false]).is_empty());
     }
 }
