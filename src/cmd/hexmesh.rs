@@ -44,6 +44,10 @@ pub struct Args {
     /// along the edge) are features: their nodes stay on them [default: 60].
     #[arg(long)]
     pub feature_angle: Option<f64>,
+    /// Relaxation sweeps of the boundary quads on the surface before the interior is placed
+    /// (see docs/hexmesh.md, step 4) [default: 50].
+    #[arg(long)]
+    pub surface_iterations: Option<usize>,
     /// Boundary nodes may not slide so that the input ends farther than this from the hex
     /// boundary, and nodes whose quads miss it by more move toward it (fraction of the
     /// bounding-box diagonal; 0: off) [default: 0.005].
@@ -204,6 +208,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         resolution,
         pillow: !a.no_pillow,
         feature_angle: a.feature_angle.unwrap_or(defaults.feature_angle),
+        surface_iterations: a.surface_iterations.unwrap_or(defaults.surface_iterations),
         optimise: if a.no_optimize {
             OptimiseParams { untangle_passes: 0, passes: 0, tail_passes: 0, coverage_passes: 0, ..defaults.optimise }
         } else {

@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         out.cell
     );
     for (name, s) in &out.stages {
-        println!("  {name:>10}: {} hexes, min SJ {:.3}, inverted {}", s.hexes, s.min_scaled_jacobian, s.inverted);
+        println!("  {name:>10}: {} hexes, min SJ {:.4}, inverted {}", s.hexes, s.min_scaled_jacobian, s.inverted);
     }
     println!(
         "  mean SJ {:.3}, max condition {:.2}, Hausdorff {:.4} % of the diagonal",

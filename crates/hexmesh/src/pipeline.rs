@@ -66,7 +66,7 @@ impl Default for HexParams {
             pillow: true,
             pillow_depth: 0.5,
             feature_angle: 60.0,
-            surface_iterations: 20,
+            surface_iterations: 50,
             surface_optimise: QuadOptimiseParams::default(),
             optimise: OptimiseParams::default(),
             tmesh: None,
