@@ -52,7 +52,7 @@ pub struct OptimiseParams {
     /// A move may lower a vertex's worst Jacobian when it stays at or above this.
     pub floor: f64,
     /// Then sweeps over the vertices of the worst hexes only, with a larger budget: the few
-    /// hexes that decide the minimum (skipped when those vertices are more than 1 % of all).
+    /// hexes that decide the minimum (at most 1 % of all vertices: the worst hexes first).
     pub tail_passes: usize,
     /// The tail sweeps' hexes: scaled Jacobian below this.
     pub tail_below: f64,
@@ -127,6 +127,24 @@ pub struct OptimiseStats {
     pub coverage_moves: usize,
 }
 
+/// The tail sweeps' threshold: `below`, or lower so that the worst hexes' nodes are at most
+/// `cap` — on a mesh with many hexes under `below` the tail still works on the few that
+/// decide the minimum (armadillo: hundreds under 0.4 around its hands and ears).
+fn tail_threshold(mins: &[f64], hexes: &[[u32; 8]], n: usize, cap: usize, below: f64) -> f64 {
+    let mut order: Vec<usize> = (0..mins.len()).filter(|&e| mins[e] < below).collect();
+    order.sort_by(|&a, &b| mins[a].total_cmp(&mins[b]).then(a.cmp(&b)));
+    let mut seen = vec![false; n];
+    let mut count = 0;
+    for &e in &order {
+        let new = hexes[e].iter().filter(|&&v| !seen[v as usize]).count();
+        if count + new > cap {
+            return mins[e];
+        }
+        count += new;
+        hexes[e].iter().for_each(|&v| seen[v as usize] = true);
+    }
+    below
+}
 /// How a node may move.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Freedom {
@@ -476,11 +494,17 @@ pub fn optimise(
             let tail = pass >= p.passes;
             let (below, evaluations) =
                 if tail { (p.tail_below, p.tail_evaluations) } else { (p.active_below, p.evaluations) };
+            // Whether the tail's threshold had to come down: then it works on many nodes, and
+            // unchecked they slide off the input (armadillo: Hausdorff 0.86 % → 2.7 %).
+            let mut lowered = false;
             let active: Vec<u32> = if pass == 0 && p.sweep_all_first {
                 (0..n as u32).filter(|&v| movable(v as usize, freedom)).collect()
             } else {
                 let local = Local { positions, hexes, start: &start, list: &list, k: p.sharpness };
-                let bad: Vec<bool> = (0..hexes.len()).into_par_iter().map(|e| local.hex_min(e) < below).collect();
+                let mins: Vec<f64> = (0..hexes.len()).into_par_iter().map(|e| local.hex_min(e)).collect();
+                let below = if tail { tail_threshold(&mins, hexes, n, n / 100, below) } else { below };
+                lowered = tail && below < p.tail_below;
+                let bad: Vec<bool> = mins.iter().map(|&m| m < below).collect();
                 (0..n as u32)
                     .filter(|&v| {
                         movable(v as usize, freedom)
@@ -490,16 +514,14 @@ pub fn optimise(
                     })
                     .collect()
             };
-            // The tail is for the few hexes that decide the minimum; a mesh with many bad hexes has
-            // another problem, and the tail's budget would only spend minutes on it.
-            if active.is_empty() || (tail && active.len() * 100 > n) {
+            if active.is_empty() {
                 break;
             }
             stats.passes += 1;
             // The tail's few worst hexes go unchecked: their minimum is the mesh's, and the moves
             // toward the input afterwards may lower a node's worst only down to their floor.
-            let coverage =
-                (covered && !tail).then(|| Coverage::new(positions, &quads, &points, &candidates, tolerance));
+            let coverage = (covered && (!tail || lowered))
+                .then(|| Coverage::new(positions, &quads, &points, &candidates, tolerance));
             let is_surface: Vec<bool> = freedom.iter().map(|f| matches!(f, Freedom::Surface(_))).collect();
             let objective = |local: &Local, prep: &Prepared, v: usize, x: [f64; 3]| {
                 if let Some(c) = &coverage
@@ -845,5 +867,27 @@ mod tests {
                 assert_eq!(a.1.to_bits(), b.1.to_bits());
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tail_tests {
+    use super::tail_threshold;
+
+    /// Three hexes in a row sharing faces (12 nodes in all, 4 per shared face): the threshold
+    /// keeps the worst first and stops before the node budget is exceeded.
+    #[test]
+    fn the_tail_takes_the_worst_hexes_up_to_its_node_budget() {
+        let hexes = [[0, 1, 2, 3, 4, 5, 6, 7], [4, 5, 6, 7, 8, 9, 10, 11], [8, 9, 10, 11, 12, 13, 14, 15]];
+        let mins = [0.35, 0.1, 0.2];
+        // All three fit in 16 nodes: the threshold stays.
+        assert_eq!(tail_threshold(&mins, &hexes, 16, 16, 0.4), 0.4);
+        // 12 nodes: the worst (1) and then 2 (4 new nodes) fit, 0 does not.
+        assert_eq!(tail_threshold(&mins, &hexes, 16, 12, 0.4), 0.35);
+        // 8 nodes: only the worst.
+        assert_eq!(tail_threshold(&mins, &hexes, 16, 8, 0.4), 0.2);
+        // Hexes above the threshold never count.
+        assert_eq!(tail_threshold(&mins, &hexes, 16, 8, 0.3), 0.2);
+        assert_eq!(tail_threshold(&mins, &hexes, 16, 8, 0.15), 0.15);
     }
 }
