@@ -41,7 +41,8 @@ pub struct Args {
     #[arg(long)]
     pub no_optimize: bool,
     /// Polycube edges where the surface's normals turn by more than this many degrees (mean
-    /// along the edge) are features: their nodes stay on them [default: 60].
+    /// along the edge) are features: their nodes stay on them (not where the polycube edge is
+    /// over 4 times its curve on the surface) [default: 60].
     #[arg(long)]
     pub feature_angle: Option<f64>,
     /// Relaxation sweeps of the boundary quads on the surface before the interior is placed

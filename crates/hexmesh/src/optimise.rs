@@ -52,9 +52,9 @@ pub struct OptimiseParams {
     /// A move may lower a vertex's worst Jacobian when it stays at or above this.
     pub floor: f64,
     /// Then sweeps over the vertices of the worst hexes only, with a larger budget: the few
-    /// hexes that decide the minimum (at most 1 % of all vertices: the worst hexes first).
+    /// hexes that decide the minimum (their movable vertices at most 1 % of all: the worst first).
     pub tail_passes: usize,
-    /// The tail sweeps' hexes: scaled Jacobian below this.
+    /// The tail sweeps' hexes: scaled Jacobian below this (or lower, see `tail_passes`).
     pub tail_below: f64,
     /// The tail sweeps' evaluations per vertex.
     pub tail_evaluations: usize,
@@ -64,7 +64,7 @@ pub struct OptimiseParams {
     /// In the full sweeps a boundary node's move is refused when it leaves an input sample
     /// near its quads farther than this from them (relative to the input's
     /// bounding-box diagonal), or one already beyond farther still ([`crate::coverage`]; 0:
-    /// not checked); the tail sweeps go unchecked. After them, the nodes whose quads still
+    /// not checked); the tail sweeps go unchecked unless their threshold came down. After them, the nodes whose quads still
     /// miss the input by more move to close the gap.
     pub coverage: f64,
     /// Those moves' sweeps at most.
@@ -127,24 +127,26 @@ pub struct OptimiseStats {
     pub coverage_moves: usize,
 }
 
-/// The tail sweeps' threshold: `below`, or lower so that the worst hexes' nodes are at most
-/// `cap` — on a mesh with many hexes under `below` the tail still works on the few that
-/// decide the minimum (armadillo: hundreds under 0.4 around its hands and ears).
-fn tail_threshold(mins: &[f64], hexes: &[[u32; 8]], n: usize, cap: usize, below: f64) -> f64 {
+/// The tail sweeps' threshold: `below`, or lower so that the movable nodes of the hexes
+/// under it are at most `cap` (the worst hex always in, and any tied with the last one taken)
+/// — on a mesh with many hexes under `below` the tail still works on the few that decide the
+/// minimum (armadillo: hundreds under 0.4 around its hands and ears).
+fn tail_threshold(mins: &[f64], hexes: &[[u32; 8]], movable: &[bool], cap: usize, below: f64) -> f64 {
     let mut order: Vec<usize> = (0..mins.len()).filter(|&e| mins[e] < below).collect();
     order.sort_by(|&a, &b| mins[a].total_cmp(&mins[b]).then(a.cmp(&b)));
-    let mut seen = vec![false; n];
+    let mut seen = vec![false; movable.len()];
     let mut count = 0;
-    for &e in &order {
-        let new = hexes[e].iter().filter(|&&v| !seen[v as usize]).count();
-        if count + new > cap {
-            return mins[e];
+    for (k, &e) in order.iter().enumerate() {
+        let new = hexes[e].iter().filter(|&&v| movable[v as usize] && !seen[v as usize]).count();
+        if k > 0 && count + new > cap {
+            return mins[order[k - 1]].next_up().min(below);
         }
         count += new;
         hexes[e].iter().for_each(|&v| seen[v as usize] = true);
     }
     below
 }
+
 /// How a node may move.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Freedom {
@@ -502,7 +504,12 @@ pub fn optimise(
             } else {
                 let local = Local { positions, hexes, start: &start, list: &list, k: p.sharpness };
                 let mins: Vec<f64> = (0..hexes.len()).into_par_iter().map(|e| local.hex_min(e)).collect();
-                let below = if tail { tail_threshold(&mins, hexes, n, n / 100, below) } else { below };
+                let below = if tail {
+                    let can: Vec<bool> = (0..n).map(|v| movable(v, freedom)).collect();
+                    tail_threshold(&mins, hexes, &can, n / 100, below)
+                } else {
+                    below
+                };
                 lowered = tail && below < p.tail_below;
                 let bad: Vec<bool> = mins.iter().map(|&m| m < below).collect();
                 (0..n as u32)
@@ -518,8 +525,9 @@ pub fn optimise(
                 break;
             }
             stats.passes += 1;
-            // The tail's few worst hexes go unchecked: their minimum is the mesh's, and the moves
-            // toward the input afterwards may lower a node's worst only down to their floor.
+            // The tail's few worst hexes go unchecked (unless its threshold came down: then it
+            // works on hundreds of nodes): their minimum is the mesh's, and the moves toward the
+            // input afterwards may lower a node's worst only down to their floor.
             let coverage = (covered && (!tail || lowered))
                 .then(|| Coverage::new(positions, &quads, &points, &candidates, tolerance));
             let is_surface: Vec<bool> = freedom.iter().map(|f| matches!(f, Freedom::Surface(_))).collect();
@@ -874,20 +882,31 @@ mod tests {
 mod tail_tests {
     use super::tail_threshold;
 
-    /// Three hexes in a row sharing faces (12 nodes in all, 4 per shared face): the threshold
-    /// keeps the worst first and stops before the node budget is exceeded.
+    /// Three hexes in a row sharing faces (16 nodes, 4 per shared face): the threshold keeps
+    /// the worst first and stops before the movable-node budget is exceeded.
     #[test]
     fn the_tail_takes_the_worst_hexes_up_to_its_node_budget() {
         let hexes = [[0, 1, 2, 3, 4, 5, 6, 7], [4, 5, 6, 7, 8, 9, 10, 11], [8, 9, 10, 11, 12, 13, 14, 15]];
+        let all = [true; 16];
         let mins = [0.35, 0.1, 0.2];
+        let cut = |m: f64| m.next_up();
         // All three fit in 16 nodes: the threshold stays.
-        assert_eq!(tail_threshold(&mins, &hexes, 16, 16, 0.4), 0.4);
+        assert_eq!(tail_threshold(&mins, &hexes, &all, 16, 0.4), 0.4);
         // 12 nodes: the worst (1) and then 2 (4 new nodes) fit, 0 does not.
-        assert_eq!(tail_threshold(&mins, &hexes, 16, 12, 0.4), 0.35);
-        // 8 nodes: only the worst.
-        assert_eq!(tail_threshold(&mins, &hexes, 16, 8, 0.4), 0.2);
+        assert_eq!(tail_threshold(&mins, &hexes, &all, 12, 0.4), cut(0.2));
+        // 8 nodes: only the worst; and the worst even when it alone is over the budget.
+        assert_eq!(tail_threshold(&mins, &hexes, &all, 8, 0.4), cut(0.1));
+        assert_eq!(tail_threshold(&mins, &hexes, &all, 0, 0.4), cut(0.1));
         // Hexes above the threshold never count.
-        assert_eq!(tail_threshold(&mins, &hexes, 16, 8, 0.3), 0.2);
-        assert_eq!(tail_threshold(&mins, &hexes, 16, 8, 0.15), 0.15);
+        assert_eq!(tail_threshold(&mins, &hexes, &all, 8, 0.15), 0.15);
+        // Only movable nodes count: with hex 0's own four fixed, all three fit in 12.
+        let mut some = all;
+        some[..4].iter_mut().for_each(|m| *m = false);
+        assert_eq!(tail_threshold(&mins, &hexes, &some, 12, 0.4), 0.4);
+        // A tie with the last hex taken comes in with it.
+        assert!(
+            [0.1, 0.1, 0.2].iter().filter(|&&m| m < tail_threshold(&[0.1, 0.1, 0.2], &hexes, &all, 8, 0.4)).count()
+                == 2
+        );
     }
 }

@@ -46,7 +46,8 @@ pub struct HexParams {
     /// mean boundary edge length.
     pub pillow_depth: f64,
     /// Polycube edges where the input's normals turn by more than this (degrees, mean over
-    /// the edge) are features: their nodes stay on them.
+    /// the edge) are features: their nodes stay on them (not where the polycube stretches
+    /// the edge, [`crate::placement::STRETCH`]; see [`crate::placement::sharp_edges`]).
     pub feature_angle: f64,
     /// Relaxation of the boundary quads on the surface before the interior is placed
     /// (iterations; 0: none).

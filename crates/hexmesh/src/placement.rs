@@ -5,8 +5,10 @@
 //!
 //! Each boundary node also gets its freedom for the optimiser ([`Slide`]): on a sharp
 //! polycube edge it slides along the edge (on the polycube, so on the feature curve), at a
-//! corner where two or more meet it stays, at one where a single sharp edge ends it slides
-//! along that edge; everywhere else it slides freely on the surface.
+//! corner where two or more meet it stays (unless exactly two meet and run on straight,
+//! [`STRAIGHT`]), at one where a single sharp edge ends it slides along that edge; everywhere
+//! else it slides freely on the surface. A crease the polycube stretches more than
+//! [`STRETCH`] times is not sharp.
 
 use geometry::TriMesh;
 use geometry::vec3::{dot, norm, sub};
@@ -56,8 +58,11 @@ pub struct Features {
     /// Creases not held because the polycube stretches them more than [`STRETCH`] times.
     pub stretched: usize,
     /// Corners where exactly two held edges meet and run on as one straight crease on the
-    /// surface (their tangents more than [`STRAIGHT`] apart): the chart triples there, sorted.
+    /// surface (their tangents more than [`STRAIGHT`] apart): the charts there, sorted.
     pub straight: Vec<Vec<u32>>,
+    /// Those corners' polycube positions, in the same order.
+    #[serde(skip)]
+    pub straight_at: Vec<[f64; 3]>,
 }
 
 /// Two held edges at a corner whose surface tangents are more than this far apart (degrees)
@@ -109,15 +114,15 @@ pub fn sharp_edges(mesh: &TriMesh, st: &Structure, angle: f64) -> Result<Feature
             held
         })
         .collect();
-    let straight = straight_corners(mesh, st, &sharp);
-    Ok(Features { held: sharp.iter().filter(|&&s| s).count(), sharp, stretched, straight })
+    let (straight, straight_at) = straight_corners(mesh, st, &sharp).into_iter().unzip();
+    Ok(Features { held: sharp.iter().filter(|&&s| s).count(), sharp, stretched, straight, straight_at })
 }
 
 /// The chart triples of the corners where exactly two held edges meet at more than
 /// [`STRAIGHT`]: the crease runs on through the corner, and the chart on its one side has a
 /// polycube corner where the surface has none. Held fixed there, the quad in that corner has
 /// both its edges on one straight line.
-fn straight_corners(mesh: &TriMesh, st: &Structure, sharp: &[bool]) -> Vec<Vec<u32>> {
+fn straight_corners(mesh: &TriMesh, st: &Structure, sharp: &[bool]) -> Vec<(Vec<u32>, [f64; 3])> {
     let p = &mesh.positions;
     // The tangent of an edge's curve at its end `v`: toward its point a quarter of the way along.
     let tangent = |e: &polycube::structure::PolycubeEdge, v: u32| {
@@ -135,8 +140,8 @@ fn straight_corners(mesh: &TriMesh, st: &Structure, sharp: &[bool]) -> Vec<Vec<u
         let d = sub(p[at as usize], p[v as usize]);
         d.map(|x| x / norm(d).max(f64::MIN_POSITIVE))
     };
-    let mut out: Vec<Vec<u32>> = Vec::new();
-    for &v in st.corner_position.keys() {
+    let mut out = Vec::new();
+    for (&v, &at) in &st.corner_position {
         let held: Vec<&polycube::structure::PolycubeEdge> =
             st.edges.iter().zip(sharp).filter(|&(e, &s)| s && e.corners.contains(&v)).map(|(e, _)| e).collect();
         if let [a, b] = held[..]
@@ -146,7 +151,7 @@ fn straight_corners(mesh: &TriMesh, st: &Structure, sharp: &[bool]) -> Vec<Vec<u
                 st.edges.iter().filter(|e| e.corners.contains(&v)).flat_map(|e| e.charts).collect();
             charts.sort_unstable();
             charts.dedup();
-            out.push(charts);
+            out.push((charts, at));
         }
     }
     out
@@ -205,7 +210,7 @@ pub fn slide_of(charts: &[u32], free: &[usize], sharp: &[([u32; 2], usize)]) -> 
 /// Per node: its surface position and its freedom (None for interior nodes).
 pub type BoundaryNodes = (Vec<Option<[f64; 3]>>, Vec<Option<BoundaryNode>>);
 
-/// Boundary nodes' surface positions and freedoms (None for interior nodes); `sharp` from
+/// Boundary nodes' surface positions and freedoms (None for interior nodes); `features` from
 /// [`sharp_edges`].
 pub fn boundary_nodes(
     grid: &GridMesh,
@@ -243,11 +248,14 @@ pub fn boundary_nodes(
             let at = inverse.charts_at(p);
             // At a polycube corner the straight crease runs through, fixing the node gives the
             // quad of the one-sided chart's corner a 180° angle; sliding lets it round off.
-            let (slide, charts) = if at.len() >= 3 && features.straight.contains(&at) {
-                (Slide::Surface, at)
-            } else {
-                slide_of(&at, &free, &sharp_pairs)
-            };
+            // Matched by position too: two corners may share their charts.
+            let straight = at.len() >= 3
+                && features
+                    .straight
+                    .iter()
+                    .zip(&features.straight_at)
+                    .any(|(c, &x)| *c == at && norm(sub(x, p)) <= 1e3 * inverse.tolerance());
+            let (slide, charts) = if straight { (Slide::Surface, at) } else { slide_of(&at, &free, &sharp_pairs) };
             Some(Ok((sp.position, BoundaryNode { polycube: p, charts, slide })))
         })
         .collect();
@@ -417,7 +425,7 @@ mod straight_tests {
             |charts, path: Vec<u32>| PolycubeEdge { charts, corners: [path[0], *path.last().unwrap()], path, axis: 0 };
         // The x edges are stored in both directions to check the tangent is taken from corner 0.
         let st = structure(vec![edge([1, 2], vec![0, 1, 2]), edge([1, 3], vec![4, 3, 0]), edge([2, 3], vec![0, 5])]);
-        assert_eq!(straight_corners(&mesh, &st, &[true, true, false]), vec![vec![1, 2, 3]]);
+        assert_eq!(straight_corners(&mesh, &st, &[true, true, false]), vec![(vec![1, 2, 3], [0.0; 3])]);
         // Three held edges: a true corner of the surface, fixed as before.
         assert!(straight_corners(&mesh, &st, &[true, true, true]).is_empty());
         // Two held edges at a right angle: a corner of the crease, fixed as before.
