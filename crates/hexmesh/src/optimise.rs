@@ -64,8 +64,8 @@ pub struct OptimiseParams {
     /// In the full sweeps a boundary node's move is refused when it leaves an input sample
     /// near its quads farther than this from them (relative to the input's
     /// bounding-box diagonal), or one already beyond farther still ([`crate::coverage`]; 0:
-    /// not checked); the tail sweeps go unchecked unless their threshold came down. After them, the nodes whose quads still
-    /// miss the input by more move to close the gap.
+    /// not checked); the tail sweeps go unchecked unless their threshold came down. After
+    /// them, the nodes whose quads still miss the input by more move to close the gap.
     pub coverage: f64,
     /// Those moves' sweeps at most.
     pub coverage_passes: usize,

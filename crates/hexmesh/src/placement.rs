@@ -103,11 +103,7 @@ pub fn sharp_edges(mesh: &TriMesh, st: &Structure, angle: f64) -> Result<Feature
             beside.dedup();
             let beside: Vec<f64> = beside.into_iter().filter_map(turn).collect();
             let [a, b] = e.corners.map(|v| st.corner_position[&v]);
-            let curve: f64 = e
-                .path
-                .windows(2)
-                .map(|w| norm(sub(mesh.positions[w[1] as usize], mesh.positions[w[0] as usize])))
-                .sum();
+            let curve = curve_length(&mesh.positions, &e.path);
             let crease = is_crease(&along, &beside, angle);
             let held = crease && norm(sub(b, a)) <= STRETCH * curve;
             stretched += usize::from(crease && !held);
@@ -118,8 +114,8 @@ pub fn sharp_edges(mesh: &TriMesh, st: &Structure, angle: f64) -> Result<Feature
     Ok(Features { held: sharp.iter().filter(|&&s| s).count(), sharp, stretched, straight, straight_at })
 }
 
-/// The chart triples of the corners where exactly two held edges meet at more than
-/// [`STRAIGHT`]: the crease runs on through the corner, and the chart on its one side has a
+/// The charts and polycube positions of the corners where exactly two held edges meet at
+/// more than [`STRAIGHT`]: the crease runs on through the corner, and the chart on its one side has a
 /// polycube corner where the surface has none. Held fixed there, the quad in that corner has
 /// both its edges on one straight line.
 fn straight_corners(mesh: &TriMesh, st: &Structure, sharp: &[bool]) -> Vec<(Vec<u32>, [f64; 3])> {
@@ -127,7 +123,7 @@ fn straight_corners(mesh: &TriMesh, st: &Structure, sharp: &[bool]) -> Vec<(Vec<
     // The tangent of an edge's curve at its end `v`: toward its point a quarter of the way along.
     let tangent = |e: &polycube::structure::PolycubeEdge, v: u32| {
         let path: Vec<u32> = if e.corners[0] == v { e.path.clone() } else { e.path.iter().rev().copied().collect() };
-        let total: f64 = path.windows(2).map(|w| norm(sub(p[w[1] as usize], p[w[0] as usize]))).sum();
+        let total = curve_length(p, &path);
         let mut run = 0.0;
         let mut at = path[path.len() - 1];
         for w in path.windows(2) {
@@ -155,6 +151,11 @@ fn straight_corners(mesh: &TriMesh, st: &Structure, sharp: &[bool]) -> Vec<(Vec<
         }
     }
     out
+}
+
+/// Length of a path of mesh vertices.
+fn curve_length(positions: &[[f64; 3]], path: &[u32]) -> f64 {
+    path.windows(2).map(|w| norm(sub(positions[w[1] as usize], positions[w[0] as usize]))).sum()
 }
 
 /// A crease is held only where its polycube edge is at most this many times as long as its
