@@ -4,6 +4,8 @@
 //! - `segment_cvt`, `segment_hbecvt`: the normal-space segmentation alone (λ = 0.1, ω = 2);
 //! - `polycube_hbecvt`: segmentation, constraint repair, structure and the map with its
 //!   untangling — the whole construction;
+//! - `deform_polycube`: the copy deformed toward the axes that `cvtmesh hexmesh` tries first
+//!   (three rounds of 100 rotation-averaging passes and a Laplace solve; `polycube::deform`);
 //! - `inverse_build`: the inverse map's per-chart grids;
 //! - `inverse_locate_100k`: 100 000 polycube points (spread over the mapped triangles) located
 //!   back on the surface — what the hex mesher does per boundary node.
@@ -37,6 +39,8 @@ fn bench(c: &mut Criterion) {
         let p = NormalSegParams { method, ..Default::default() };
         g.bench_function(name, |b| b.iter(|| black_box(segment_normals(&mesh, &p).map(|s| s.iterations))));
     }
+    let d = polycube::deform::DeformParams::polycube();
+    g.bench_function("deform_polycube", |b| b.iter(|| black_box(polycube::deform::deform(&mesh, &d).map(|x| x.len()))));
     let p = PolycubeParams::default();
     g.bench_function("polycube_hbecvt", |b| {
         b.iter(|| black_box(polycube_segmentation(&mesh, &p).map(|o| o.mapping.map(|m| m.flipped))))

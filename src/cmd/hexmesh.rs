@@ -4,9 +4,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use hexmesh::{HexParams, OptimiseParams, Resolution, hex_mesh_from_polycube};
+use hexmesh::{HexParams, OptimiseParams, Resolution, hex_mesh};
 use mesh_seg::{Method, NormalSegParams};
-use polycube::{PolycubeParams, polycube_segmentation};
+use polycube::PolycubeParams;
+use polycube::deform::DeformParams;
 use serde::Serialize;
 
 use crate::outcome::input;
@@ -59,6 +60,24 @@ pub struct Args {
     /// nodes sliding on the surface; on by default, and then the sweeps run again).
     #[arg(long)]
     pub no_global_untangle: bool,
+    /// Which polycube: `auto` meshes the polycube of a copy of the input deformed toward the
+    /// axes, then the input's own, then a copy deformed with shorter-range averaging, until a
+    /// mesh meets --target-min-sj and --target-hausdorff (else keeps the best); `off` only the
+    /// input's own (the thesis); a number N only the copy deformed by N rounds (see
+    /// docs/hexmesh.md, "Deformed polycubes").
+    #[arg(long, default_value = "auto")]
+    pub deform: String,
+    /// Averaging passes of the deformation's rotation field, with --deform N [default: 100].
+    #[arg(long)]
+    pub deform_smoothing: Option<usize>,
+    /// With --deform auto: the minimum scaled Jacobian a mesh must reach to stop trying
+    /// [default: 0.3].
+    #[arg(long)]
+    pub target_min_sj: Option<f64>,
+    /// With --deform auto: the Hausdorff distance (fraction of the bounding-box diagonal) a mesh
+    /// must stay within to stop trying [default: 0.01].
+    #[arg(long)]
+    pub target_hausdorff: Option<f64>,
     /// The hex mesh out (.vtk legacy or .mesh MEDIT).
     #[arg(long)]
     pub output: PathBuf,
@@ -96,6 +115,11 @@ struct PolycubeSummary {
     corners: usize,
     /// Charts given the side they lacked instead of merged (polycube::valence).
     sides_given: usize,
+    /// The deformation of the polycube kept (0 iterations: the input's own).
+    deform: DeformParams,
+    /// Polycubes tried (`detail.attempts` has each).
+    attempts: usize,
+    /// Seconds of all the attempts (polycubes and their hex meshes).
     seconds: f64,
 }
 
@@ -180,6 +204,31 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     {
         return Err(input(format!("--coverage {c} must be in [0, 1) (a fraction of the bounding-box diagonal)")));
     }
+    let (choice, deform) = match a.deform.as_str() {
+        "auto" => (hexmesh::PolycubeChoice::Auto, DeformParams::default()),
+        "off" => (hexmesh::PolycubeChoice::Given, DeformParams::default()),
+        n => match n.parse::<usize>() {
+            Ok(k) => (
+                hexmesh::PolycubeChoice::Given,
+                DeformParams {
+                    iterations: k,
+                    smoothing: a.deform_smoothing.unwrap_or(DeformParams::default().smoothing),
+                    ..DeformParams::default()
+                },
+            ),
+            Err(_) => return Err(input(format!("--deform {n}: expected auto, off or a number of rounds"))),
+        },
+    };
+    let targets = hexmesh::Targets {
+        min_scaled_jacobian: a.target_min_sj.unwrap_or(hexmesh::Targets::default().min_scaled_jacobian),
+        hausdorff: a.target_hausdorff.unwrap_or(hexmesh::Targets::default().hausdorff),
+    };
+    if !(-1.0..=1.0).contains(&targets.min_scaled_jacobian) {
+        return Err(input(format!("--target-min-sj {} must be in [-1, 1]", targets.min_scaled_jacobian)));
+    }
+    if !(targets.hausdorff > 0.0 && targets.hausdorff.is_finite()) {
+        return Err(input(format!("--target-hausdorff {} must be > 0", targets.hausdorff)));
+    }
     let resolution = match (a.hexes, a.cells, a.size) {
         (_, _, Some(h)) if !(h > 0.0 && h.is_finite()) => return Err(input(format!("--size {h} must be > 0"))),
         (_, _, Some(h)) => Resolution::Size(h),
@@ -200,7 +249,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         harmonic_sum: a.harmonic_sum.into(),
         ..Default::default()
     };
-    let pcp = PolycubeParams { segmentation: seg, ..Default::default() };
+    let pcp = PolycubeParams { segmentation: seg, deform, ..Default::default() };
     // A torus goes to the torus primitive; every other genus to the polycube (which refuses
     // anything but a sphere).
     let genus = geometry::Topology::new(&mesh).ok().and_then(|t| t.genus());
@@ -220,20 +269,24 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
             }
         },
         tmesh: tmesh_params,
+        polycube_choice: choice,
+        targets,
         ..defaults
     };
     let (out, polycube, primitive) = if genus == Some(1) {
         let out = hexmesh::torus_hex_mesh(&mesh, &params).with_context(|| format!("hex mesh of {name}"))?;
         (out, None, "torus")
     } else {
-        let pc = polycube_segmentation(&mesh, &pcp).with_context(|| format!("polycube of {name}"))?;
+        let (pc, out) = hex_mesh(&mesh, &pcp, &params).with_context(|| format!("hex mesh of {name}"))?;
+        let kept = out.attempts.iter().find(|t| t.kept);
         let summary = PolycubeSummary {
             charts: pc.charts,
             corners: pc.corners.len(),
             sides_given: pc.sides_given,
-            seconds: start.elapsed().as_secs_f64(),
+            deform: kept.map_or(pcp.deform, |t| t.deform),
+            attempts: out.attempts.len(),
+            seconds: out.attempts.iter().map(|t| t.seconds).sum(),
         };
-        let out = hex_mesh_from_polycube(&mesh, &pc, &params).with_context(|| format!("hex mesh of {name}"))?;
         (out, Some(summary), "polycube")
     };
     geometry::io::write_cell_mesh(&a.output, &out.mesh.clone().into())

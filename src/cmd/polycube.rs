@@ -74,6 +74,24 @@ pub struct Args {
     /// and the back.
     #[arg(long)]
     pub render: Option<PathBuf>,
+    /// Segment a copy of the input deformed toward the axes by this many rounds (0: the input
+    /// itself, the thesis; `cvtmesh hexmesh` tries 3 first, see docs/hexmesh.md). The outputs
+    /// are on the input; the polycube and the map are those of the copy.
+    #[arg(long, default_value_t = 0)]
+    pub deform: usize,
+    /// The deformation's axes: the input's coordinate axes, or the frame nearest its normals
+    /// (ℓ1).
+    #[arg(long, value_enum, default_value = "input")]
+    pub deform_frame: DeformFrameArg,
+    /// Averaging passes of the deformation's rotation field.
+    #[arg(long, default_value_t = 100)]
+    pub deform_smoothing: usize,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum DeformFrameArg {
+    Input,
+    L1,
 }
 
 #[derive(Serialize)]
@@ -193,7 +211,16 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         harmonic_sum: a.harmonic_sum.into(),
         ..Default::default()
     };
-    let params = PolycubeParams { segmentation: seg, ..Default::default() };
+    let deform = polycube::deform::DeformParams {
+        iterations: a.deform,
+        smoothing: a.deform_smoothing,
+        frame: match a.deform_frame {
+            DeformFrameArg::Input => polycube::deform::DeformFrame::Input,
+            DeformFrameArg::L1 => polycube::deform::DeformFrame::L1,
+        },
+        ..Default::default()
+    };
+    let params = PolycubeParams { segmentation: seg, deform, ..Default::default() };
     let out = polycube_segmentation(&mesh, &params).with_context(|| format!("polycube of {name}"))?;
     let colours = Colours::PerFace(direction_colours(&out.labels));
     if (a.output_polycube.is_some() || a.output_map.is_some()) && out.mapping.is_none() {

@@ -39,7 +39,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     let t = std::time::Instant::now();
-    let (pc, out) = hex_mesh(&mesh, &Default::default(), &p)?;
+    // DEFORM=k: only the polycube of the copy deformed by k rounds (DEFORM_SMOOTH, DEFORM_STEP),
+    // DEFORM=0 only the input's; unset: the default choice of hex_mesh.
+    let (pc, out) = match std::env::var("DEFORM") {
+        Ok(k) => {
+            let d0 = polycube::deform::DeformParams::default();
+            let deform = polycube::deform::DeformParams {
+                iterations: k.parse()?,
+                smoothing: env_or("DEFORM_SMOOTH", d0.smoothing as f64)? as usize,
+                step: env_or("DEFORM_STEP", d0.step)?,
+                frame: if std::env::var("DEFORM_L1").is_ok() {
+                    polycube::deform::DeformFrame::L1
+                } else {
+                    polycube::deform::DeformFrame::Input
+                },
+            };
+            if let Ok(out) = std::env::var("DEFORM_OUT") {
+                let moved = geometry::TriMesh::new(polycube::deform::deform(&mesh, &deform)?, mesh.triangles.clone());
+                geometry::io::write_mesh(std::path::Path::new(&out), &moved)?;
+            }
+            let given = HexParams { polycube_choice: hexmesh::PolycubeChoice::Given, ..p };
+            hex_mesh(&mesh, &polycube::PolycubeParams { deform, ..Default::default() }, &given)?
+        }
+        Err(_) => hex_mesh(&mesh, &Default::default(), &p)?,
+    };
+    if let Some(d) = hexmesh::attempts::map_distortion(&mesh, &pc) {
+        println!("  distortion {d:?}");
+    }
+    for a in &out.attempts {
+        println!("  attempt: {a:?}");
+    }
     println!(
         "{path}: {} charts, {} corners; lattice {:?}, cell {:.4}",
         pc.charts,

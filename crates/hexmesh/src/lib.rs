@@ -40,6 +40,7 @@
 //! assert!(out.boundary.cells.iter().flatten().all(|&v| off(v) < 1e-9));
 //! ```
 
+pub mod attempts;
 pub mod cg;
 pub mod coverage;
 pub mod error;
@@ -55,6 +56,7 @@ pub mod torus;
 pub mod uniform;
 pub mod untangle;
 
+pub use attempts::{Attempt, PolycubeChoice, Targets};
 pub use error::HexError;
 pub use lattice::Lattice;
 pub use metrics::Hausdorff;

@@ -10,6 +10,7 @@ use geometry::{HexMesh, QuadMesh, TriMesh};
 use polycube::{PolycubeParams, PolycubeSegmentation, polycube_segmentation};
 use serde::{Deserialize, Serialize};
 
+use crate::attempts::{Attempt, PolycubeChoice, Targets};
 use crate::error::HexError;
 use crate::lattice::Lattice;
 use crate::metrics::{Hausdorff, hausdorff};
@@ -58,6 +59,10 @@ pub struct HexParams {
     pub optimise: OptimiseParams,
     /// The volumetric T-mesh of the finished mesh too (None: not built).
     pub tmesh: Option<TMeshParams>,
+    /// Which polycubes [`hex_mesh`] meshes ([`crate::attempts`]).
+    pub polycube_choice: PolycubeChoice,
+    /// What a mesh must reach for the choice to stop trying.
+    pub targets: Targets,
 }
 
 impl Default for HexParams {
@@ -71,6 +76,8 @@ impl Default for HexParams {
             surface_optimise: QuadOptimiseParams::default(),
             optimise: OptimiseParams::default(),
             tmesh: None,
+            polycube_choice: PolycubeChoice::Auto,
+            targets: Targets::default(),
         }
     }
 }
@@ -132,6 +139,8 @@ pub struct HexOutput {
     pub tmesh: Option<TMesh>,
     /// Seconds per stage: lattice, placement, pillow, optimise, metrics.
     pub seconds: Vec<(String, f64)>,
+    /// The polycubes [`hex_mesh`] tried, in order (empty from [`hex_mesh_from_polycube`]).
+    pub attempts: Vec<Attempt>,
 }
 
 /// The cell size for a resolution, from the polycube's extent and volume.
@@ -227,9 +236,14 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
     let mut cell = cell_size(st, &pc.chart_directions, p.resolution)?;
     let mut lattice = Lattice::new(st, &pc.chart_directions, cell)?;
     if let Resolution::Hexes(n) = p.resolution {
-        // The quantisation's minimum steps add cells: correct the size once.
-        let ratio = lattice.count() as f64 / n as f64;
-        if !(0.9..=1.1).contains(&ratio) {
+        // The quantisation's minimum steps add cells, more where the polycube has many thin
+        // parts (a deformed armadillo's first lattice had 17 000 cells for 30 000 asked after
+        // one correction): correct the size until the count is within 10 %, four times at most.
+        for _ in 0..4 {
+            let ratio = lattice.count() as f64 / n as f64;
+            if (0.9..=1.1).contains(&ratio) {
+                break;
+            }
             cell *= ratio.cbrt();
             lattice = Lattice::new(st, &pc.chart_directions, cell)?;
         }
@@ -278,6 +292,7 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
         harmonic_iterations,
         tmesh: f.tmesh,
         seconds,
+        attempts: Vec::new(),
     })
 }
 
@@ -392,12 +407,54 @@ fn signed_volume(x: &[[f64; 3]; 8]) -> f64 {
 }
 
 /// The whole pipeline: the polycube of `mesh` (`polycube` parameters), then its hex mesh.
+///
+/// With [`HexParams::polycube_choice`] `Auto` (the default) several polycubes are meshed in
+/// turn until one meets [`HexParams::targets`] ([`crate::attempts`]); `HexOutput::attempts`
+/// says what each gave. Errors about the input or the parameters come from the first; when no
+/// polycube could be meshed, the error is that of the input's own polycube.
 pub fn hex_mesh(
     mesh: &TriMesh,
     polycube: &PolycubeParams,
     p: &HexParams,
 ) -> Result<(PolycubeSegmentation, HexOutput), HexError> {
-    let pc = polycube_segmentation(mesh, polycube)?;
-    let out = hex_mesh_from_polycube(mesh, &pc, p)?;
-    Ok((pc, out))
+    use crate::attempts::{Figures, candidates, failed, is_final, meshed};
+    let mut records = Vec::new();
+    let mut best: Option<(PolycubeSegmentation, HexOutput, usize)> = None;
+    let mut errors: Vec<(bool, HexError)> = Vec::new();
+    for cand in candidates(polycube, p.polycube_choice) {
+        let t = Instant::now();
+        let result = polycube_segmentation(mesh, &cand)
+            .map_err(HexError::from)
+            .and_then(|pc| hex_mesh_from_polycube(mesh, &pc, p).map(|out| (pc, out)));
+        let seconds = t.elapsed().as_secs_f64();
+        match result {
+            Err(e) if is_final(&e) => return Err(e),
+            Err(e) => {
+                records.push(failed(cand.deform, &e, seconds));
+                errors.push((cand.deform.iterations == 0, e));
+            }
+            Ok((pc, out)) => {
+                let record = meshed(cand.deform, pc.charts, &out, &p.targets, seconds);
+                let done = record.meets;
+                records.push(record);
+                if best.as_ref().is_none_or(|(_, b, _)| Figures::of(&out).better(&Figures::of(b), &p.targets)) {
+                    best = Some((pc, out, records.len() - 1));
+                }
+                if done {
+                    break;
+                }
+            }
+        }
+    }
+    match best {
+        Some((pc, mut out, i)) => {
+            records[i].kept = true;
+            out.attempts = records;
+            Ok((pc, out))
+        }
+        None => {
+            let i = errors.iter().position(|(own, _)| *own).unwrap_or(0);
+            Err(errors.swap_remove(i).1)
+        }
+    }
 }

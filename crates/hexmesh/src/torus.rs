@@ -237,5 +237,6 @@ pub fn torus_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
         harmonic_iterations: 0,
         tmesh: f.tmesh,
         seconds,
+        attempts: Vec::new(),
     })
 }

@@ -17,6 +17,9 @@ pub enum PolycubeError {
         /// Its genus.
         genus: i64,
     },
+    /// The copy deformed toward the axes ([`crate::deform`]) could not be segmented.
+    #[error("the copy of the surface deformed toward the axes cannot be segmented: {0}")]
+    Deformed(String),
     /// A parameter outside its range.
     #[error("invalid parameter {name}: {message}")]
     InvalidParameter {

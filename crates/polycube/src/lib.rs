@@ -35,6 +35,7 @@
 
 pub mod charts;
 pub mod constraints;
+pub mod deform;
 pub mod error;
 pub mod inverse;
 pub mod mapping;

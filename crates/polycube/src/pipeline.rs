@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use crate::charts::Corner;
 use crate::constraints::{Enforced, RepairParams, Violation, enforce};
+use crate::deform::{DeformParams, deform};
 use crate::error::PolycubeError;
 use crate::mapping::{Mapping, map_to_polycube};
 use crate::structure::{Structure, StructureProblem, structure};
@@ -22,6 +23,9 @@ pub struct PolycubeParams {
     pub segmentation: NormalSegParams,
     /// The constraint repair.
     pub repair: RepairParams,
+    /// Build the polycube of a copy deformed toward the axes ([`crate::deform`]; 0 rounds:
+    /// of the input itself, as the thesis does).
+    pub deform: DeformParams,
 }
 
 /// A polycube segmentation with its diagnostics.
@@ -107,13 +111,28 @@ pub fn constrained_segmentation(
 }
 
 /// Segments `mesh` and repairs the segmentation toward a valid polycube structure.
+///
+/// With [`PolycubeParams::deform`] the segmentation, the structure and the map are those of
+/// the deformed copy (same vertices and triangles, so [`PolycubeSegmentation::inverse_map`] of
+/// the input gives points on the input).
 pub fn polycube_segmentation(mesh: &TriMesh, p: &PolycubeParams) -> Result<PolycubeSegmentation, PolycubeError> {
     let topo = checked_topology(mesh)?;
-    let segmentation = segment_normals(mesh, &p.segmentation)?;
+    let moved;
+    let deformed = p.deform.iterations > 0;
+    let mesh = if deformed {
+        moved = TriMesh::new(deform(mesh, &p.deform)?, mesh.triangles.clone());
+        checked_topology(&moved).map_err(|e| PolycubeError::Deformed(e.to_string()))?;
+        &moved
+    } else {
+        mesh
+    };
+    let segmentation = segment_normals(mesh, &p.segmentation)
+        .map_err(|e| if deformed { PolycubeError::Deformed(e.to_string()) } else { e.into() })?;
     let mut start = segmentation.labels.clone();
     // Charts with too few neighbours that a merge would bend far from its axis get the side
     // they lack first (crate::valence); the merges below take the rest.
-    let (normals, _) = mesh_seg::normal_space::outward_normals(mesh)?;
+    let (normals, _) = mesh_seg::normal_space::outward_normals(mesh)
+        .map_err(|e| if deformed { PolycubeError::Deformed(e.to_string()) } else { e.into() })?;
     let sides_given =
         crate::valence::give_sides(mesh, &topo, &mut start, &normals, &segmentation.frame, p.repair.min_neighbours);
     let mut rounds = 0;

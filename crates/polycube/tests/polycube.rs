@@ -127,3 +127,24 @@ fn the_inverse_map_undoes_the_map() {
         assert!(inv.locate([top + 1.0, top + 1.0, top + 1.0]).is_none());
     }
 }
+
+#[test]
+fn the_polycube_of_a_deformed_copy_maps_back_onto_the_input() {
+    let mesh = icosphere(3);
+    let deform = polycube::deform::DeformParams { smoothing: 5, ..polycube::deform::DeformParams::polycube() };
+    let p = PolycubeParams { deform, ..Default::default() };
+    let out = polycube_segmentation(&mesh, &p).unwrap();
+    assert!(out.valid, "{:?} {:?}", out.violations, out.structure_problem);
+    assert_eq!((out.charts, out.corners.len()), (6, 8));
+    // The copy is not the sphere (its normals were turned toward the axes) ...
+    let moved = polycube::deform::deform(&mesh, &p.deform).unwrap();
+    let off = moved.iter().map(|x| (x.iter().map(|v| v * v).sum::<f64>().sqrt() - 1.0).abs()).fold(0.0, f64::max);
+    assert!(off > 0.05, "{off}");
+    // ... but the inverse map of the input puts the polycube's corners on the input.
+    let inv = out.inverse_map(&mesh).unwrap();
+    for &c in out.structure.as_ref().unwrap().corner_position.values() {
+        let back = inv.locate(c).unwrap();
+        let r = back.position.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!((r - 1.0).abs() < 1e-9, "{r}");
+    }
+}

@@ -1,0 +1,278 @@
+//! Which polycubes [`crate::hex_mesh`] meshes, and which of the meshes it keeps.
+//!
+//! The polycube of the input itself (the thesis, 4.1) folds in parts that stand at an angle to
+//! the axes; the polycube of a copy deformed toward the axes ([`polycube::deform`]) gives them
+//! charts of their own but can also cut a smooth region into steps. Neither is better on every
+//! surface (docs/hexmesh.md, "Deformed polycubes"), so by default several are meshed in turn
+//! ([`PolycubeChoice::Auto`]) until one meets the [`Targets`]; when none does, the best of
+//! them is kept.
+
+use polycube::PolycubeParams;
+use polycube::deform::{DeformFrame, DeformParams};
+use serde::{Deserialize, Serialize};
+
+use crate::error::HexError;
+use crate::pipeline::HexOutput;
+
+/// Which polycubes to try.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PolycubeChoice {
+    /// Only the polycube of the parameters as given.
+    Given,
+    /// The given segmentation on a copy deformed toward the input's axes
+    /// ([`DeformParams::polycube`], then with 120 averaging passes), then on the input itself,
+    /// then on the copy with 80 passes, then on a copy deformed toward the axes nearest its
+    /// normals ([`DeformFrame::L1`], for a model not posed along its axes), until a mesh meets
+    /// the targets (the given `deform` is not used). The passes change which polycube comes
+    /// out, and a polycube's mesh can miss or meet the targets by a wide margin (diplodocus:
+    /// minimum scaled Jacobian 0.300, 0.007, 0.350 at 80, 100, 120 passes).
+    Auto,
+}
+
+/// What a mesh must reach for [`PolycubeChoice::Auto`] to stop trying.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Targets {
+    /// Minimum scaled Jacobian at least this.
+    pub min_scaled_jacobian: f64,
+    /// Two-sided Hausdorff distance at most this fraction of the bounding-box diagonal.
+    pub hausdorff: f64,
+}
+
+impl Default for Targets {
+    fn default() -> Self {
+        Targets { min_scaled_jacobian: 0.3, hausdorff: 0.01 }
+    }
+}
+
+/// One polycube tried.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Attempt {
+    /// The deformation its polycube was built on (0 iterations: the input itself).
+    pub deform: DeformParams,
+    /// Its charts, when it was built.
+    pub charts: Option<usize>,
+    /// The mesh's hexes, minimum scaled Jacobian, inverted hexes and Hausdorff distance
+    /// (relative), when it was meshed.
+    pub hexes: Option<usize>,
+    /// See above.
+    pub min_scaled_jacobian: Option<f64>,
+    /// See above.
+    pub inverted: Option<usize>,
+    /// See above.
+    pub hausdorff_rel: Option<f64>,
+    /// Whether it met the targets.
+    pub meets: bool,
+    /// Whether its mesh is the one returned.
+    pub kept: bool,
+    /// Why it was not meshed.
+    pub error: Option<String>,
+    /// Seconds it took.
+    pub seconds: f64,
+}
+
+/// The polycube parameters to try, in order.
+pub(crate) fn candidates(given: &PolycubeParams, choice: PolycubeChoice) -> Vec<PolycubeParams> {
+    match choice {
+        PolycubeChoice::Given => vec![*given],
+        PolycubeChoice::Auto => [
+            DeformParams::polycube(),
+            DeformParams { smoothing: 120, ..DeformParams::polycube() },
+            DeformParams::default(),
+            DeformParams { smoothing: 80, ..DeformParams::polycube() },
+            DeformParams { frame: DeformFrame::L1, ..DeformParams::polycube() },
+        ]
+        .into_iter()
+        .map(|deform| PolycubeParams { deform, ..*given })
+        .collect(),
+    }
+}
+
+/// The figures a mesh is judged by.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Figures {
+    pub inverted: usize,
+    pub min_sj: f64,
+    pub hausdorff: f64,
+}
+
+impl Figures {
+    pub(crate) fn of(out: &HexOutput) -> Self {
+        Figures {
+            inverted: out.quality.inverted,
+            min_sj: out.quality.scaled_jacobian.min,
+            hausdorff: out.hausdorff.relative,
+        }
+    }
+
+    /// Whether they meet the targets.
+    pub(crate) fn meets(&self, t: &Targets) -> bool {
+        self.inverted == 0 && self.min_sj >= t.min_scaled_jacobian && self.hausdorff <= t.hausdorff
+    }
+
+    /// Whether these are better than `b`'s: fewer inverted hexes first, then within the
+    /// Hausdorff target before outside it, then the larger minimum scaled Jacobian, then the
+    /// smaller distance.
+    pub(crate) fn better(&self, b: &Figures, t: &Targets) -> bool {
+        (self.inverted, self.hausdorff > t.hausdorff)
+            .cmp(&(b.inverted, b.hausdorff > t.hausdorff))
+            .then(b.min_sj.total_cmp(&self.min_sj))
+            .then(self.hausdorff.total_cmp(&b.hausdorff))
+            .is_lt()
+    }
+}
+
+/// Errors about the input or the parameters, which no other polycube changes: returned at once.
+pub(crate) fn is_final(e: &HexError) -> bool {
+    use polycube::PolycubeError as P;
+    matches!(
+        e,
+        HexError::InvalidParameter { .. }
+            | HexError::Unsupported(_)
+            | HexError::Polycube(P::Genus { .. } | P::Geometry(_) | P::InvalidParameter { .. } | P::Segmentation(_))
+    )
+}
+
+/// The record of a polycube that was meshed.
+pub(crate) fn meshed(deform: DeformParams, charts: usize, out: &HexOutput, t: &Targets, seconds: f64) -> Attempt {
+    Attempt {
+        deform,
+        charts: Some(charts),
+        hexes: Some(out.mesh.len()),
+        min_scaled_jacobian: Some(out.quality.scaled_jacobian.min),
+        inverted: Some(out.quality.inverted),
+        hausdorff_rel: Some(out.hausdorff.relative),
+        meets: Figures::of(out).meets(t),
+        kept: false,
+        error: None,
+        seconds,
+    }
+}
+
+/// The record of a polycube that was not.
+pub(crate) fn failed(deform: DeformParams, e: &HexError, seconds: f64) -> Attempt {
+    Attempt {
+        deform,
+        charts: None,
+        hexes: None,
+        min_scaled_jacobian: None,
+        inverted: None,
+        hausdorff_rel: None,
+        meets: false,
+        kept: false,
+        error: Some(e.to_string()),
+        seconds,
+    }
+}
+
+/// How far the map from the input onto a polycube is from an isometry up to scale.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Distortion {
+    /// Area-weighted mean of the conformal distortion σ₁/σ₂ (1: angles kept).
+    pub angle_mean: f64,
+    /// Its 99th percentile by area.
+    pub angle_p99: f64,
+    /// Area-weighted mean of max(r, 1/r), r the area ratio normalised by the total areas.
+    pub area_mean: f64,
+}
+
+/// The distortion of the map from `mesh` (the input, not the copy a deformed polycube was
+/// built on) onto the polycube of `pc`; None without a map.
+pub fn map_distortion(mesh: &geometry::TriMesh, pc: &polycube::PolycubeSegmentation) -> Option<Distortion> {
+    use geometry::vec3::{cross, dot, norm, sub};
+    let q = &pc.mapping.as_ref()?.positions;
+    // The 2×2 map between a triangle's own planes: its singular values.
+    let sv = |p: [[f64; 3]; 3], r: [[f64; 3]; 3]| -> Option<(f64, f64, f64, f64)> {
+        let frame = |t: [[f64; 3]; 3]| -> Option<[[f64; 2]; 2]> {
+            let (e1, e2) = (sub(t[1], t[0]), sub(t[2], t[0]));
+            let l = norm(e1);
+            let a = norm(cross(e1, e2));
+            if !(l > 0.0 && a > 0.0) {
+                return None;
+            }
+            let x = dot(e1, e2) / l;
+            Some([[l, x], [0.0, a / l]])
+        };
+        let (a, b) = (frame(p)?, frame(r)?);
+        // J = B A⁻¹ (columns: the edges).
+        let det_a = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        let inv = [[a[1][1] / det_a, -a[0][1] / det_a], [-a[1][0] / det_a, a[0][0] / det_a]];
+        let j = [0, 1].map(|r| [0, 1].map(|c| b[r][0] * inv[0][c] + b[r][1] * inv[1][c]));
+        let (f, g) = (
+            j[0][0] * j[0][0] + j[0][1] * j[0][1] + j[1][0] * j[1][0] + j[1][1] * j[1][1],
+            (j[0][0] * j[1][1] - j[0][1] * j[1][0]).abs(),
+        );
+        let disc = (f * f - 4.0 * g * g).max(0.0).sqrt();
+        let (s1, s2) = (((f + disc) / 2.0).sqrt(), ((f - disc) / 2.0).max(0.0).sqrt());
+        Some((s1, s2, det_a / 2.0, g * det_a / 2.0))
+    };
+    let mut rows = Vec::with_capacity(mesh.triangles.len());
+    let (mut area_in, mut area_out) = (0.0, 0.0);
+    for t in &mesh.triangles {
+        let p = t.map(|v| mesh.positions[v as usize]);
+        let r = t.map(|v| q[v as usize]);
+        if let Some((s1, s2, a_in, a_out)) = sv(p, r) {
+            area_in += a_in;
+            area_out += a_out;
+            rows.push((if s2 > 0.0 { s1 / s2 } else { f64::INFINITY }, a_out / a_in, a_in));
+        }
+    }
+    if rows.is_empty() || !(area_in > 0.0 && area_out > 0.0) {
+        return None;
+    }
+    let norm_ratio = area_in / area_out;
+    let angle_mean = rows.iter().map(|r| r.0.min(1e6) * r.2).sum::<f64>() / area_in;
+    let area_mean = rows
+        .iter()
+        .map(|r| {
+            let k = r.1 * norm_ratio;
+            (if k > 0.0 { k.max(1.0 / k) } else { 1e6 }).min(1e6) * r.2
+        })
+        .sum::<f64>()
+        / area_in;
+    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut acc = 0.0;
+    let mut angle_p99 = rows.last().map_or(1.0, |r| r.0);
+    for r in &rows {
+        acc += r.2;
+        if acc >= 0.99 * area_in {
+            angle_p99 = r.0;
+            break;
+        }
+    }
+    Some(Distortion { angle_mean, angle_p99, area_mean })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f(inverted: usize, min_sj: f64, hausdorff: f64) -> Figures {
+        Figures { inverted, min_sj, hausdorff }
+    }
+
+    #[test]
+    fn meshes_are_ranked_by_inverted_then_distance_then_quality() {
+        let t = Targets::default();
+        assert!(f(0, 0.31, 0.009).meets(&t));
+        assert!(!f(0, 0.29, 0.009).meets(&t) && !f(0, 0.31, 0.011).meets(&t) && !f(1, 0.31, 0.009).meets(&t));
+        // Valid beats inverted whatever the rest.
+        assert!(f(0, -0.0, 0.05).better(&f(1, 0.5, 0.001), &t));
+        // Within the distance target beats outside it.
+        assert!(f(0, 0.12, 0.009).better(&f(0, 0.19, 0.02), &t));
+        // Then the larger minimum, then the smaller distance.
+        assert!(f(0, 0.2, 0.009).better(&f(0, 0.1, 0.001), &t));
+        assert!(f(0, 0.2, 0.004).better(&f(0, 0.2, 0.005), &t));
+        assert!(!f(0, 0.2, 0.005).better(&f(0, 0.2, 0.005), &t));
+    }
+
+    #[test]
+    fn auto_tries_the_deformed_copy_then_the_input() {
+        let given = PolycubeParams::default();
+        let c = candidates(&given, PolycubeChoice::Auto);
+        assert_eq!(c.len(), 5);
+        assert_eq!((c[0].deform.iterations, c[2].deform.iterations), (3, 0));
+        assert_eq!(candidates(&given, PolycubeChoice::Given), vec![given]);
+    }
+}
