@@ -7,7 +7,9 @@
 //! `RENDER_GAP=g.png` a picture of the input coloured by its distance to the hex boundary,
 //! and `WORST=1` the ten worst hexes; `RENDER_CHARTS=c.png` the input coloured by polycube
 //! chart (`RAW=1`: before the repairs), `CHARTS=1` how far each chart's normals turn from its axis; `ELEVATION=-40` views the pictures from below, `FOCUS=x,y,z,r` shows only what lies within r of a point; `EDGES_OF=c` prints chart c's polycube edges against their curves on the surface; `COVERAGE`, `COVERAGE_FLOOR` and `COVERAGE_HARD_FLOOR` override the
-//! optimiser's.
+//! optimiser's; `DEFORM=k` meshes only the polycube of the copy deformed by k rounds
+//! (`DEFORM_SMOOTH`, `DEFORM_STEP`, `DEFORM_L1=1` for the ℓ1 frame; `DEFORM_OUT=copy.off`
+//! writes the copy), `DEFORM=0` only the input's own; unset, `hex_mesh`'s attempts.
 
 use hexmesh::{HexParams, OptimiseParams, Resolution, hex_mesh};
 
