@@ -23,7 +23,9 @@
 //!    recursively, where the boundary is farther from the input than a tolerance; blocks of
 //!    siblings split whole, strongly balanced, hanging nodes marked.
 //!
-//! [`hex_mesh`] runs it all. Tori go through [`torus`] instead: the thesis' primitive of four
+//! [`hex_mesh`] runs it all, for several polycubes in turn when needed ([`attempts`]: the
+//! polycube of a copy of the surface deformed toward the axes, `polycube::deform`, first, then
+//! the surface's own, …, until a mesh meets the quality targets). Tori go through [`torus`] instead: the thesis' primitive of four
 //! cube domains glued end to end, mapped onto the surface from its own axis.
 //!
 //! ```
