@@ -18,6 +18,7 @@ const MAX_LOCAL_FOLDS: usize = 20;
 
 /// Parameters of the whole construction.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct PolycubeParams {
     /// The normal-space segmentation.
     pub segmentation: NormalSegParams,
