@@ -65,9 +65,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         Err(_) => hex_mesh(&mesh, &Default::default(), &p)?,
     };
-    if let Some(d) = hexmesh::attempts::map_distortion(&mesh, &pc) {
-        println!("  distortion {d:?}");
-    }
     for a in &out.attempts {
         println!("  attempt: {a:?}");
     }

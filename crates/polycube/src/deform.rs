@@ -70,6 +70,9 @@ const MAX_CG: usize = 5000;
 
 type Quat = [f64; 4];
 
+/// A linear operator on the three coordinates of every vertex: out = A x.
+type Operator<'a> = dyn Fn(&[[f64; 3]], &mut [[f64; 3]]) + 'a;
+
 /// The shortest rotation taking the unit vector n to the unit vector a (n ≠ −a).
 fn quat_between(n: [f64; 3], a: [f64; 3]) -> Quat {
     let c = cross(n, a);
@@ -285,7 +288,7 @@ pub fn deform(mesh: &TriMesh, p: &DeformParams) -> Result<Vec<[f64; 3]>, Polycub
 /// index order (the result does not depend on the thread count). False when it did not reach
 /// the tolerance.
 fn conjugate_gradients(
-    apply: &dyn Fn(&[[f64; 3]], &mut [[f64; 3]]),
+    apply: &Operator,
     diag: &[f64],
     b: &[[f64; 3]],
     x: &mut [[f64; 3]],
