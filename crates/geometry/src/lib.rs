@@ -14,6 +14,7 @@
 //! - [`validate`]: checks that name the problem and its location.
 //! - [`lbfgs`]: limited-memory BFGS with a backtracking line search, and [`foldover`]: the
 //!   foldover-free barrier χ and its ε schedule (the untanglers).
+//! - [`cg3`]: Jacobi-preconditioned conjugate gradients on three columns (node positions).
 //! - [`sym3`]: eigen-decomposition of symmetric 3×3 matrices (principal axes).
 //!
 //! ```
@@ -30,6 +31,7 @@
 //! ```
 
 pub mod cells;
+pub mod cg3;
 pub mod closest;
 pub mod colour;
 pub mod csr;

@@ -43,7 +43,6 @@
 //! ```
 
 pub mod attempts;
-pub mod cg;
 pub mod coverage;
 pub mod error;
 pub mod lattice;

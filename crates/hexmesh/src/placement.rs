@@ -320,7 +320,8 @@ pub fn harmonic_interior(hexes: &[[u32; 8]], fixed: &[Option<[f64; 3]>]) -> (Vec
         });
     };
     let diag: Vec<f64> = free.iter().map(|&v| nbrs[v].len() as f64).collect();
-    let iterations = crate::cg::conjugate_gradients(&apply, &diag, &b, &mut x, 1e-10, 10 * free.len().max(10));
+    let cg = geometry::cg3::Cg3Params { tol: 1e-10, max_iter: 10 * free.len().max(10), freeze_converged: true };
+    let iterations = geometry::cg3::conjugate_gradients3(&apply, &diag, &b, &mut x, &cg).iterations;
     let mut pos: Vec<[f64; 3]> = fixed.iter().map(|p| p.unwrap_or([0.0; 3])).collect();
     for (i, &v) in free.iter().enumerate() {
         pos[v] = x[i];

@@ -17,6 +17,7 @@
 //! mesh the input's geometry.
 
 use geometry::TriMesh;
+use geometry::cg3::{Cg3Params, conjugate_gradients3};
 use geometry::vec3::{cross, dot, scale, sub};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -69,9 +70,6 @@ const TOLERANCE: f64 = 1e-8;
 const MAX_CG: usize = 5000;
 
 type Quat = [f64; 4];
-
-/// A linear operator on the three coordinates of every vertex: out = A x.
-type Operator<'a> = dyn Fn(&[[f64; 3]], &mut [[f64; 3]]) + 'a;
 
 /// The shortest rotation taking the unit vector n to the unit vector a (n ≠ −a).
 fn quat_between(n: [f64; 3], a: [f64; 3]) -> Quat {
@@ -272,7 +270,8 @@ pub fn deform(mesh: &TriMesh, p: &DeformParams) -> Result<Vec<[f64; 3]>, Polycub
             }
         }
         let mut next = x.clone();
-        if !conjugate_gradients(&apply, &diag, &b, &mut next) {
+        let cg = Cg3Params { tol: TOLERANCE, max_iter: MAX_CG, freeze_converged: false };
+        if !conjugate_gradients3(&apply, &diag, &b, &mut next, &cg).converged {
             break;
         }
         let moved = TriMesh::new(next, mesh.triangles.clone());
@@ -282,61 +281,6 @@ pub fn deform(mesh: &TriMesh, p: &DeformParams) -> Result<Vec<[f64; 3]>, Polycub
         x = moved.positions;
     }
     Ok(x)
-}
-
-/// Jacobi-preconditioned conjugate gradients, the three coordinates at once, from `x`; sums in
-/// index order (the result does not depend on the thread count). False when it did not reach
-/// the tolerance.
-fn conjugate_gradients(
-    apply: &Operator,
-    diag: &[f64],
-    b: &[[f64; 3]],
-    x: &mut [[f64; 3]],
-) -> bool {
-    let n = b.len();
-    let dot3 = |a: &[[f64; 3]], c: &[[f64; 3]]| {
-        let mut s = [0.0; 3];
-        for (p, q) in a.iter().zip(c) {
-            for k in 0..3 {
-                s[k] += p[k] * q[k];
-            }
-        }
-        s
-    };
-    let mut ax = vec![[0.0; 3]; n];
-    apply(x, &mut ax);
-    let mut r: Vec<[f64; 3]> = (0..n).map(|i| [0, 1, 2].map(|k| b[i][k] - ax[i][k])).collect();
-    let precondition = |r: &[[f64; 3]]| -> Vec<[f64; 3]> { (0..n).map(|i| r[i].map(|v| v / diag[i])).collect() };
-    let mut z = precondition(&r);
-    let mut dir = z.clone();
-    let mut rz = dot3(&r, &z);
-    let bb = dot3(b, b);
-    let mut ap = vec![[0.0; 3]; n];
-    for _ in 0..MAX_CG {
-        let rr = dot3(&r, &r);
-        if (0..3).all(|k| rr[k] <= TOLERANCE * TOLERANCE * bb[k].max(f64::MIN_POSITIVE)) {
-            return true;
-        }
-        apply(&dir, &mut ap);
-        let pap = dot3(&dir, &ap);
-        let alpha = [0, 1, 2].map(|k| if pap[k] > 0.0 { rz[k] / pap[k] } else { 0.0 });
-        for i in 0..n {
-            for k in 0..3 {
-                x[i][k] += alpha[k] * dir[i][k];
-                r[i][k] -= alpha[k] * ap[i][k];
-            }
-        }
-        z = precondition(&r);
-        let rz_new = dot3(&r, &z);
-        let beta = [0, 1, 2].map(|k| if rz[k] > 0.0 { rz_new[k] / rz[k] } else { 0.0 });
-        for i in 0..n {
-            for k in 0..3 {
-                dir[i][k] = z[i][k] + beta[k] * dir[i][k];
-            }
-        }
-        rz = rz_new;
-    }
-    false
 }
 
 #[cfg(test)]
