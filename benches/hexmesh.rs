@@ -8,7 +8,10 @@
 //!   toward the input (`OptimiseParams::coverage` 0): their cost is the difference;
 //! - `hex_from_polycube_tmesh`: `hex_from_polycube` and the volumetric T-mesh of the result
 //!   (default tolerance, three levels): the T-mesh's cost is the difference;
-//! - `surface_to_hex`: everything, the polycube (HBECVT) included.
+//! - `surface_to_hex`: everything, the polycube (HBECVT) included;
+//! - `voxel_solid`: the grid-based mesher's cells — winding numbers along the grid's columns
+//!   and the repair to a manifold solid;
+//! - `grid_to_hex`: the grid-based mesher from the surface to the finished mesh.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -65,6 +68,13 @@ fn bench(c: &mut Criterion) {
     }
     g.bench_function("surface_to_hex", |b| {
         b.iter(|| black_box(hex_mesh(&mesh, &pcp, &p).map(|o| o.1.quality.inverted)))
+    });
+    let bvh = geometry::closest::TriangleBvh::new(&mesh);
+    g.bench_function("voxel_solid", |b| {
+        b.iter(|| black_box(hexmesh::voxel::voxel_solid(&mesh, &bvh, p.resolution).map(|s| s.count())))
+    });
+    g.bench_function("grid_to_hex", |b| {
+        b.iter(|| black_box(hexmesh::voxel_hex_mesh(&mesh, &p).map(|o| o.quality.inverted)))
     });
     g.finish();
 }

@@ -14,8 +14,8 @@ use crate::outcome::input;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Closed triangle surface (.off .obj .ply .stl): genus 0 through its polycube, genus 1 by
-    /// the torus primitive.
+    /// Closed triangle surface (.off .obj .ply .stl): genus 0 through its polycube (or the
+    /// grid, --mesher), genus 1 by the torus primitive (or the grid with --mesher grid).
     pub input: PathBuf,
     /// About this many hexes before pillowing (the default resolution).
     #[arg(long, conflicts_with_all = ["cells", "size"])]
@@ -78,6 +78,12 @@ pub struct Args {
     /// must stay within to stop trying [default: 0.01].
     #[arg(long)]
     pub target_hausdorff: Option<f64>,
+    /// Which mesher: `auto` the polycubes of --deform, then — when no mesh of theirs meets the
+    /// targets — the grid-based mesher, keeping the best; `polycube` only the polycubes (the
+    /// thesis); `grid` only the grid-based mesher (cells of a uniform grid inside the surface,
+    /// their boundary nodes on it: docs/hexmesh.md, "The grid-based mesher").
+    #[arg(long, value_enum, default_value_t = MesherArg::Auto)]
+    pub mesher: MesherArg,
     /// The hex mesh out (.vtk legacy or .mesh MEDIT).
     #[arg(long)]
     pub output: PathBuf,
@@ -95,6 +101,23 @@ pub struct Args {
     /// T-mesh: levels of subdivision at most [default: 3].
     #[arg(long, requires = "tmesh")]
     pub tmesh_levels: Option<usize>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MesherArg {
+    Auto,
+    Polycube,
+    Grid,
+}
+
+impl From<MesherArg> for hexmesh::Mesher {
+    fn from(m: MesherArg) -> Self {
+        match m {
+            MesherArg::Auto => hexmesh::Mesher::Auto,
+            MesherArg::Polycube => hexmesh::Mesher::Polycube,
+            MesherArg::Grid => hexmesh::Mesher::Grid,
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -137,10 +160,13 @@ struct Report {
     scaled_jacobian_histogram: Vec<usize>,
     hausdorff_rel: f64,
     hausdorff: hexmesh::Hausdorff,
-    /// "polycube", or "torus" for the torus primitive (genus 1).
+    /// "polycube", "grid" for the grid-based mesher, or "torus" for the torus primitive
+    /// (genus 1).
     primitive: &'static str,
-    /// The polycube (null for the torus primitive).
+    /// The polycube (null for the torus primitive and the grid).
     polycube: Option<PolycubeSummary>,
+    /// Meshes tried (`detail.attempts` has each: polycubes, then the grid).
+    attempts: usize,
     stages: Vec<(String, hexmesh::StageQuality)>,
     /// The volumetric T-mesh (with --tmesh).
     tmesh: Option<TMeshSummary>,
@@ -271,23 +297,29 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         tmesh: tmesh_params,
         polycube_choice: choice,
         targets,
+        mesher: a.mesher.into(),
         ..defaults
     };
-    let (out, polycube, primitive) = if genus == Some(1) {
+    let (out, polycube, primitive) = if genus == Some(1) && a.mesher != MesherArg::Grid {
         let out = hexmesh::torus_hex_mesh(&mesh, &params).with_context(|| format!("hex mesh of {name}"))?;
         (out, None, "torus")
+    } else if genus == Some(1) {
+        let out = hexmesh::voxel_hex_mesh(&mesh, &params).with_context(|| format!("hex mesh of {name}"))?;
+        (out, None, "grid")
     } else {
         let (pc, out) = hex_mesh(&mesh, &pcp, &params).with_context(|| format!("hex mesh of {name}"))?;
         let kept = out.attempts.iter().find(|t| t.kept);
-        let summary = PolycubeSummary {
+        let polycubes = out.attempts.iter().filter(|t| t.mesher == hexmesh::Mesher::Polycube);
+        let summary = pc.map(|pc| PolycubeSummary {
             charts: pc.charts,
             corners: pc.corners.len(),
             sides_given: pc.sides_given,
-            deform: kept.map_or(pcp.deform, |t| t.deform),
-            attempts: out.attempts.len(),
-            seconds: out.attempts.iter().map(|t| t.seconds).sum(),
-        };
-        (out, Some(summary), "polycube")
+            deform: kept.and_then(|t| t.deform).unwrap_or(pcp.deform),
+            attempts: polycubes.clone().count(),
+            seconds: polycubes.map(|t| t.seconds).sum(),
+        });
+        let primitive = if summary.is_some() { "polycube" } else { "grid" };
+        (out, summary, primitive)
     };
     geometry::io::write_cell_mesh(&a.output, &out.mesh.clone().into())
         .with_context(|| format!("writing {}", a.output.display()))?;
@@ -331,7 +363,11 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     let q = &out.quality;
     ctx.say(format!(
         "{name}: {} → {} hexes, min scaled Jacobian {:.3} (mean {:.3}), {} inverted, Hausdorff {:.3} % of the diagonal, {seconds:.2}s",
-        polycube.as_ref().map_or("torus primitive".into(), |p| format!("{} charts, {} corners", p.charts, p.corners)),
+        match (&polycube, primitive) {
+            (Some(p), _) => format!("{} charts, {} corners", p.charts, p.corners),
+            (None, "grid") => format!("grid {:?}", out.lattice),
+            _ => "torus primitive".into(),
+        },
         out.mesh.len(),
         q.scaled_jacobian.min,
         q.scaled_jacobian.mean,
@@ -353,6 +389,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         hausdorff: out.hausdorff,
         primitive,
         polycube,
+        attempts: out.attempts.len().max(1),
         stages: out.stages.clone(),
         tmesh,
         params,

@@ -41,6 +41,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     let t = std::time::Instant::now();
+    // VOXEL=1: the grid-based mesher instead of a polycube.
+    if std::env::var("VOXEL").is_ok() {
+        let p = HexParams { mesher: hexmesh::Mesher::Grid, ..p };
+        let (_, out) = hex_mesh(&mesh, &Default::default(), &p)?;
+        return grid_summary(&mesh, &out, path, t);
+    }
     // DEFORM=k: only the polycube of the copy deformed by k rounds (DEFORM_SMOOTH, DEFORM_STEP),
     // DEFORM=0 only the input's; unset: the default choice of hex_mesh.
     let (pc, out) = match std::env::var("DEFORM") {
@@ -68,6 +74,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for a in &out.attempts {
         println!("  attempt: {a:?}");
     }
+    let Some(pc) = pc else {
+        println!("  kept the grid-based mesh");
+        return grid_summary(&mesh, &out, path, t);
+    };
     println!(
         "{path}: {} charts, {} corners; lattice {:?}, cell {:.4}",
         pc.charts,
@@ -396,5 +406,54 @@ fn four_views(mesh: geometry::TriMesh, colours: &[[u8; 3]], path: &str) -> Resul
         })
         .collect();
     geometry::io::image::write_png_rgb8(std::path::Path::new(path), &side_by_side(&views))?;
+    Ok(())
+}
+
+/// What the grid-based mesher gave: stages, quality, the worst hexes (RENDER, RENDER_GAP too).
+fn grid_summary(
+    mesh: &geometry::TriMesh,
+    out: &hexmesh::HexOutput,
+    path: &str,
+    t: std::time::Instant,
+) -> Result<(), Box<dyn std::error::Error>> {
+    println!("{path}: grid {:?}, cell {:.4}", out.lattice, out.cell);
+    for (name, s) in &out.stages {
+        println!("  {name:>9}: {} hexes, min SJ {:.4}, inverted {}", s.hexes, s.min_scaled_jacobian, s.inverted);
+    }
+    println!(
+        "  mean SJ {:.3}, max condition {:.2}, Hausdorff {:.4} % of the diagonal",
+        out.quality.scaled_jacobian.mean,
+        out.quality.condition.max,
+        100.0 * out.hausdorff.relative
+    );
+    if let Ok(path) = std::env::var("RENDER") {
+        render_boundary(out, &path)?;
+    }
+    if let Ok(path) = std::env::var("RENDER_GAP") {
+        render_gap(mesh, out, &path)?;
+    }
+    let m = &out.mesh;
+    let on: std::collections::HashSet<u32> = out.boundary.cells.iter().flatten().copied().collect();
+    let mut sj: Vec<(f64, usize)> = m
+        .cells
+        .iter()
+        .enumerate()
+        .map(|(e, h)| {
+            let c = h.map(|v| m.positions[v as usize]);
+            (geometry::quality::hex_scaled_jacobians(&c).into_iter().fold(f64::INFINITY, f64::min), e)
+        })
+        .collect();
+    sj.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let below = |x: f64| sj.iter().filter(|s| s.0 < x).count();
+    println!("  hexes with SJ < 0.1 / 0.2 / 0.3: {} / {} / {}", below(0.1), below(0.2), below(0.3));
+    for &(s, e) in sj.iter().take(8) {
+        let h = m.cells[e];
+        let c = h.map(|v| m.positions[v as usize]);
+        let centre = [0, 1, 2].map(|k| c.iter().map(|p| p[k]).sum::<f64>() / 8.0);
+        let nb = h.iter().filter(|v| on.contains(v)).count();
+        println!("  worst hex {e}: SJ {s:.3} at {centre:.3?}, {nb} boundary nodes");
+    }
+    println!("  optimise {:?}", out.optimise);
+    println!("  seconds {:?}, total {:.2}", out.seconds, t.elapsed().as_secs_f64());
     Ok(())
 }

@@ -5,7 +5,8 @@
 //! charts of their own but can also cut a smooth region into steps. Neither is better on every
 //! surface (docs/hexmesh.md, "Deformed polycubes"), so by default several are meshed in turn
 //! ([`PolycubeChoice::Auto`]) until one meets the [`Targets`]; when none does, the best of
-//! them is kept.
+//! them is kept. Then, unless asked not to ([`Mesher`]), the grid-based mesh
+//! ([`crate::voxel`]), which needs no polycube, and the best of all is kept.
 
 use polycube::PolycubeParams;
 use polycube::deform::{DeformFrame, DeformParams};
@@ -30,6 +31,19 @@ pub enum PolycubeChoice {
     Auto,
 }
 
+/// Which mesher [`crate::hex_mesh`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mesher {
+    /// The polycubes of the [`PolycubeChoice`]; when no mesh of theirs meets the [`Targets`],
+    /// the grid-based mesh too ([`crate::voxel`]), and the best of all is kept.
+    Auto,
+    /// Polycubes only (the thesis, 4.3).
+    Polycube,
+    /// The grid-based mesher only.
+    Grid,
+}
+
 /// What a mesh must reach for [`PolycubeChoice::Auto`] to stop trying.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -46,12 +60,15 @@ impl Default for Targets {
     }
 }
 
-/// One polycube tried.
+/// One mesh tried.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Attempt {
-    /// The deformation its polycube was built on (0 iterations: the input itself).
-    pub deform: DeformParams,
-    /// Its charts, when it was built.
+    /// How it was made: [`Mesher::Polycube`] or [`Mesher::Grid`].
+    pub mesher: Mesher,
+    /// The deformation its polycube was built on (0 iterations: the input itself; None for the
+    /// grid).
+    pub deform: Option<DeformParams>,
+    /// Its polycube's charts, when one was built.
     pub charts: Option<usize>,
     /// The mesh's hexes, minimum scaled Jacobian, inverted hexes and Hausdorff distance
     /// (relative), when it was meshed.
@@ -134,11 +151,12 @@ pub(crate) fn is_final(e: &HexError) -> bool {
     )
 }
 
-/// The record of a polycube that was meshed.
-pub(crate) fn meshed(deform: DeformParams, charts: usize, out: &HexOutput, t: &Targets, seconds: f64) -> Attempt {
+/// The record of a mesh (`polycube`: its deformation and charts; None for the grid).
+pub(crate) fn meshed(polycube: Option<(DeformParams, usize)>, out: &HexOutput, t: &Targets, seconds: f64) -> Attempt {
     Attempt {
-        deform,
-        charts: Some(charts),
+        mesher: if polycube.is_some() { Mesher::Polycube } else { Mesher::Grid },
+        deform: polycube.map(|p| p.0),
+        charts: polycube.map(|p| p.1),
         hexes: Some(out.mesh.len()),
         min_scaled_jacobian: Some(out.quality.scaled_jacobian.min),
         inverted: Some(out.quality.inverted),
@@ -150,9 +168,10 @@ pub(crate) fn meshed(deform: DeformParams, charts: usize, out: &HexOutput, t: &T
     }
 }
 
-/// The record of a polycube that was not.
-pub(crate) fn failed(deform: DeformParams, e: &HexError, seconds: f64) -> Attempt {
+/// The record of a polycube (`deform`; None: the grid) that was not meshed.
+pub(crate) fn failed(deform: Option<DeformParams>, e: &HexError, seconds: f64) -> Attempt {
     Attempt {
+        mesher: if deform.is_some() { Mesher::Polycube } else { Mesher::Grid },
         deform,
         charts: None,
         hexes: None,

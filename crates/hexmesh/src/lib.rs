@@ -25,8 +25,11 @@
 //!
 //! [`hex_mesh`] runs it all, for several polycubes in turn when needed ([`attempts`]: the
 //! polycube of a copy of the surface deformed toward the axes, `polycube::deform`, first, then
-//! the surface's own, …, until a mesh meets the quality targets). Tori go through [`torus`] instead: the thesis' primitive of four
-//! cube domains glued end to end, mapped onto the surface from its own axis.
+//! the surface's own, …, until a mesh meets the quality targets), and when none does through
+//! [`voxel`], the grid-based mesher that needs no polycube (the cells of a uniform grid inside
+//! the surface, made manifold, their boundary nodes on the surface, then steps 4–6), keeping
+//! the best mesh. Tori go through [`torus`] instead: the thesis' primitive of four cube domains
+//! glued end to end, mapped onto the surface from its own axis.
 //!
 //! ```
 //! use geometry::generate::icosphere;
@@ -34,7 +37,7 @@
 //! let sphere = icosphere(3);
 //! let p = HexParams { resolution: Resolution::Cells(6), ..Default::default() };
 //! let (pc, out) = hex_mesh(&sphere, &Default::default(), &p).unwrap();
-//! assert_eq!(pc.corners.len(), 8);
+//! assert_eq!(pc.expect("the polycube's mesh meets the targets").corners.len(), 8);
 //! assert_eq!(out.quality.inverted, 0);
 //! // Boundary nodes are on the input surface.
 //! let bvh = geometry::closest::TriangleBvh::new(&sphere);
@@ -56,8 +59,9 @@ pub mod tmesh;
 pub mod torus;
 pub mod uniform;
 pub mod untangle;
+pub mod voxel;
 
-pub use attempts::{Attempt, PolycubeChoice, Targets};
+pub use attempts::{Attempt, Mesher, PolycubeChoice, Targets};
 pub use error::HexError;
 pub use lattice::Lattice;
 pub use metrics::Hausdorff;
@@ -65,3 +69,4 @@ pub use optimise::{OptimiseParams, OptimiseStats};
 pub use pipeline::{HexOutput, HexParams, Resolution, StageQuality, hex_mesh, hex_mesh_from_polycube};
 pub use tmesh::{TMesh, TMeshParams, TMeshStats, tmesh};
 pub use torus::torus_hex_mesh;
+pub use voxel::voxel_hex_mesh;

@@ -10,7 +10,7 @@ use geometry::{HexMesh, QuadMesh, TriMesh};
 use polycube::{PolycubeParams, PolycubeSegmentation, polycube_segmentation};
 use serde::{Deserialize, Serialize};
 
-use crate::attempts::{Attempt, PolycubeChoice, Targets};
+use crate::attempts::{Attempt, Mesher, PolycubeChoice, Targets};
 use crate::error::HexError;
 use crate::lattice::Lattice;
 use crate::metrics::{Hausdorff, hausdorff};
@@ -63,6 +63,8 @@ pub struct HexParams {
     pub polycube_choice: PolycubeChoice,
     /// What a mesh must reach for the choice to stop trying.
     pub targets: Targets,
+    /// Polycubes, the grid, or the grid when no polycube's mesh meets the targets.
+    pub mesher: Mesher,
 }
 
 impl Default for HexParams {
@@ -78,6 +80,7 @@ impl Default for HexParams {
             tmesh: None,
             polycube_choice: PolycubeChoice::Auto,
             targets: Targets::default(),
+            mesher: Mesher::Auto,
         }
     }
 }
@@ -260,8 +263,7 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
         &grid.quads,
         mesh,
         &bvh,
-        &pc.chart_of_face,
-        &inverse,
+        Some((&pc.chart_of_face, &inverse)),
         p.surface_iterations,
         0.5,
     );
@@ -409,19 +411,29 @@ fn signed_volume(x: &[[f64; 3]; 8]) -> f64 {
 /// The whole pipeline: the polycube of `mesh` (`polycube` parameters), then its hex mesh.
 ///
 /// With [`HexParams::polycube_choice`] `Auto` (the default) several polycubes are meshed in
-/// turn until one meets [`HexParams::targets`] ([`crate::attempts`]); `HexOutput::attempts`
-/// says what each gave. Errors about the input or the parameters come from the first; when no
-/// polycube could be meshed, the error is that of the input's own polycube.
+/// turn until one meets [`HexParams::targets`] ([`crate::attempts`]); with [`HexParams::mesher`]
+/// `Auto` (the default) the grid-based mesher ([`crate::voxel`]) is tried when none does, and
+/// the best mesh is kept. `HexOutput::attempts` says what each gave; the polycube returned is
+/// the kept mesh's (None for the grid's). Errors about the input or the parameters come from
+/// the first attempt; when nothing could be meshed, the error is that of the input's own
+/// polycube (of the grid, with [`Mesher::Grid`]).
 pub fn hex_mesh(
     mesh: &TriMesh,
     polycube: &PolycubeParams,
     p: &HexParams,
-) -> Result<(PolycubeSegmentation, HexOutput), HexError> {
+) -> Result<(Option<PolycubeSegmentation>, HexOutput), HexError> {
     use crate::attempts::{Figures, candidates, failed, is_final, meshed};
     let mut records = Vec::new();
-    let mut best: Option<(PolycubeSegmentation, HexOutput, usize)> = None;
     let mut errors: Vec<(bool, HexError)> = Vec::new();
-    for cand in candidates(polycube, p.polycube_choice) {
+    type Best = Option<(Option<PolycubeSegmentation>, HexOutput, usize)>;
+    let keep = |pc: Option<PolycubeSegmentation>, out: HexOutput, at: usize, best: &mut Best| {
+        if best.as_ref().is_none_or(|(_, b, _)| Figures::of(&out).better(&Figures::of(b), &p.targets)) {
+            *best = Some((pc, out, at));
+        }
+    };
+    let mut best: Best = None;
+    let polycubes = if p.mesher == Mesher::Grid { Vec::new() } else { candidates(polycube, p.polycube_choice) };
+    for cand in polycubes {
         let t = Instant::now();
         let result = polycube_segmentation(mesh, &cand)
             .map_err(HexError::from)
@@ -430,19 +442,32 @@ pub fn hex_mesh(
         match result {
             Err(e) if is_final(&e) => return Err(e),
             Err(e) => {
-                records.push(failed(cand.deform, &e, seconds));
+                records.push(failed(Some(cand.deform), &e, seconds));
                 errors.push((cand.deform.iterations == 0, e));
             }
             Ok((pc, out)) => {
-                let record = meshed(cand.deform, pc.charts, &out, &p.targets, seconds);
+                let record = meshed(Some((cand.deform, pc.charts)), &out, &p.targets, seconds);
                 let done = record.meets;
                 records.push(record);
-                if best.as_ref().is_none_or(|(_, b, _)| Figures::of(&out).better(&Figures::of(b), &p.targets)) {
-                    best = Some((pc, out, records.len() - 1));
-                }
+                keep(Some(pc), out, records.len() - 1, &mut best);
                 if done {
                     break;
                 }
+            }
+        }
+    }
+    let met = records.iter().any(|r| r.meets);
+    if p.mesher == Mesher::Grid || (p.mesher == Mesher::Auto && !met) {
+        let t = Instant::now();
+        match crate::voxel::voxel_hex_mesh(mesh, p) {
+            Err(e) if p.mesher == Mesher::Grid || is_final(&e) => return Err(e),
+            Err(e) => {
+                records.push(failed(None, &e, t.elapsed().as_secs_f64()));
+                errors.push((false, e));
+            }
+            Ok(out) => {
+                records.push(meshed(None, &out, &p.targets, t.elapsed().as_secs_f64()));
+                keep(None, out, records.len() - 1, &mut best);
             }
         }
     }

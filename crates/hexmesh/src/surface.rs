@@ -94,7 +94,8 @@ fn corner_sines(q: &[u32; 4], at: &dyn Fn(u32) -> NodeView) -> [f64; 4] {
 }
 
 /// Relaxes the boundary nodes (`pos` and `nodes` indexed by node; interior entries are
-/// ignored) of the boundary `quads` on `input`.
+/// ignored) of the boundary `quads` on `input`. Nodes on polycube edges need the polycube's
+/// chart of each face and its inverse map (`polycube`); without them they stay.
 #[allow(clippy::too_many_arguments)]
 pub fn smooth_surface(
     pos: &mut [[f64; 3]],
@@ -102,8 +103,7 @@ pub fn smooth_surface(
     quads: &[[u32; 4]],
     input: &TriMesh,
     bvh: &TriangleBvh,
-    chart_of_face: &[u32],
-    inverse: &InverseMap,
+    polycube: Option<(&[u32], &InverseMap)>,
     iterations: usize,
     floor: f64,
 ) -> SurfaceStats {
@@ -171,6 +171,7 @@ pub fn smooth_surface(
                 let (_, f, q) = bvh.nearest(target)?;
                 let (x, face, p) = match b.slide {
                     Slide::Edge { axis } => {
+                        let (chart_of_face, inverse) = polycube?;
                         if !b.charts.contains(&chart_of_face[f]) {
                             return None;
                         }

@@ -26,9 +26,19 @@ const HEX_OFFSETS: [[usize; 3]; 8] =
     [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
 
 impl GridMesh {
-    /// The mesh of `lattice`'s inside cells.
+    /// The mesh of `lattice`'s inside cells (a polycube's solid: its boundary must be a sphere).
     pub fn new(lattice: &Lattice) -> Result<GridMesh, HexError> {
-        let [nx, ny, _] = lattice.dims;
+        GridMesh::from_cells(lattice.dims, &lattice.inside, 2)
+    }
+
+    /// The mesh of the cells marked in `inside` (x fastest over `dims`), whose boundary must
+    /// be one closed 2-manifold of Euler characteristic `euler`.
+    pub fn from_cells(dims: [usize; 3], inside: &[bool], euler: i64) -> Result<GridMesh, HexError> {
+        let [nx, ny, _] = dims;
+        let is_inside = |c: [i64; 3]| {
+            (0..3).all(|a| c[a] >= 0 && (c[a] as usize) < dims[a])
+                && inside[c[0] as usize + nx * (c[1] as usize + ny * c[2] as usize)]
+        };
         let node_key = |n: [usize; 3]| n[0] + (nx + 1) * (n[1] + (ny + 1) * n[2]);
         let mut index: HashMap<usize, u32> = HashMap::new();
         let mut nodes = Vec::new();
@@ -41,18 +51,18 @@ impl GridMesh {
         let mut hexes = Vec::new();
         let mut quads = Vec::new();
         let mut quad_direction = Vec::new();
-        for (i, &inside) in lattice.inside.iter().enumerate() {
-            if !inside {
+        for (i, &cell_inside) in inside.iter().enumerate() {
+            if !cell_inside {
                 continue;
             }
-            let c = lattice.cell_coords(i);
+            let c = [i % nx, (i / nx) % ny, i / (nx * ny)];
             hexes.push(HEX_OFFSETS.map(|o| node([c[0] + o[0], c[1] + o[1], c[2] + o[2]])));
             for axis in 0..3 {
                 let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
                 for plus in [true, false] {
                     let mut nb = c.map(|x| x as i64);
                     nb[axis] += if plus { 1 } else { -1 };
-                    if lattice.is_inside(nb) {
+                    if is_inside(nb) {
                         continue;
                     }
                     let corner = |du: usize, dw: usize| {
@@ -75,14 +85,14 @@ impl GridMesh {
         if mesh.hexes.is_empty() {
             return Err(HexError::NotASolid("no lattice cell is inside".into()));
         }
-        mesh.check_boundary()?;
+        mesh.check_boundary(euler)?;
         Ok(mesh)
     }
 
-    /// The boundary is a closed 2-manifold of Euler characteristic 2: every edge in two quads
-    /// (opposite ways), every vertex's quads one fan (one sphere, unless it were a sphere and a
-    /// torus — which a polycube's solid does not give).
-    fn check_boundary(&self) -> Result<(), HexError> {
+    /// The boundary is a closed 2-manifold of Euler characteristic `euler`: every edge in two
+    /// quads (opposite ways), every vertex's quads one fan (2: one sphere, unless it were a
+    /// sphere and a torus — which a polycube's solid does not give).
+    fn check_boundary(&self, euler: i64) -> Result<(), HexError> {
         let mut edges: HashMap<(u32, u32), usize> = HashMap::new();
         for q in &self.quads {
             for i in 0..4 {
@@ -126,9 +136,9 @@ impl GridMesh {
             }
         }
         let (v, e, f) = (on_boundary, edges.len() as i64 / 2, self.quads.len() as i64);
-        if v - e + f != 2 {
+        if v - e + f != euler {
             return Err(HexError::NotASolid(format!(
-                "the boundary has Euler characteristic {} (a sphere has 2)",
+                "the boundary has Euler characteristic {} (the surface has {euler})",
                 v - e + f
             )));
         }

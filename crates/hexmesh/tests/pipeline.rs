@@ -7,11 +7,12 @@ use std::collections::HashMap;
 use geometry::closest::TriangleBvh;
 use geometry::generate::{box_mesh, icosphere};
 use geometry::quality::tet_signed_volume;
-use hexmesh::{HexError, HexOutput, HexParams, Resolution, hex_mesh, hex_mesh_from_polycube};
+use hexmesh::{HexError, HexOutput, HexParams, Mesher, Resolution, hex_mesh, hex_mesh_from_polycube, voxel_hex_mesh};
 use polycube::{PolycubeParams, polycube_segmentation};
 
+/// The polycube pipeline only (the grid-based mesher has tests of its own below).
 fn params(hexes: usize) -> HexParams {
-    HexParams { resolution: Resolution::Hexes(hexes), ..Default::default() }
+    HexParams { resolution: Resolution::Hexes(hexes), mesher: Mesher::Polycube, ..Default::default() }
 }
 
 /// Enclosed volume of a closed triangle surface.
@@ -81,6 +82,7 @@ fn check(input: &geometry::TriMesh, out: &HexOutput, min_sj: f64) {
 fn a_sphere_becomes_a_valid_pillowed_hex_mesh_on_its_surface() {
     let sphere = icosphere(4);
     let (pc, out) = hex_mesh(&sphere, &PolycubeParams::default(), &params(3000)).unwrap();
+    let pc = pc.unwrap();
     assert_eq!((pc.charts, pc.corners.len()), (6, 8));
     check(&sphere, &out, 0.3);
     // Optimisation only raised the minimum.
@@ -144,4 +146,46 @@ fn the_torus_primitive_meshes_a_torus() {
     // Higher genus is refused, cleanly.
     let sphere = icosphere(2);
     assert!(matches!(hexmesh::torus_hex_mesh(&sphere, &params(1000)), Err(HexError::Unsupported(_))));
+}
+
+fn grid(hexes: usize) -> HexParams {
+    HexParams { resolution: Resolution::Hexes(hexes), mesher: Mesher::Grid, ..Default::default() }
+}
+
+#[test]
+fn the_grid_mesher_meshes_a_sphere_and_a_torus() {
+    let sphere = icosphere(4);
+    let (pc, out) = hex_mesh(&sphere, &PolycubeParams::default(), &grid(3000)).unwrap();
+    assert!(pc.is_none());
+    assert_eq!(out.attempts.len(), 1);
+    assert_eq!(out.attempts[0].mesher, Mesher::Grid);
+    check(&sphere, &out, 0.3);
+    // No polycube needed: a genus-1 surface, whose grid solid keeps the hole.
+    let torus = geometry::generate::torus(2.0, 0.6, 64, 32);
+    let out = voxel_hex_mesh(&torus, &grid(4000)).unwrap();
+    check(&torus, &out, 0.3);
+}
+
+#[test]
+fn a_grid_that_closes_the_surfaces_hole_is_refused() {
+    // Hole radius 0.1, cells about 0.6: the grid's solid has no hole, the surface has.
+    let torus = geometry::generate::torus(2.0, 1.9, 64, 32);
+    match voxel_hex_mesh(&torus, &grid(500)) {
+        Err(HexError::NotASolid(m)) => assert!(m.contains("closer than a cell"), "{m}"),
+        other => panic!("{:?}", other.map(|o| o.mesh.len())),
+    }
+}
+
+#[test]
+fn the_grid_mesh_does_not_depend_on_the_thread_count() {
+    let sphere = icosphere(3);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| voxel_hex_mesh(&sphere, &grid(1500)).unwrap())
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.mesh, b.mesh);
 }

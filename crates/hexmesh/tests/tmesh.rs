@@ -8,7 +8,12 @@ use geometry::generate::icosphere;
 use hexmesh::{HexError, HexOutput, HexParams, OptimiseParams, Resolution, TMesh, TMeshParams, hex_mesh};
 
 fn params(cells: usize, tmesh: TMeshParams) -> HexParams {
-    HexParams { resolution: Resolution::Cells(cells), tmesh: Some(tmesh), ..Default::default() }
+    HexParams {
+        resolution: Resolution::Cells(cells),
+        tmesh: Some(tmesh),
+        mesher: hexmesh::Mesher::Polycube,
+        ..Default::default()
+    }
 }
 
 fn sphere_tmesh(p: &HexParams) -> HexOutput {
