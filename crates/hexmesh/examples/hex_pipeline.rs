@@ -416,7 +416,7 @@ fn grid_summary(
     path: &str,
     t: std::time::Instant,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    println!("{path}: grid {:?}, cell {:.4}", out.lattice, out.cell);
+    println!("{path}: grid {:?}, cell {:.4}, {:?}", out.lattice, out.cell, out.grid);
     for (name, s) in &out.stages {
         println!("  {name:>9}: {} hexes, min SJ {:.4}, inverted {}", s.hexes, s.min_scaled_jacobian, s.inverted);
     }

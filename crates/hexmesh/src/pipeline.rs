@@ -144,6 +144,8 @@ pub struct HexOutput {
     pub seconds: Vec<(String, f64)>,
     /// The polycubes [`hex_mesh`] tried, in order (empty from [`hex_mesh_from_polycube`]).
     pub attempts: Vec<Attempt>,
+    /// What the grid-based mesher did to its cells (None from a polycube or the torus).
+    pub grid: Option<crate::voxel::GridStats>,
 }
 
 /// The cell size for a resolution, from the polycube's extent and volume.
@@ -295,6 +297,7 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
         tmesh: f.tmesh,
         seconds,
         attempts: Vec::new(),
+        grid: None,
     })
 }
 

@@ -238,5 +238,6 @@ pub fn torus_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
         tmesh: f.tmesh,
         seconds,
         attempts: Vec::new(),
+        grid: None,
     })
 }

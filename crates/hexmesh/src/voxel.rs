@@ -10,8 +10,11 @@
 //! 2. **Repair.** Only the largest face-connected solid is kept and cavities are filled; where
 //!    cells meet only along an edge or at a corner (the boundary would not be a manifold) the
 //!    outside cell of the configuration nearest the surface is added, until none is left.
-//!    The boundary must then have the input's Euler characteristic: a grid that bridges two
-//!    parts closer than a cell (a handle the surface does not have) is refused.
+//!    The boundary must then have the input's Euler characteristic. Where the grid joins two
+//!    parts of the surface closer than a cell it has handles the surface has not (a pial
+//!    surface's closed sulci); for a sphere the solid is then grown again as a ball from its
+//!    deepest cell, deeper cells first, each cell taken only where it keeps the ball a ball
+//!    ([`grow_ball`]), so every handle is cut where it closed last. Other genera are refused.
 //! 3. **Nodes.** Every boundary node goes to its closest point on the surface, the interior by
 //!    the harmonic extension; then the pipeline's common stages — the boundary quads'
 //!    optimisation on the surface, pillowing (which gives the hexes at the boundary one face
@@ -35,6 +38,18 @@ use crate::placement::{BoundaryNode, Slide, harmonic_interior};
 use crate::surface::{optimise_quads, smooth_surface};
 use crate::uniform::GridMesh;
 
+/// What the grid-based mesher did to its cells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct GridStats {
+    /// Cells whose centres the surface winds around.
+    pub cells_inside: usize,
+    /// Cells the repair added (where cells met only along an edge or at a corner).
+    pub added: usize,
+    /// Cells left out of the ball grown when the repaired solid's topology was not the
+    /// surface's ([`grow_ball`]).
+    pub left_out: usize,
+}
+
 /// The grid: cells of size `cell` from `origin`, `dims` along each axis.
 #[derive(Debug, Clone)]
 pub struct VoxelGrid {
@@ -46,8 +61,13 @@ pub struct VoxelGrid {
     pub dims: [usize; 3],
     /// Per cell (x fastest), whether it is in the solid.
     pub inside: Vec<bool>,
+    /// Cells whose centres the surface winds around.
+    pub inside_before: usize,
     /// Cells the repair added.
     pub added: usize,
+    /// Inside cells left out of the grown ball ([`grow_ball`]; 0 when the repaired solid had the
+    /// surface's topology).
+    pub left_out: usize,
 }
 
 impl VoxelGrid {
@@ -65,29 +85,38 @@ impl VoxelGrid {
     }
 }
 
-/// The cells of size `cell` whose centres the surface winds around, over its bounding box with
-/// one empty layer on every side.
-fn inside_cells(mesh: &TriMesh, cell: f64) -> Result<VoxelGrid, HexError> {
+/// The grid of cells of size `cell` over the surface's bounding box, with one empty layer on
+/// every side.
+fn grid_over(mesh: &TriMesh, cell: f64) -> Result<VoxelGrid, HexError> {
     let bb = mesh.bounding_box();
-    let extent: Vec<f64> = (0..3).map(|a| bb.max[a] - bb.min[a]).collect();
-    let cells: Vec<f64> = extent.iter().map(|e| (e / cell).ceil() + 2.0).collect();
+    let cells: Vec<f64> = (0..3).map(|a| ((bb.max[a] - bb.min[a]) / cell).ceil() + 2.0).collect();
     if cells.iter().product::<f64>() > 2e8 {
         return Err(HexError::InvalidParameter { name: "resolution", message: "too fine for the grid".into() });
     }
     let dims = [0, 1, 2].map(|a| cells[a] as usize);
     // Centred on the box, shifted by a small irrational fraction of a cell so that no column
-    // line runs exactly through a mesh vertex or edge of a mesh built on a regular grid.
+    // line runs exactly through a vertex or an edge of a mesh built on a regular grid.
     let shift = [0.0, 1e-4 * std::f64::consts::SQRT_2, 1e-4 * std::f64::consts::E];
     let origin = [0, 1, 2].map(|a| 0.5 * (bb.min[a] + bb.max[a]) - 0.5 * dims[a] as f64 * cell + shift[a] * cell);
-    let [nx, ny, nz] = dims;
-    // Column (j, k) is the line y = y_j, z = z_k; each triangle crossing it gives (column, x,
-    // ±1: entering or leaving along +x).
+    let inside = vec![false; dims.iter().product()];
+    Ok(VoxelGrid { origin, cell, dims, inside, inside_before: 0, added: 0, left_out: 0 })
+}
+
+/// Along the lines of cell centres parallel to `axis`: whether each cell's winding number is
+/// not 0 (the surface winds around its centre).
+fn sweep(mesh: &TriMesh, g: &VoxelGrid, axis: usize) -> Vec<bool> {
+    let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
+    let (origin, cell, dims) = (g.origin, g.cell, g.dims);
+    let (nu, nw) = (dims[u], dims[w]);
+    // Each triangle crossing line (j, k) (at u_j, w_k) gives (line, position along the axis,
+    // +1 entering or −1 leaving along +axis).
     let mut crossings: Vec<(usize, f64, i32)> = mesh
         .triangles
         .par_iter()
         .flat_map_iter(|t| {
             let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
-            let area2 = (b[1] - a[1]) * (c[2] - a[2]) - (c[1] - a[1]) * (b[2] - a[2]);
+            // The axis component of the normal, for the cyclic order (axis, u, w).
+            let area2 = (b[u] - a[u]) * (c[w] - a[w]) - (c[u] - a[u]) * (b[w] - a[w]);
             let mut out = Vec::new();
             if area2 == 0.0 {
                 return out.into_iter();
@@ -96,52 +125,162 @@ fn inside_cells(mesh: &TriMesh, cell: f64) -> Result<VoxelGrid, HexError> {
             let hi = |k: usize| a[k].max(b[k]).max(c[k]);
             let first = |k: usize| (((lo(k) - origin[k]) / cell - 0.5).ceil().max(0.0)) as usize;
             let last = |k: usize, n: usize| (((hi(k) - origin[k]) / cell - 0.5).floor()).min(n as f64 - 1.0);
-            let (j1, k1) = (last(1, ny), last(2, nz));
+            let (j1, k1) = (last(u, nu), last(w, nw));
             if j1 < 0.0 || k1 < 0.0 {
                 return out.into_iter();
             }
-            for k in first(2)..=k1 as usize {
-                let z = origin[2] + (k as f64 + 0.5) * cell;
-                for j in first(1)..=j1 as usize {
-                    let y = origin[1] + (j as f64 + 0.5) * cell;
+            for k in first(w)..=k1 as usize {
+                let z = origin[w] + (k as f64 + 0.5) * cell;
+                for j in first(u)..=j1 as usize {
+                    let y = origin[u] + (j as f64 + 0.5) * cell;
                     // Barycentric coordinates of (y, z) in the projected triangle.
-                    let wa = ((b[1] - y) * (c[2] - z) - (c[1] - y) * (b[2] - z)) / area2;
-                    let wb = ((c[1] - y) * (a[2] - z) - (a[1] - y) * (c[2] - z)) / area2;
+                    let wa = ((b[u] - y) * (c[w] - z) - (c[u] - y) * (b[w] - z)) / area2;
+                    let wb = ((c[u] - y) * (a[w] - z) - (a[u] - y) * (c[w] - z)) / area2;
                     let wc = 1.0 - wa - wb;
                     if wa < 0.0 || wb < 0.0 || wc < 0.0 {
                         continue;
                     }
-                    let x = wa * a[0] + wb * b[0] + wc * c[0];
-                    // The normal's x component has the sign of area2: leaving when positive.
-                    out.push((j + ny * k, x, if area2 > 0.0 { -1 } else { 1 }));
+                    let x = wa * a[axis] + wb * b[axis] + wc * c[axis];
+                    out.push((j + nu * k, x, if area2 > 0.0 { -1 } else { 1 }));
                 }
             }
             out.into_iter()
         })
         .collect();
     crossings.sort_by(|p, q| p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)));
-    let mut inside = vec![false; nx * ny * nz];
+    let n = dims.iter().product();
+    let mut inside = vec![false; n];
     let mut s = 0;
     while s < crossings.len() {
-        let col = crossings[s].0;
+        let line = crossings[s].0;
         let mut e = s;
-        while e < crossings.len() && crossings[e].0 == col {
+        while e < crossings.len() && crossings[e].0 == line {
             e += 1;
         }
-        let (j, k) = (col % ny, col / ny);
-        let mut winding = 0;
-        let mut next = s;
-        for i in 0..nx {
-            let x = origin[0] + (i as f64 + 0.5) * cell;
+        let (j, k) = (line % nu, line / nu);
+        let (mut winding, mut next) = (0, s);
+        for i in 0..dims[axis] {
+            let mut c = [0; 3];
+            (c[axis], c[u], c[w]) = (i, j, k);
+            let at = g.index(c);
+            let x = origin[axis] + (i as f64 + 0.5) * cell;
             while next < e && crossings[next].1 < x {
                 winding += crossings[next].2;
                 next += 1;
             }
-            inside[i + nx * (j + ny * k)] = winding != 0;
+            inside[at] = winding != 0;
         }
         s = e;
     }
-    Ok(VoxelGrid { origin, cell, dims, inside, added: 0 })
+    inside
+}
+
+/// The cells whose centres the surface winds around (along x).
+fn inside_cells(mesh: &TriMesh, cell: f64) -> Result<VoxelGrid, HexError> {
+    let mut g = grid_over(mesh, cell)?;
+    g.inside = sweep(mesh, &g, 0);
+    g.inside_before = g.count();
+    Ok(g)
+}
+
+/// Whether the faces of a cube in `set` (bit 2a: the +a face, 2a + 1: the −a face) form one
+/// disk on its surface: non-empty, not all six, and both they and the others edge-connected
+/// (two faces share an edge unless they are opposite).
+pub fn faces_are_a_disk(set: u8) -> bool {
+    let connected = |set: u8| {
+        let first = set.trailing_zeros() as u8;
+        let mut seen = 1u8 << first;
+        let mut stack = vec![first];
+        while let Some(f) = stack.pop() {
+            for g in 0..6u8 {
+                if g / 2 != f / 2 && set & (1 << g) != 0 && seen & (1 << g) == 0 {
+                    seen |= 1 << g;
+                    stack.push(g);
+                }
+            }
+        }
+        seen == set
+    };
+    let others = !set & 0x3f;
+    set != 0 && others != 0 && connected(set) && connected(others)
+}
+
+/// A solid of the surface's inside cells with the topology of a ball: grown from the deepest
+/// cell, the deeper cells first, taking a cell only when the faces it shares with the solid
+/// form one disk on it and every 2×2×2 block at its corners stays manifold — so each step
+/// glues a cube onto the ball along a disk, and the ball stays a ball (a simple point in the
+/// sense of digital topology). Where the grid would join two parts of the surface closer than
+/// a cell into a handle, the last cell that would close it is left out.
+fn grow_ball(g: &VoxelGrid, bvh: &TriangleBvh) -> Vec<bool> {
+    let [nx, ny, nz] = g.dims;
+    let n = g.inside.len();
+    let depth: Vec<f64> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            if !g.inside[i] {
+                return -1.0;
+            }
+            let c = [i % nx, (i / nx) % ny, i / (nx * ny)];
+            bvh.nearest(g.centre(c)).map_or(0.0, |r| r.0)
+        })
+        .collect();
+    let disk: Vec<bool> = (0..64u8).map(faces_are_a_disk).collect();
+    let manifold: Vec<bool> = (0..=255u8).map(block_is_manifold).collect();
+    let mut ball = vec![false; n];
+    let Some(seed) = (0..n).filter(|&i| g.inside[i]).max_by(|&a, &b| depth[a].total_cmp(&depth[b]).then(b.cmp(&a)))
+    else {
+        return ball;
+    };
+    // Deepest first; among equals the lower index (depths are ≥ 0, so their bits order them).
+    let mut heap = std::collections::BinaryHeap::from([(depth[seed].to_bits(), std::cmp::Reverse(seed))]);
+    let coords = |i: usize| [i % nx, (i / nx) % ny, i / (nx * ny)];
+    while let Some((_, std::cmp::Reverse(i))) = heap.pop() {
+        if ball[i] {
+            continue;
+        }
+        let c = coords(i);
+        let mut shared = 0u8;
+        for d in 0..6 {
+            let (a, up) = (d / 2, d % 2 == 0);
+            let mut nb = c;
+            nb[a] = if up { c[a] + 1 } else { c[a] - 1 };
+            if ball[g.index(nb)] {
+                shared |= 1 << d;
+            }
+        }
+        if i != seed && !disk[shared as usize] {
+            continue;
+        }
+        // The eight blocks at its corners, with it in the ball.
+        let blocks_ok = (0..8).all(|corner| {
+            let base = [0, 1, 2].map(|a| c[a] + ((corner >> a) & 1) - 1);
+            let mut mask = 0u8;
+            for bit in 0..8 {
+                let cc = [base[0] + (bit & 1), base[1] + ((bit >> 1) & 1), base[2] + ((bit >> 2) & 1)];
+                let j = g.index(cc);
+                if ball[j] || j == i {
+                    mask |= 1 << bit;
+                }
+            }
+            manifold[mask as usize]
+        });
+        if !blocks_ok {
+            continue;
+        }
+        ball[i] = true;
+        for nb in face_neighbours(g.dims, c) {
+            let j = g.index(nb);
+            if g.inside[j]
+                && !ball[j]
+                && (1..nx - 1).contains(&nb[0])
+                && (1..ny - 1).contains(&nb[1])
+                && (1..nz - 1).contains(&nb[2])
+            {
+                heap.push((depth[j].to_bits(), std::cmp::Reverse(j)));
+            }
+        }
+    }
+    ball
 }
 
 /// Face neighbours of cell `c`.
@@ -198,7 +337,7 @@ fn components(g: &VoxelGrid, value: bool) -> (Vec<usize>, Vec<usize>) {
 /// Whether the cells of a 2×2×2 block (bit 0: +x, bit 1: +y, bit 2: +z) in `mask` and those
 /// not in it are each face-connected within the block — the boundary between them is then a
 /// disk at the block's centre node.
-fn block_is_manifold(mask: u8) -> bool {
+pub fn block_is_manifold(mask: u8) -> bool {
     let connected = |set: u8| {
         if set == 0 {
             return true;
@@ -297,18 +436,48 @@ fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh) -> Result<(), HexError> {
         add.sort_unstable();
         add.dedup();
         for &i in &add {
-            if !g.inside[i] {
-                g.inside[i] = true;
-                g.added += 1;
-            }
+            g.inside[i] = true;
+            g.added += 1;
         }
         fill_cavities(g);
     }
     Err(HexError::NotASolid("the grid's solid could not be made manifold".into()))
 }
 
-/// The grid solid of `mesh` at the resolution asked (made manifold).
-pub fn voxel_solid(mesh: &TriMesh, bvh: &TriangleBvh, r: Resolution) -> Result<VoxelGrid, HexError> {
+/// The manifold solid of cell size `cell` and its hexes, whose boundary has Euler
+/// characteristic `euler`: repaired, and when its topology is not the surface's (and that is a
+/// sphere's), the ball grown in it.
+fn solid_at(mesh: &TriMesh, bvh: &TriangleBvh, cell: f64, euler: i64) -> Result<(VoxelGrid, GridMesh), HexError> {
+    let mut g = inside_cells(mesh, cell)?;
+    repair(&mut g, bvh)?;
+    match GridMesh::from_cells(g.dims, &g.inside, euler) {
+        Ok(m) => return Ok((g, m)),
+        Err(HexError::NotASolid(_)) => {}
+        Err(e) => return Err(e),
+    }
+    if euler != 2 {
+        return Err(HexError::NotASolid(format!(
+            "the grid's solid has another topology than the surface: it joins parts of the surface closer than a cell ({:.4}); make the cells smaller",
+            g.cell
+        )));
+    }
+    // A sphere: the ball grown inside it, which leaves out the cells that would close a handle.
+    let before = g.count();
+    g.inside = grow_ball(&g, bvh);
+    g.left_out = before - g.count();
+    let m = GridMesh::from_cells(g.dims, &g.inside, euler).map_err(|e| match e {
+        HexError::NotASolid(m) => {
+            HexError::NotASolid(format!("{m}: the grid's ball is not one (cell {:.4}); make the cells smaller", g.cell))
+        }
+        e => e,
+    })?;
+    Ok((g, m))
+}
+
+/// The grid solid of `mesh` at the resolution asked (manifold, of the surface's Euler
+/// characteristic) and its hexes.
+pub fn voxel_solid(mesh: &TriMesh, bvh: &TriangleBvh, r: Resolution) -> Result<(VoxelGrid, GridMesh), HexError> {
+    let euler = geometry::Topology::new(mesh).map_err(polycube::PolycubeError::from)?.euler_characteristic();
     let bb = mesh.bounding_box();
     let longest = (0..3).map(|a| bb.max[a] - bb.min[a]).fold(0.0, f64::max);
     let mut cell = match r {
@@ -320,20 +489,18 @@ pub fn voxel_solid(mesh: &TriMesh, bvh: &TriangleBvh, r: Resolution) -> Result<V
     if !(cell > 0.0 && cell.is_finite()) {
         return Err(HexError::NotASolid("the surface encloses no volume".into()));
     }
-    let mut g = inside_cells(mesh, cell)?;
-    repair(&mut g, bvh)?;
+    let mut solid = solid_at(mesh, bvh, cell, euler)?;
     if let Resolution::Hexes(n) = r {
         for _ in 0..4 {
-            let ratio = g.count() as f64 / n as f64;
+            let ratio = solid.0.count() as f64 / n as f64;
             if (0.9..=1.1).contains(&ratio) {
                 break;
             }
             cell *= ratio.cbrt();
-            g = inside_cells(mesh, cell)?;
-            repair(&mut g, bvh)?;
+            solid = solid_at(mesh, bvh, cell, euler)?;
         }
     }
-    Ok(g)
+    Ok(solid)
 }
 
 /// Hex mesh of a closed surface by the grid-based method (module doc).
@@ -346,18 +513,10 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
             topo.num_components
         )));
     }
-    let euler = topo.euler_characteristic();
     let t = std::time::Instant::now();
     let mut seconds = Vec::new();
     let bvh = TriangleBvh::new(mesh);
-    let g = voxel_solid(mesh, &bvh, p.resolution)?;
-    let grid = GridMesh::from_cells(g.dims, &g.inside, euler).map_err(|e| match e {
-        HexError::NotASolid(m) => HexError::NotASolid(format!(
-            "{m}: the grid joins parts of the surface closer than a cell ({:.4}); make the cells smaller",
-            g.cell
-        )),
-        e => e,
-    })?;
+    let (g, grid) = voxel_solid(mesh, &bvh, p.resolution)?;
     seconds.push(("lattice".to_string(), t.elapsed().as_secs_f64()));
     let t = std::time::Instant::now();
     let on = grid.boundary_nodes();
@@ -407,24 +566,6 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
         tmesh: f.tmesh,
         seconds,
         attempts: Vec::new(),
+        grid: Some(GridStats { cells_inside: g.inside_before, added: g.added, left_out: g.left_out }),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_block_table_knows_edges_and_corners() {
-        assert!(block_is_manifold(0));
-        assert!(block_is_manifold(0xff));
-        assert!(block_is_manifold(0b0000_0001));
-        assert!(block_is_manifold(0b0000_0011));
-        // Two cells sharing only an edge, or only a corner.
-        assert!(!block_is_manifold(0b0000_1001));
-        assert!(!block_is_manifold(0b1000_0001));
-        // Their complements too.
-        assert!(!block_is_manifold(!0b0000_1001));
-        assert!(!block_is_manifold(!0b1000_0001));
-    }
 }

@@ -189,3 +189,57 @@ fn the_grid_mesh_does_not_depend_on_the_thread_count() {
     let (a, b) = (run(1), run(2));
     assert_eq!(a.mesh, b.mesh);
 }
+
+#[test]
+fn a_handle_the_grid_adds_to_a_sphere_is_cut() {
+    // A C-shaped ring (genus 0) whose slit, one voxel wide, is narrower than the hex cells:
+    // the grid's solid closes it into a ring, and the ball grown in it opens it again.
+    let (n, h) = (40usize, 6usize);
+    let mut solid = geometry::Grid3::filled([n, n, h], false);
+    for z in 1..h - 1 {
+        for y in 0..n {
+            for x in 0..n {
+                let (dx, dy) = (x as f64 + 0.5 - 20.0, y as f64 + 0.5 - 20.0);
+                let r = dx.hypot(dy);
+                let slit = dx > 0.0 && y == 21;
+                if (8.0..16.0).contains(&r) && !slit {
+                    let i = solid.index(x, y, z);
+                    solid.data[i] = true;
+                }
+            }
+        }
+    }
+    let c = geometry::generate::voxel_surface(&solid);
+    let topo = geometry::Topology::new(&c).unwrap();
+    assert_eq!(topo.genus(), Some(0));
+    let out = voxel_hex_mesh(&c, &HexParams { resolution: Resolution::Size(2.5), ..grid(0) }).unwrap();
+    let stats = out.grid.unwrap();
+    assert!(stats.left_out > 0, "{stats:?}");
+    assert_eq!(out.quality.inverted, 0);
+    out.mesh.validate().unwrap();
+    // The mesh's boundary is a sphere again: V − E + F = 2 over its quads.
+    let b = &out.boundary;
+    let mut edges = std::collections::HashSet::new();
+    for q in &b.cells {
+        for i in 0..4 {
+            let (u, v) = (q[i].min(q[(i + 1) % 4]), q[i].max(q[(i + 1) % 4]));
+            edges.insert((u, v));
+        }
+    }
+    let verts: std::collections::HashSet<u32> = b.cells.iter().flatten().copied().collect();
+    assert_eq!(verts.len() as i64 - edges.len() as i64 + b.cells.len() as i64, 2);
+}
+
+#[test]
+fn the_disk_and_block_tables() {
+    // Checked through the grid mesher's public behaviour above; here the two local tests
+    // that make it: shared faces forming a disk, and manifold 2×2×2 blocks.
+    use hexmesh::voxel::{block_is_manifold, faces_are_a_disk};
+    assert!(faces_are_a_disk(0b000001));
+    assert!(faces_are_a_disk(0b000101)); // +x and +y: adjacent
+    assert!(!faces_are_a_disk(0b000011)); // +x and −x: opposite
+    assert!(!faces_are_a_disk(0b001111)); // four round the z axis: an annulus
+    assert!(faces_are_a_disk(0b011111)); // five
+    assert!(!faces_are_a_disk(0b111111) && !faces_are_a_disk(0));
+    assert!(block_is_manifold(0b0000_0011) && !block_is_manifold(0b1000_0001));
+}
