@@ -71,7 +71,7 @@ fn bench(c: &mut Criterion) {
     });
     let bvh = geometry::closest::TriangleBvh::new(&mesh);
     g.bench_function("voxel_solid", |b| {
-        b.iter(|| black_box(hexmesh::voxel::voxel_solid(&mesh, &bvh, p.resolution).map(|s| s.0.count())))
+        b.iter(|| black_box(hexmesh::voxel::voxel_solid(&mesh, &bvh, p.resolution, 0.0).map(|s| s.0.count())))
     });
     g.bench_function("grid_to_hex", |b| {
         b.iter(|| black_box(hexmesh::voxel_hex_mesh(&mesh, &p).map(|o| o.quality.inverted)))

@@ -14,8 +14,8 @@ use crate::outcome::input;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Closed triangle surface (.off .obj .ply .stl): genus 0 through its polycube (or the
-    /// grid, --mesher), genus 1 by the torus primitive (or the grid with --mesher grid).
+    /// Closed triangle surface (.off .obj .ply .stl): genus 0 through its polycube, genus 1 by
+    /// the torus primitive, any genus by the grid (--mesher).
     pub input: PathBuf,
     /// About this many hexes before pillowing (the default resolution).
     #[arg(long, conflicts_with_all = ["cells", "size"])]
@@ -78,8 +78,9 @@ pub struct Args {
     /// must stay within to stop trying [default: 0.01].
     #[arg(long)]
     pub target_hausdorff: Option<f64>,
-    /// Which mesher: `auto` the polycubes of --deform, then — when no mesh of theirs meets the
-    /// targets — the grid-based mesher, keeping the best; `polycube` only the polycubes (the
+    /// Which mesher: `auto` the polycubes of --deform (the torus primitive for genus 1), then —
+    /// when no mesh of theirs meets the targets, or they refuse the genus — the grid-based
+    /// mesher, keeping the best; `polycube` only the polycubes or the torus primitive (the
     /// thesis); `grid` only the grid-based mesher (cells of a uniform grid inside the surface,
     /// their boundary nodes on it: docs/hexmesh.md, "The grid-based mesher").
     #[arg(long, value_enum, default_value_t = MesherArg::Auto)]
@@ -276,9 +277,6 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         ..Default::default()
     };
     let pcp = PolycubeParams { segmentation: seg, deform, ..Default::default() };
-    // A torus goes to the torus primitive; every other genus to the polycube (which refuses
-    // anything but a sphere).
-    let genus = geometry::Topology::new(&mesh).ok().and_then(|t| t.genus());
     let defaults = HexParams::default();
     let params = HexParams {
         resolution,
@@ -300,27 +298,22 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         mesher: a.mesher.into(),
         ..defaults
     };
-    let (out, polycube, primitive) = if genus == Some(1) && a.mesher != MesherArg::Grid {
-        let out = hexmesh::torus_hex_mesh(&mesh, &params).with_context(|| format!("hex mesh of {name}"))?;
-        (out, None, "torus")
-    } else if genus == Some(1) {
-        let out = hexmesh::voxel_hex_mesh(&mesh, &params).with_context(|| format!("hex mesh of {name}"))?;
-        (out, None, "grid")
-    } else {
-        let (pc, out) = hex_mesh(&mesh, &pcp, &params).with_context(|| format!("hex mesh of {name}"))?;
-        let kept = out.attempts.iter().find(|t| t.kept);
-        let polycubes = out.attempts.iter().filter(|t| t.mesher == hexmesh::Mesher::Polycube);
-        let summary = pc.map(|pc| PolycubeSummary {
-            charts: pc.charts,
-            corners: pc.corners.len(),
-            sides_given: pc.sides_given,
-            deform: kept.and_then(|t| t.deform).unwrap_or(pcp.deform),
-            attempts: polycubes.clone().count(),
-            seconds: polycubes.map(|t| t.seconds).sum(),
-        });
-        let primitive = if summary.is_some() { "polycube" } else { "grid" };
-        (out, summary, primitive)
+    let (pc, out) = hex_mesh(&mesh, &pcp, &params).with_context(|| format!("hex mesh of {name}"))?;
+    let kept = out.attempts.iter().find(|t| t.kept);
+    let primitive = match kept.map(|t| t.method) {
+        Some(hexmesh::Method::Torus) => "torus",
+        Some(hexmesh::Method::Grid) => "grid",
+        _ => "polycube",
     };
+    let polycubes = out.attempts.iter().filter(|t| t.method == hexmesh::Method::Polycube);
+    let polycube = pc.map(|pc| PolycubeSummary {
+        charts: pc.charts,
+        corners: pc.corners.len(),
+        sides_given: pc.sides_given,
+        deform: kept.and_then(|t| t.deform).unwrap_or(pcp.deform),
+        attempts: polycubes.clone().count(),
+        seconds: polycubes.map(|t| t.seconds).sum(),
+    });
     geometry::io::write_cell_mesh(&a.output, &out.mesh.clone().into())
         .with_context(|| format!("writing {}", a.output.display()))?;
     if let Some(path) = &a.output_boundary {
@@ -389,7 +382,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         hausdorff: out.hausdorff,
         primitive,
         polycube,
-        attempts: out.attempts.len().max(1),
+        attempts: out.attempts.len(),
         stages: out.stages.clone(),
         tmesh,
         params,

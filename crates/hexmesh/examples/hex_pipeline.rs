@@ -26,6 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let p = HexParams {
         resolution: Resolution::Hexes(hexes),
         pillow,
+        pillow_depth: env_or("PILLOW_DEPTH", HexParams::default().pillow_depth)?,
         surface_iterations,
         optimise: OptimiseParams {
             passes,
@@ -41,10 +42,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     let t = std::time::Instant::now();
-    // VOXEL=1: the grid-based mesher instead of a polycube.
+    // VOXEL=1: the grid-based mesher instead of a polycube (its shifts in turn, or only
+    // GRID_SHIFT).
     if std::env::var("VOXEL").is_ok() {
-        let p = HexParams { mesher: hexmesh::Mesher::Grid, ..p };
-        let (_, out) = hex_mesh(&mesh, &Default::default(), &p)?;
+        let out = match std::env::var("GRID_SHIFT") {
+            Ok(s) => hexmesh::voxel_hex_mesh(&mesh, &HexParams { grid_shift: s.parse()?, ..p })?,
+            Err(_) => hex_mesh(&mesh, &Default::default(), &HexParams { mesher: hexmesh::Mesher::Grid, ..p })?.1,
+        };
+        for a in &out.attempts {
+            println!("  attempt: {a:?}");
+        }
         return grid_summary(&mesh, &out, path, t);
     }
     // DEFORM=k: only the polycube of the copy deformed by k rounds (DEFORM_SMOOTH, DEFORM_STEP),
@@ -66,7 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let moved = geometry::TriMesh::new(polycube::deform::deform(&mesh, &deform)?, mesh.triangles.clone());
                 geometry::io::write_mesh(std::path::Path::new(&out), &moved)?;
             }
-            let given = HexParams { polycube_choice: hexmesh::PolycubeChoice::Given, ..p };
+            let given = HexParams { polycube_choice: hexmesh::PolycubeChoice::Given, mesher: hexmesh::Mesher::Polycube, ..p };
             hex_mesh(&mesh, &polycube::PolycubeParams { deform, ..Default::default() }, &given)?
         }
         Err(_) => hex_mesh(&mesh, &Default::default(), &p)?,
@@ -446,6 +453,16 @@ fn grid_summary(
     sj.sort_by(|a, b| a.0.total_cmp(&b.0));
     let below = |x: f64| sj.iter().filter(|s| s.0 < x).count();
     println!("  hexes with SJ < 0.1 / 0.2 / 0.3: {} / {} / {}", below(0.1), below(0.2), below(0.3));
+    let b = &out.boundary;
+    let quad_sj: Vec<f64> =
+        b.cells.iter().map(|q| geometry::quality::quad_scaled_jacobian(&q.map(|v| b.positions[v as usize]))).collect();
+    println!(
+        "  boundary quads SJ < 0.1 / 0.2 / 0.3: {} / {} / {}, min {:.3}",
+        quad_sj.iter().filter(|&&s| s < 0.1).count(),
+        quad_sj.iter().filter(|&&s| s < 0.2).count(),
+        quad_sj.iter().filter(|&&s| s < 0.3).count(),
+        quad_sj.iter().copied().fold(f64::INFINITY, f64::min)
+    );
     for &(s, e) in sj.iter().take(8) {
         let h = m.cells[e];
         let c = h.map(|v| m.positions[v as usize]);

@@ -6,7 +6,9 @@
 //! surface (docs/hexmesh.md, "Deformed polycubes"), so by default several are meshed in turn
 //! ([`PolycubeChoice::Auto`]) until one meets the [`Targets`]; when none does, the best of
 //! them is kept. Then, unless asked not to ([`Mesher`]), the grid-based mesh
-//! ([`crate::voxel`]), which needs no polycube, and the best of all is kept.
+//! ([`crate::voxel`]), which needs no polycube, and the best of all is kept; the grid also
+//! takes the surfaces the polycube and the torus primitive refuse (genus 2 and more, a torus
+//! whose tube is not star-shaped).
 
 use polycube::PolycubeParams;
 use polycube::deform::{DeformFrame, DeformParams};
@@ -31,16 +33,30 @@ pub enum PolycubeChoice {
     Auto,
 }
 
-/// Which mesher [`crate::hex_mesh`] uses.
+/// Which meshers [`crate::hex_mesh`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Mesher {
-    /// The polycubes of the [`PolycubeChoice`]; when no mesh of theirs meets the [`Targets`],
-    /// the grid-based mesh too ([`crate::voxel`]), and the best of all is kept.
+    /// The thesis' first (the polycubes of the [`PolycubeChoice`] for a sphere, the torus
+    /// primitive for a torus); when no mesh of theirs meets the [`Targets`], or the surface's
+    /// genus is one they do not handle, the grid-based mesh too ([`crate::voxel`]), and the
+    /// best of all is kept.
     Auto,
-    /// Polycubes only (the thesis, 4.3).
+    /// The polycubes, or the torus primitive for genus 1, only (the thesis, 4.3).
     Polycube,
     /// The grid-based mesher only.
+    Grid,
+}
+
+/// How a mesh was made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Through a polycube ([`crate::hex_mesh_from_polycube`]).
+    Polycube,
+    /// The torus primitive ([`crate::torus`]).
+    Torus,
+    /// The grid-based mesher ([`crate::voxel`]).
     Grid,
 }
 
@@ -63,11 +79,13 @@ impl Default for Targets {
 /// One mesh tried.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Attempt {
-    /// How it was made: [`Mesher::Polycube`] or [`Mesher::Grid`].
-    pub mesher: Mesher,
+    /// How it was made.
+    pub method: Method,
     /// The deformation its polycube was built on (0 iterations: the input itself; None for the
-    /// grid).
+    /// torus and the grid).
     pub deform: Option<DeformParams>,
+    /// The grid's shift in cells ([`Method::Grid`]).
+    pub grid_shift: Option<f64>,
     /// Its polycube's charts, when one was built.
     pub charts: Option<usize>,
     /// The mesh's hexes, minimum scaled Jacobian, inverted hexes and Hausdorff distance
@@ -151,11 +169,18 @@ pub(crate) fn is_final(e: &HexError) -> bool {
     )
 }
 
-/// The record of a mesh (`polycube`: its deformation and charts; None for the grid).
-pub(crate) fn meshed(polycube: Option<(DeformParams, usize)>, out: &HexOutput, t: &Targets, seconds: f64) -> Attempt {
+/// The record of a mesh (`polycube`: its deformation and charts, for [`Method::Polycube`]).
+pub(crate) fn meshed(
+    method: Method,
+    polycube: Option<(DeformParams, usize)>,
+    out: &HexOutput,
+    t: &Targets,
+    seconds: f64,
+) -> Attempt {
     Attempt {
-        mesher: if polycube.is_some() { Mesher::Polycube } else { Mesher::Grid },
+        method,
         deform: polycube.map(|p| p.0),
+        grid_shift: None,
         charts: polycube.map(|p| p.1),
         hexes: Some(out.mesh.len()),
         min_scaled_jacobian: Some(out.quality.scaled_jacobian.min),
@@ -168,11 +193,12 @@ pub(crate) fn meshed(polycube: Option<(DeformParams, usize)>, out: &HexOutput, t
     }
 }
 
-/// The record of a polycube (`deform`; None: the grid) that was not meshed.
-pub(crate) fn failed(deform: Option<DeformParams>, e: &HexError, seconds: f64) -> Attempt {
+/// The record of an attempt that gave no mesh (`deform`: its polycube's).
+pub(crate) fn failed(method: Method, deform: Option<DeformParams>, e: &HexError, seconds: f64) -> Attempt {
     Attempt {
-        mesher: if deform.is_some() { Mesher::Polycube } else { Mesher::Grid },
+        method,
         deform,
+        grid_shift: None,
         charts: None,
         hexes: None,
         min_scaled_jacobian: None,

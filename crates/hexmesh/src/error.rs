@@ -12,6 +12,9 @@ pub enum HexError {
     /// The polycube's solid cannot be told from its polygons (they cross one another).
     #[error("the polycube's polygons do not bound one solid ({0}); it is not meshed")]
     NotASolid(String),
+    /// The grid-based mesher's cells do not make a solid of the surface's topology.
+    #[error("the grid-based mesh {0}; it is not meshed")]
+    Grid(String),
     /// A boundary node of the grid found no surface point through the inverse map.
     #[error("{misses} boundary nodes of the grid are not on the polycube (inverse map misses)")]
     InverseMiss {

@@ -61,7 +61,7 @@ pub mod uniform;
 pub mod untangle;
 pub mod voxel;
 
-pub use attempts::{Attempt, Mesher, PolycubeChoice, Targets};
+pub use attempts::{Attempt, Mesher, Method, PolycubeChoice, Targets};
 pub use error::HexError;
 pub use lattice::Lattice;
 pub use metrics::Hausdorff;

@@ -65,6 +65,9 @@ pub struct HexParams {
     pub targets: Targets,
     /// Polycubes, the grid, or the grid when no polycube's mesh meets the targets.
     pub mesher: Mesher,
+    /// The grid-based mesher's grid shifted by this fraction of a cell along every axis
+    /// ([`crate::voxel_hex_mesh`]; [`hex_mesh`] tries [`crate::voxel::GRID_SHIFTS`] instead).
+    pub grid_shift: f64,
 }
 
 impl Default for HexParams {
@@ -81,6 +84,7 @@ impl Default for HexParams {
             polycube_choice: PolycubeChoice::Auto,
             targets: Targets::default(),
             mesher: Mesher::Auto,
+            grid_shift: 0.0,
         }
     }
 }
@@ -414,18 +418,20 @@ fn signed_volume(x: &[[f64; 3]; 8]) -> f64 {
 /// The whole pipeline: the polycube of `mesh` (`polycube` parameters), then its hex mesh.
 ///
 /// With [`HexParams::polycube_choice`] `Auto` (the default) several polycubes are meshed in
-/// turn until one meets [`HexParams::targets`] ([`crate::attempts`]); with [`HexParams::mesher`]
-/// `Auto` (the default) the grid-based mesher ([`crate::voxel`]) is tried when none does, and
-/// the best mesh is kept. `HexOutput::attempts` says what each gave; the polycube returned is
-/// the kept mesh's (None for the grid's). Errors about the input or the parameters come from
-/// the first attempt; when nothing could be meshed, the error is that of the input's own
-/// polycube (of the grid, with [`Mesher::Grid`]).
+/// turn until one meets [`HexParams::targets`] ([`crate::attempts`]); a genus-1 surface goes to
+/// the torus primitive instead ([`crate::torus`]). With [`HexParams::mesher`] `Auto` (the
+/// default) the grid-based mesher ([`crate::voxel`]) is tried when none of those meets the
+/// targets or they refuse the surface's genus, and the best mesh is kept. `HexOutput::attempts`
+/// says what each gave; the polycube returned is the kept mesh's (None for the torus' and the
+/// grid's). Errors about the input or the parameters come from the first attempt; when nothing
+/// could be meshed, the error is that of the input's own polycube, or the grid's where the
+/// polycube or the torus primitive refused the surface (or with [`Mesher::Grid`]).
 pub fn hex_mesh(
     mesh: &TriMesh,
     polycube: &PolycubeParams,
     p: &HexParams,
 ) -> Result<(Option<PolycubeSegmentation>, HexOutput), HexError> {
-    use crate::attempts::{Figures, candidates, failed, is_final, meshed};
+    use crate::attempts::{Figures, Method, candidates, failed, is_final, meshed};
     let mut records = Vec::new();
     let mut errors: Vec<(bool, HexError)> = Vec::new();
     type Best = Option<(Option<PolycubeSegmentation>, HexOutput, usize)>;
@@ -435,42 +441,80 @@ pub fn hex_mesh(
         }
     };
     let mut best: Best = None;
-    let polycubes = if p.mesher == Mesher::Grid { Vec::new() } else { candidates(polycube, p.polycube_choice) };
-    for cand in polycubes {
+    // A genus the thesis' meshers do not take: only the grid can (Auto), or the first
+    // attempt's error is the answer (Polycube).
+    let mut refused = false;
+    let genus = geometry::Topology::new(mesh).ok().and_then(|t| t.genus());
+    if p.mesher != Mesher::Grid && genus == Some(1) {
         let t = Instant::now();
-        let result = polycube_segmentation(mesh, &cand)
-            .map_err(HexError::from)
-            .and_then(|pc| hex_mesh_from_polycube(mesh, &pc, p).map(|out| (pc, out)));
-        let seconds = t.elapsed().as_secs_f64();
-        match result {
-            Err(e) if is_final(&e) => return Err(e),
-            Err(e) => {
-                records.push(failed(Some(cand.deform), &e, seconds));
-                errors.push((cand.deform.iterations == 0, e));
+        match crate::torus::torus_hex_mesh(mesh, p) {
+            Ok(out) => {
+                records.push(meshed(Method::Torus, None, &out, &p.targets, t.elapsed().as_secs_f64()));
+                keep(None, out, records.len() - 1, &mut best);
             }
-            Ok((pc, out)) => {
-                let record = meshed(Some((cand.deform, pc.charts)), &out, &p.targets, seconds);
-                let done = record.meets;
-                records.push(record);
-                keep(Some(pc), out, records.len() - 1, &mut best);
-                if done {
+            Err(e @ HexError::Unsupported(_)) if p.mesher == Mesher::Auto => {
+                records.push(failed(Method::Torus, None, &e, t.elapsed().as_secs_f64()));
+                errors.push((false, e));
+                refused = true;
+            }
+            Err(e) => return Err(e),
+        }
+    } else if p.mesher != Mesher::Grid {
+        for cand in candidates(polycube, p.polycube_choice) {
+            let t = Instant::now();
+            let result = polycube_segmentation(mesh, &cand)
+                .map_err(HexError::from)
+                .and_then(|pc| hex_mesh_from_polycube(mesh, &pc, p).map(|out| (pc, out)));
+            let seconds = t.elapsed().as_secs_f64();
+            match result {
+                Err(e @ HexError::Polycube(polycube::PolycubeError::Genus { .. })) if p.mesher == Mesher::Auto => {
+                    records.push(failed(Method::Polycube, Some(cand.deform), &e, seconds));
+                    errors.push((false, e));
+                    refused = true;
                     break;
+                }
+                Err(e) if is_final(&e) => return Err(e),
+                Err(e) => {
+                    records.push(failed(Method::Polycube, Some(cand.deform), &e, seconds));
+                    errors.push((cand.deform.iterations == 0, e));
+                }
+                Ok((pc, out)) => {
+                    let record = meshed(Method::Polycube, Some((cand.deform, pc.charts)), &out, &p.targets, seconds);
+                    let done = record.meets;
+                    records.push(record);
+                    keep(Some(pc), out, records.len() - 1, &mut best);
+                    if done {
+                        break;
+                    }
                 }
             }
         }
     }
     let met = records.iter().any(|r| r.meets);
-    if p.mesher == Mesher::Grid || (p.mesher == Mesher::Auto && !met) {
-        let t = Instant::now();
-        match crate::voxel::voxel_hex_mesh(mesh, p) {
-            Err(e) if p.mesher == Mesher::Grid || is_final(&e) => return Err(e),
-            Err(e) => {
-                records.push(failed(None, &e, t.elapsed().as_secs_f64()));
-                errors.push((false, e));
-            }
-            Ok(out) => {
-                records.push(meshed(None, &out, &p.targets, t.elapsed().as_secs_f64()));
-                keep(None, out, records.len() - 1, &mut best);
+    if p.mesher == Mesher::Grid || (p.mesher == Mesher::Auto && (!met || refused)) {
+        for shift in crate::voxel::GRID_SHIFTS {
+            let t = Instant::now();
+            let shifted = HexParams { grid_shift: shift, ..*p };
+            match crate::voxel::voxel_hex_mesh(mesh, &shifted) {
+                Err(e) if is_final(&e) => return Err(e),
+                Err(e) => {
+                    let mut record = failed(Method::Grid, None, &e, t.elapsed().as_secs_f64());
+                    record.grid_shift = Some(shift);
+                    records.push(record);
+                    // Where the thesis' meshers refused the surface (or were not asked), the
+                    // grid's is the error that matters.
+                    errors.push((refused || p.mesher == Mesher::Grid, e));
+                }
+                Ok(out) => {
+                    let mut record = meshed(Method::Grid, None, &out, &p.targets, t.elapsed().as_secs_f64());
+                    record.grid_shift = Some(shift);
+                    let done = record.meets;
+                    records.push(record);
+                    keep(None, out, records.len() - 1, &mut best);
+                    if done {
+                        break;
+                    }
+                }
             }
         }
     }

@@ -22,8 +22,12 @@
 //!    optimisation with boundary nodes sliding on the surface, the coverage moves and the
 //!    metrics.
 //!
-//! The grid's axes are the input's; cell size from [`Resolution`] (for `Hexes(n)` from the
-//! enclosed volume, corrected until the count is within 10 %).
+//! The grid's axes are the input's, its cells centred on the bounding box and shifted by
+//! [`HexParams::grid_shift`] cells; cell size from [`Resolution`] (for `Hexes(n)` from the
+//! enclosed volume, corrected until the count is within 10 %). Where a grid's boundary cuts
+//! the surface decides the quads the nodes start from, and the quality after the optimisation
+//! depends on it (bunny00: minimum scaled Jacobian 0.153, 0.301, 0.351 with shifts 0, ½, ¼):
+//! [`crate::hex_mesh`] tries [`GRID_SHIFTS`] in turn.
 
 use std::collections::VecDeque;
 
@@ -37,6 +41,10 @@ use crate::pipeline::{HexOutput, HexParams, Resolution, finish, orient};
 use crate::placement::{BoundaryNode, Slide, harmonic_interior};
 use crate::surface::{optimise_quads, smooth_surface};
 use crate::uniform::GridMesh;
+
+/// The grid shifts (fractions of a cell) [`crate::hex_mesh`] tries, in order, until a mesh
+/// meets the targets.
+pub const GRID_SHIFTS: [f64; 3] = [0.0, 0.5, 0.25];
 
 /// What the grid-based mesher did to its cells.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -86,17 +94,17 @@ impl VoxelGrid {
 }
 
 /// The grid of cells of size `cell` over the surface's bounding box, with one empty layer on
-/// every side.
-fn grid_over(mesh: &TriMesh, cell: f64) -> Result<VoxelGrid, HexError> {
+/// every side, shifted by `shift` cells along every axis from centred on the box.
+fn grid_over(mesh: &TriMesh, cell: f64, shift: f64) -> Result<VoxelGrid, HexError> {
     let bb = mesh.bounding_box();
     let cells: Vec<f64> = (0..3).map(|a| ((bb.max[a] - bb.min[a]) / cell).ceil() + 2.0).collect();
     if cells.iter().product::<f64>() > 2e8 {
         return Err(HexError::InvalidParameter { name: "resolution", message: "too fine for the grid".into() });
     }
     let dims = [0, 1, 2].map(|a| cells[a] as usize);
-    // Centred on the box, shifted by a small irrational fraction of a cell so that no column
-    // line runs exactly through a vertex or an edge of a mesh built on a regular grid.
-    let shift = [0.0, 1e-4 * std::f64::consts::SQRT_2, 1e-4 * std::f64::consts::E];
+    // Also shifted by a small irrational fraction of a cell so that no column line runs
+    // exactly through a vertex or an edge of a mesh built on a regular grid.
+    let shift = [shift, shift + 1e-4 * std::f64::consts::SQRT_2, shift + 1e-4 * std::f64::consts::E];
     let origin = [0, 1, 2].map(|a| 0.5 * (bb.min[a] + bb.max[a]) - 0.5 * dims[a] as f64 * cell + shift[a] * cell);
     let inside = vec![false; dims.iter().product()];
     Ok(VoxelGrid { origin, cell, dims, inside, inside_before: 0, added: 0, left_out: 0 })
@@ -176,8 +184,8 @@ fn sweep(mesh: &TriMesh, g: &VoxelGrid, axis: usize) -> Vec<bool> {
 }
 
 /// The cells whose centres the surface winds around (along x).
-fn inside_cells(mesh: &TriMesh, cell: f64) -> Result<VoxelGrid, HexError> {
-    let mut g = grid_over(mesh, cell)?;
+fn inside_cells(mesh: &TriMesh, cell: f64, shift: f64) -> Result<VoxelGrid, HexError> {
+    let mut g = grid_over(mesh, cell, shift)?;
     g.inside = sweep(mesh, &g, 0);
     g.inside_before = g.count();
     Ok(g)
@@ -365,7 +373,7 @@ pub fn block_is_manifold(mask: u8) -> bool {
 fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh) -> Result<(), HexError> {
     let (label, sizes) = components(g, true);
     let Some(largest) = (0..sizes.len()).max_by_key(|&i| (sizes[i], std::cmp::Reverse(i))) else {
-        return Err(HexError::NotASolid("no grid cell is inside the surface; make the cells smaller".into()));
+        return Err(HexError::Grid("has no cell inside the surface: make the cells smaller".into()));
     };
     for (i, l) in label.iter().enumerate() {
         g.inside[i] = *l == largest;
@@ -441,14 +449,20 @@ fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh) -> Result<(), HexError> {
         }
         fill_cavities(g);
     }
-    Err(HexError::NotASolid("the grid's solid could not be made manifold".into()))
+    Err(HexError::Grid("could not be made a manifold solid".into()))
 }
 
 /// The manifold solid of cell size `cell` and its hexes, whose boundary has Euler
 /// characteristic `euler`: repaired, and when its topology is not the surface's (and that is a
 /// sphere's), the ball grown in it.
-fn solid_at(mesh: &TriMesh, bvh: &TriangleBvh, cell: f64, euler: i64) -> Result<(VoxelGrid, GridMesh), HexError> {
-    let mut g = inside_cells(mesh, cell)?;
+fn solid_at(
+    mesh: &TriMesh,
+    bvh: &TriangleBvh,
+    cell: f64,
+    shift: f64,
+    euler: i64,
+) -> Result<(VoxelGrid, GridMesh), HexError> {
+    let mut g = inside_cells(mesh, cell, shift)?;
     repair(&mut g, bvh)?;
     match GridMesh::from_cells(g.dims, &g.inside, euler) {
         Ok(m) => return Ok((g, m)),
@@ -456,8 +470,8 @@ fn solid_at(mesh: &TriMesh, bvh: &TriangleBvh, cell: f64, euler: i64) -> Result<
         Err(e) => return Err(e),
     }
     if euler != 2 {
-        return Err(HexError::NotASolid(format!(
-            "the grid's solid has another topology than the surface: it joins parts of the surface closer than a cell ({:.4}); make the cells smaller",
+        return Err(HexError::Grid(format!(
+            "has another topology than the surface: it joins parts of the surface closer than a cell ({:.4}); make the cells smaller",
             g.cell
         )));
     }
@@ -466,17 +480,20 @@ fn solid_at(mesh: &TriMesh, bvh: &TriangleBvh, cell: f64, euler: i64) -> Result<
     g.inside = grow_ball(&g, bvh);
     g.left_out = before - g.count();
     let m = GridMesh::from_cells(g.dims, &g.inside, euler).map_err(|e| match e {
-        HexError::NotASolid(m) => {
-            HexError::NotASolid(format!("{m}: the grid's ball is not one (cell {:.4}); make the cells smaller", g.cell))
-        }
+        HexError::NotASolid(m) => HexError::Grid(format!("grown as a ball is not one ({m}; cell {:.4})", g.cell)),
         e => e,
     })?;
     Ok((g, m))
 }
 
-/// The grid solid of `mesh` at the resolution asked (manifold, of the surface's Euler
-/// characteristic) and its hexes.
-pub fn voxel_solid(mesh: &TriMesh, bvh: &TriangleBvh, r: Resolution) -> Result<(VoxelGrid, GridMesh), HexError> {
+/// The grid solid of `mesh` at the resolution asked, the grid shifted by `shift` cells along
+/// every axis (manifold, of the surface's Euler characteristic), and its hexes.
+pub fn voxel_solid(
+    mesh: &TriMesh,
+    bvh: &TriangleBvh,
+    r: Resolution,
+    shift: f64,
+) -> Result<(VoxelGrid, GridMesh), HexError> {
     let euler = geometry::Topology::new(mesh).map_err(polycube::PolycubeError::from)?.euler_characteristic();
     let bb = mesh.bounding_box();
     let longest = (0..3).map(|a| bb.max[a] - bb.min[a]).fold(0.0, f64::max);
@@ -487,9 +504,9 @@ pub fn voxel_solid(mesh: &TriMesh, bvh: &TriangleBvh, r: Resolution) -> Result<(
         _ => return Err(HexError::InvalidParameter { name: "resolution", message: "must be positive".into() }),
     };
     if !(cell > 0.0 && cell.is_finite()) {
-        return Err(HexError::NotASolid("the surface encloses no volume".into()));
+        return Err(HexError::Grid("has no cells: the surface encloses no volume".into()));
     }
-    let mut solid = solid_at(mesh, bvh, cell, euler)?;
+    let mut solid = solid_at(mesh, bvh, cell, shift, euler)?;
     if let Resolution::Hexes(n) = r {
         for _ in 0..4 {
             let ratio = solid.0.count() as f64 / n as f64;
@@ -497,7 +514,7 @@ pub fn voxel_solid(mesh: &TriMesh, bvh: &TriangleBvh, r: Resolution) -> Result<(
                 break;
             }
             cell *= ratio.cbrt();
-            solid = solid_at(mesh, bvh, cell, euler)?;
+            solid = solid_at(mesh, bvh, cell, shift, euler)?;
         }
     }
     Ok(solid)
@@ -516,7 +533,7 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
     let t = std::time::Instant::now();
     let mut seconds = Vec::new();
     let bvh = TriangleBvh::new(mesh);
-    let (g, grid) = voxel_solid(mesh, &bvh, p.resolution)?;
+    let (g, grid) = voxel_solid(mesh, &bvh, p.resolution, p.grid_shift)?;
     seconds.push(("lattice".to_string(), t.elapsed().as_secs_f64()));
     let t = std::time::Instant::now();
     let on = grid.boundary_nodes();

@@ -158,7 +158,7 @@ fn the_grid_mesher_meshes_a_sphere_and_a_torus() {
     let (pc, out) = hex_mesh(&sphere, &PolycubeParams::default(), &grid(3000)).unwrap();
     assert!(pc.is_none());
     assert_eq!(out.attempts.len(), 1);
-    assert_eq!(out.attempts[0].mesher, Mesher::Grid);
+    assert_eq!(out.attempts[0].method, hexmesh::Method::Grid);
     check(&sphere, &out, 0.3);
     // No polycube needed: a genus-1 surface, whose grid solid keeps the hole.
     let torus = geometry::generate::torus(2.0, 0.6, 64, 32);
@@ -171,7 +171,7 @@ fn a_grid_that_closes_the_surfaces_hole_is_refused() {
     // Hole radius 0.1, cells about 0.6: the grid's solid has no hole, the surface has.
     let torus = geometry::generate::torus(2.0, 1.9, 64, 32);
     match voxel_hex_mesh(&torus, &grid(500)) {
-        Err(HexError::NotASolid(m)) => assert!(m.contains("closer than a cell"), "{m}"),
+        Err(HexError::Grid(m)) => assert!(m.contains("closer than a cell"), "{m}"),
         other => panic!("{:?}", other.map(|o| o.mesh.len())),
     }
 }
