@@ -438,6 +438,23 @@ fn grid_summary(
     }
     if let Ok(path) = std::env::var("RENDER_GAP") {
         render_gap(mesh, out, &path)?;
+        // The other side: boundary quads whose centres are far from the input.
+        let bvh = geometry::closest::TriangleBvh::new(mesh);
+        let diag = mesh.bounding_box().diagonal();
+        let b = &out.boundary;
+        let mut far: Vec<(f64, usize, [f64; 3])> = b
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(i, q)| {
+                let c = [0, 1, 2].map(|k| q.iter().map(|&v| b.positions[v as usize][k]).sum::<f64>() / 4.0);
+                (bvh.nearest(c).map_or(0.0, |r| r.0) / diag, i, c)
+            })
+            .collect();
+        far.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for (d, i, c) in far.iter().take(5) {
+            println!("  quad {i} centre {:.3} % from the input at {c:.2?}", 100.0 * d);
+        }
     }
     let m = &out.mesh;
     let on: std::collections::HashSet<u32> = out.boundary.cells.iter().flatten().copied().collect();
