@@ -73,7 +73,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let moved = geometry::TriMesh::new(polycube::deform::deform(&mesh, &deform)?, mesh.triangles.clone());
                 geometry::io::write_mesh(std::path::Path::new(&out), &moved)?;
             }
-            let given = HexParams { polycube_choice: hexmesh::PolycubeChoice::Given, mesher: hexmesh::Mesher::Polycube, ..p };
+            let given =
+                HexParams { polycube_choice: hexmesh::PolycubeChoice::Given, mesher: hexmesh::Mesher::Polycube, ..p };
             hex_mesh(&mesh, &polycube::PolycubeParams { deform, ..Default::default() }, &given)?
         }
         Err(_) => hex_mesh(&mesh, &Default::default(), &p)?,

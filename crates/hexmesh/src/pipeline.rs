@@ -285,24 +285,9 @@ pub fn hex_mesh_from_polycube(mesh: &TriMesh, pc: &PolycubeSegmentation, p: &Hex
     lap("placement", &mut t);
     let f =
         finish(mesh, &bvh, positions, grid.hexes.clone(), grid.quads.clone(), nodes, Some(&inverse), p, &mut seconds)?;
-    Ok(HexOutput {
-        mesh: f.mesh,
-        boundary: f.boundary,
-        lattice: lattice.dims,
-        cell,
-        stages: f.stages,
-        quality: f.quality,
-        hausdorff: f.hausdorff,
-        optimise: f.optimise,
-        surface,
-        surface_moves,
-        features,
-        harmonic_iterations,
-        tmesh: f.tmesh,
-        seconds,
-        attempts: Vec::new(),
-        grid: None,
-    })
+    let placed =
+        Placed { lattice: lattice.dims, cell, surface, surface_moves, features, harmonic_iterations, grid: None };
+    Ok(f.output(placed, seconds))
 }
 
 /// What [`finish`] returns.
@@ -314,6 +299,41 @@ pub(crate) struct Finished {
     pub hausdorff: Hausdorff,
     pub optimise: Option<OptimiseStats>,
     pub tmesh: Option<TMesh>,
+}
+
+/// What a mesher did before [`finish`], for its [`HexOutput`].
+pub(crate) struct Placed {
+    pub lattice: [usize; 3],
+    pub cell: f64,
+    pub surface: SurfaceStats,
+    pub surface_moves: usize,
+    pub features: crate::placement::Features,
+    pub harmonic_iterations: usize,
+    pub grid: Option<crate::voxel::GridStats>,
+}
+
+impl Finished {
+    /// The output of a mesh placed as `placed` (no attempts: [`hex_mesh`] adds them).
+    pub(crate) fn output(self, placed: Placed, seconds: Vec<(String, f64)>) -> HexOutput {
+        HexOutput {
+            mesh: self.mesh,
+            boundary: self.boundary,
+            lattice: placed.lattice,
+            cell: placed.cell,
+            stages: self.stages,
+            quality: self.quality,
+            hausdorff: self.hausdorff,
+            optimise: self.optimise,
+            surface: placed.surface,
+            surface_moves: placed.surface_moves,
+            features: placed.features,
+            harmonic_iterations: placed.harmonic_iterations,
+            tmesh: self.tmesh,
+            seconds,
+            attempts: Vec::new(),
+            grid: placed.grid,
+        }
+    }
 }
 
 /// The stages every hex mesh goes through once its nodes are placed: orientation, pillowing,

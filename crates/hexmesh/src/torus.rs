@@ -27,7 +27,7 @@ use rayon::prelude::*;
 
 use crate::error::HexError;
 use crate::optimise::Surface;
-use crate::pipeline::{HexOutput, HexParams, Resolution, finish, orient};
+use crate::pipeline::{HexOutput, HexParams, Placed, Resolution, finish, orient};
 use crate::placement::{BoundaryNode, Slide};
 use crate::surface::{SurfaceStats, optimise_quads};
 
@@ -222,22 +222,14 @@ pub fn torus_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
         &p.surface_optimise,
     );
     let f = finish(mesh, &bvh, positions, hexes, quads, nodes, None, p, &mut seconds)?;
-    Ok(HexOutput {
-        mesh: f.mesh,
-        boundary: f.boundary,
+    let placed = Placed {
         lattice: [n, n, around],
         cell,
-        stages: f.stages,
-        quality: f.quality,
-        hausdorff: f.hausdorff,
-        optimise: f.optimise,
         surface: SurfaceStats::default(),
         surface_moves,
         features: Default::default(),
         harmonic_iterations: 0,
-        tmesh: f.tmesh,
-        seconds,
-        attempts: Vec::new(),
         grid: None,
-    })
+    };
+    Ok(f.output(placed, seconds))
 }

@@ -37,7 +37,7 @@ use rayon::prelude::*;
 
 use crate::error::HexError;
 use crate::optimise::Surface;
-use crate::pipeline::{HexOutput, HexParams, Resolution, finish, orient};
+use crate::pipeline::{HexOutput, HexParams, Placed, Resolution, finish, orient};
 use crate::placement::{BoundaryNode, Slide, harmonic_interior};
 use crate::surface::{optimise_quads, smooth_surface};
 use crate::uniform::GridMesh;
@@ -567,22 +567,14 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
     let (positions, harmonic_iterations) = harmonic_interior(&hexes, &fixed);
     seconds.push(("placement".to_string(), t.elapsed().as_secs_f64()));
     let f = finish(mesh, &bvh, positions, hexes, quads, nodes, None, p, &mut seconds)?;
-    Ok(HexOutput {
-        mesh: f.mesh,
-        boundary: f.boundary,
+    let placed = Placed {
         lattice: g.dims,
         cell: g.cell,
-        stages: f.stages,
-        quality: f.quality,
-        hausdorff: f.hausdorff,
-        optimise: f.optimise,
         surface,
         surface_moves,
         features: Default::default(),
         harmonic_iterations,
-        tmesh: f.tmesh,
-        seconds,
-        attempts: Vec::new(),
         grid: Some(GridStats { cells_inside: g.inside_before, added: g.added, left_out: g.left_out }),
-    })
+    };
+    Ok(f.output(placed, seconds))
 }
