@@ -14,10 +14,11 @@
 //!    parts of the surface closer than a cell it has handles the surface has not (a pial
 //!    surface's closed sulci); for a sphere the solid is then grown again as a ball from its
 //!    deepest cell, deeper cells first, each cell taken only where it keeps the ball a ball
-//!    ([`grow_ball`]), so every handle is cut where it closed last. Other genera are refused.
-//! 3. **Nodes.** Every boundary node goes to its closest point on the surface, the interior by
-//!    the harmonic extension; then the pipeline's common stages — the boundary quads'
-//!    optimisation on the surface, pillowing (which gives the hexes at the boundary one face
+//!    ([`grow_ball`]), so every handle is cut where it closed last. A mismatch on a surface of
+//!    another genus is refused.
+//! 3. **Nodes.** Every boundary node goes to its closest point on the surface and is relaxed on
+//!    it (the closest points crowd onto ridges), the interior by the harmonic extension; then
+//!    the pipeline's common stages — the boundary quads' optimisation on the surface, pillowing (which gives the hexes at the boundary one face
 //!    on it, where a staircase gives them two or three), the untangling and scaled-Jacobian
 //!    optimisation with boundary nodes sliding on the surface, the coverage moves and the
 //!    metrics.
