@@ -102,6 +102,12 @@ fn demo_runs_and_writes_viewable_meshes() {
     let r = report(&["mesh-info", out.join("sphere_tmesh.vtk").to_str().expect("utf-8")], dir.path());
     assert_eq!(r["hexes"].as_u64(), Some(n_t as u64));
     assert_eq!(r["hex_quality"]["inverted"].as_u64(), Some(0));
+    // The torus by the grid-based mesher: read back as the hexes reported, none inverted.
+    let g = hex["grid"].clone();
+    let r = report(&["mesh-info", out.join("torus_grid_hex.vtk").to_str().expect("utf-8")], dir.path());
+    assert_eq!(r["hexes"].as_u64(), g["hexes"].as_u64());
+    assert_eq!(r["hex_quality"]["inverted"].as_u64(), Some(0));
+    assert!(g["hausdorff_rel"].as_f64().expect("distance") < 0.01);
 }
 
 #[test]

@@ -124,6 +124,17 @@ struct HexStep {
     hausdorff_rel: f64,
     output: Option<String>,
     tmesh: TMeshStep,
+    /// The generated torus by the grid-based mesher (no polycube, no torus primitive).
+    grid: GridStep,
+}
+
+#[derive(Serialize)]
+struct GridStep {
+    hexes: usize,
+    min_scaled_jacobian: f64,
+    inverted: usize,
+    hausdorff_rel: f64,
+    output: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -138,7 +149,8 @@ struct TMeshStep {
 }
 
 /// An all-hex mesh of the generated sphere through its polycube (a cube): lattice, pillow,
-/// optimisation (thesis 4.3), and its volumetric T-mesh.
+/// optimisation (thesis 4.3), and its volumetric T-mesh; and the generated torus by the
+/// grid-based mesher.
 fn hexmesh_demo(a: &Args, ctx: &super::Ctx) -> Result<HexStep> {
     let mesh = icosphere(3);
     let p = hexmesh::HexParams {
@@ -192,7 +204,34 @@ fn hexmesh_demo(a: &Args, ctx: &super::Ctx) -> Result<HexStep> {
         hausdorff_rel: t.stats.hausdorff.relative,
         output: tmesh_output,
     };
+    let torus = geometry::generate::torus(2.0, 0.6, 64, 32);
+    let gp = hexmesh::HexParams { resolution: hexmesh::Resolution::Hexes(3000), ..Default::default() };
+    let g = hexmesh::voxel_hex_mesh(&torus, &gp)?;
+    ctx.say(format!(
+        "torus grid hex mesh: {} hexes, scaled Jacobian min {:.3}, {} inverted, Hausdorff {:.3} %",
+        g.mesh.len(),
+        g.quality.scaled_jacobian.min,
+        g.quality.inverted,
+        100.0 * g.hausdorff.relative
+    ));
+    let grid_output = match &a.out {
+        Some(dir) => {
+            let path = dir.join("torus_grid_hex.vtk");
+            io::write_cell_mesh(&path, &g.mesh.clone().into())?;
+            ctx.say(format!("  wrote {}", path.display()));
+            Some(path.display().to_string())
+        }
+        None => None,
+    };
+    let grid = GridStep {
+        hexes: g.mesh.len(),
+        min_scaled_jacobian: g.quality.scaled_jacobian.min,
+        inverted: g.quality.inverted,
+        hausdorff_rel: g.hausdorff.relative,
+        output: grid_output,
+    };
     Ok(HexStep {
+        grid,
         tmesh,
         hexes: out.mesh.len(),
         min_scaled_jacobian: q.scaled_jacobian.min,

@@ -208,16 +208,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if std::env::var("WORST").is_ok() {
         let m = &out.mesh;
-        let mut sj: Vec<(f64, usize)> = m
-            .cells
-            .iter()
-            .enumerate()
-            .map(|(e, h)| {
-                let c = h.map(|v| m.positions[v as usize]);
-                (geometry::quality::hex_scaled_jacobians(&c).into_iter().fold(f64::INFINITY, f64::min), e)
-            })
-            .collect();
-        sj.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let sj = worst_first(m);
         // Where the inverted hexes are: on the boundary (a face among the boundary quads) or
         // inside, and how many boundary quads are folded or slivers themselves.
         let b = &out.boundary;
@@ -459,16 +450,7 @@ fn grid_summary(
     }
     let m = &out.mesh;
     let on: std::collections::HashSet<u32> = out.boundary.cells.iter().flatten().copied().collect();
-    let mut sj: Vec<(f64, usize)> = m
-        .cells
-        .iter()
-        .enumerate()
-        .map(|(e, h)| {
-            let c = h.map(|v| m.positions[v as usize]);
-            (geometry::quality::hex_scaled_jacobians(&c).into_iter().fold(f64::INFINITY, f64::min), e)
-        })
-        .collect();
-    sj.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let sj = worst_first(m);
     let below = |x: f64| sj.iter().filter(|s| s.0 < x).count();
     println!("  hexes with SJ < 0.1 / 0.2 / 0.3: {} / {} / {}", below(0.1), below(0.2), below(0.3));
     let b = &out.boundary;
@@ -491,4 +473,19 @@ fn grid_summary(
     println!("  optimise {:?}", out.optimise);
     println!("  seconds {:?}, total {:.2}", out.seconds, t.elapsed().as_secs_f64());
     Ok(())
+}
+
+/// Every hex's smallest scaled Jacobian with its index, the worst first.
+fn worst_first(m: &geometry::HexMesh) -> Vec<(f64, usize)> {
+    let mut sj: Vec<(f64, usize)> = m
+        .cells
+        .iter()
+        .enumerate()
+        .map(|(e, h)| {
+            let c = h.map(|v| m.positions[v as usize]);
+            (geometry::quality::hex_scaled_jacobians(&c).into_iter().fold(f64::INFINITY, f64::min), e)
+        })
+        .collect();
+    sj.sort_by(|a, b| a.0.total_cmp(&b.0));
+    sj
 }
