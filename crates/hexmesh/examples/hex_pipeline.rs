@@ -10,6 +10,7 @@
 //! optimiser's; `DEFORM=k` meshes only the polycube of the copy deformed by k rounds
 //! (`DEFORM_SMOOTH`, `DEFORM_STEP`, `DEFORM_L1=1` for the ℓ1 frame; `DEFORM_OUT=copy.off`
 //! writes the copy), `DEFORM=0` only the input's own; unset, `hex_mesh`'s attempts.
+//! `BOUNDARY_OUT=b.obj` (grid path) writes the hex boundary quads.
 
 use hexmesh::{HexParams, OptimiseParams, Resolution, hex_mesh};
 
@@ -280,6 +281,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// The hex mesh's boundary quads as a Wavefront OBJ, for a look in another tool.
+fn write_boundary_obj(out: &hexmesh::HexOutput, path: &str) -> Result<(), Box<dyn std::error::Error>> {
+    use std::fmt::Write as _;
+    let b = &out.boundary;
+    let mut text = String::new();
+    for p in &b.positions {
+        writeln!(text, "v {} {} {}", p[0], p[1], p[2])?;
+    }
+    for q in &b.cells {
+        writeln!(text, "f {} {} {} {}", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1)?;
+    }
+    std::fs::write(path, text)?;
+    Ok(())
+}
+
 /// A number from the environment, or the default.
 fn env_or(name: &str, default: f64) -> Result<f64, Box<dyn std::error::Error>> {
     Ok(std::env::var(name).map_or(Ok(default), |s| s.parse())?)
@@ -427,6 +443,9 @@ fn grid_summary(
     );
     if let Ok(path) = std::env::var("RENDER") {
         render_boundary(out, &path)?;
+    }
+    if let Ok(path) = std::env::var("BOUNDARY_OUT") {
+        write_boundary_obj(out, &path)?;
     }
     if let Ok(path) = std::env::var("RENDER_GAP") {
         render_gap(mesh, out, &path)?;

@@ -13,9 +13,9 @@
 //!    The boundary must then have the input's Euler characteristic. Where the grid joins two
 //!    parts of the surface closer than a cell it has handles the surface has not (a pial
 //!    surface's closed sulci); for a sphere the solid is then grown again as a ball from its
-//!    deepest cell, deeper cells first, each cell taken only where it keeps the ball a ball
-//!    ([`grow_ball`]), so every handle is cut where it closed last. A mismatch on a surface of
-//!    another genus is refused.
+//!    deepest cell, deeper cells first, each cell (or two, or a piece left over) taken only
+//!    where it keeps the ball a ball ([`grow_ball`]), so every handle is cut where it closed
+//!    last. A mismatch on a surface of another genus is refused.
 //! 3. **Nodes.** Every boundary node goes to its closest point on the surface and is relaxed on
 //!    it (the closest points crowd onto ridges), the interior by the harmonic extension; then
 //!    the pipeline's common stages — the boundary quads' optimisation on the surface, pillowing (which gives the hexes at the boundary one face
@@ -220,18 +220,21 @@ pub fn faces_are_a_disk(set: u8) -> bool {
 /// glues a cube onto the ball along a disk, and the ball stays a ball (a simple point in the
 /// sense of digital topology). Where the grid would join two parts of the surface closer than
 /// a cell into a handle, the last cell that would close it is left out.
+///
+/// Keeping the ball a manifold at every step can lock cells out that no handle needs: a cell
+/// whose blocks only stay manifold when a neighbour comes with it. So where one cell cannot
+/// be taken, it is tried with each face neighbour (the two keep the ball a ball when the
+/// blocks stay manifold and the boundary's Euler characteristic does not change), and when
+/// nothing more can be taken, each piece left is tried whole. Without these a forced regrowth
+/// of a white-matter surface's grid, which has no handle, left out 852 cells in 87 pieces; the
+/// pial surface's cuts went through gyri 4 cells wide (540 cells left out against 47).
 fn grow_ball(g: &VoxelGrid, bvh: &TriangleBvh) -> Vec<bool> {
     let [nx, ny, nz] = g.dims;
     let n = g.inside.len();
+    let coords = |i: usize| [i % nx, (i / nx) % ny, i / (nx * ny)];
     let depth: Vec<f64> = (0..n)
         .into_par_iter()
-        .map(|i| {
-            if !g.inside[i] {
-                return -1.0;
-            }
-            let c = [i % nx, (i / nx) % ny, i / (nx * ny)];
-            bvh.nearest(g.centre(c)).map_or(0.0, |r| r.0)
-        })
+        .map(|i| if g.inside[i] { bvh.nearest(g.centre(coords(i))).map_or(0.0, |r| r.0) } else { -1.0 })
         .collect();
     let disk: Vec<bool> = (0..64u8).map(faces_are_a_disk).collect();
     let manifold: Vec<bool> = (0..=255u8).map(block_is_manifold).collect();
@@ -240,56 +243,185 @@ fn grow_ball(g: &VoxelGrid, bvh: &TriangleBvh) -> Vec<bool> {
     else {
         return ball;
     };
+    // Cells of the grid's outer layer are never inside, so neighbours and blocks stay on it.
+    let candidate = |ball: &[bool], c: [usize; 3]| {
+        let j = g.index(c);
+        g.inside[j]
+            && !ball[j]
+            && (1..nx - 1).contains(&c[0])
+            && (1..ny - 1).contains(&c[1])
+            && (1..nz - 1).contains(&c[2])
+    };
+    let blocks_stay_manifold = |ball: &[bool], add: &[usize]| {
+        let mut sorted = add.to_vec();
+        sorted.sort_unstable();
+        add.iter().all(|&k| {
+            let c = coords(k);
+            (0..8).all(|corner| {
+                let base = [0, 1, 2].map(|a| c[a] + ((corner >> a) & 1) - 1);
+                let mut mask = 0u8;
+                for bit in 0..8 {
+                    let j = g.index([base[0] + (bit & 1), base[1] + ((bit >> 1) & 1), base[2] + ((bit >> 2) & 1)]);
+                    if ball[j] || sorted.binary_search(&j).is_ok() {
+                        mask |= 1 << bit;
+                    }
+                }
+                manifold[mask as usize]
+            })
+        })
+    };
     // Deepest first; among equals the lower index (depths are ≥ 0, so their bits order them).
     let mut heap = std::collections::BinaryHeap::from([(depth[seed].to_bits(), std::cmp::Reverse(seed))]);
-    let coords = |i: usize| [i % nx, (i / nx) % ny, i / (nx * ny)];
-    while let Some((_, std::cmp::Reverse(i))) = heap.pop() {
-        if ball[i] {
-            continue;
-        }
-        let c = coords(i);
-        let mut shared = 0u8;
-        for d in 0..6 {
-            let (a, up) = (d / 2, d % 2 == 0);
-            let mut nb = c;
-            nb[a] = if up { c[a] + 1 } else { c[a] - 1 };
-            if ball[g.index(nb)] {
-                shared |= 1 << d;
-            }
-        }
-        if i != seed && !disk[shared as usize] {
-            continue;
-        }
-        // The eight blocks at its corners, with it in the ball.
-        let blocks_ok = (0..8).all(|corner| {
-            let base = [0, 1, 2].map(|a| c[a] + ((corner >> a) & 1) - 1);
-            let mut mask = 0u8;
-            for bit in 0..8 {
-                let cc = [base[0] + (bit & 1), base[1] + ((bit >> 1) & 1), base[2] + ((bit >> 2) & 1)];
-                let j = g.index(cc);
-                if ball[j] || j == i {
-                    mask |= 1 << bit;
+    let push_neighbours =
+        |heap: &mut std::collections::BinaryHeap<(u64, std::cmp::Reverse<usize>)>, ball: &[bool], k: usize| {
+            for nb in face_neighbours(g.dims, coords(k)) {
+                if candidate(ball, nb) {
+                    let j = g.index(nb);
+                    heap.push((depth[j].to_bits(), std::cmp::Reverse(j)));
                 }
             }
-            manifold[mask as usize]
-        });
-        if !blocks_ok {
-            continue;
+        };
+    loop {
+        while let Some((_, std::cmp::Reverse(i))) = heap.pop() {
+            if ball[i] {
+                continue;
+            }
+            let c = coords(i);
+            let mut shared = 0u8;
+            for (d, nb) in (0..6).map(|d| (d, face_step(c, d))) {
+                if ball[g.index(nb)] {
+                    shared |= 1 << d;
+                }
+            }
+            let taken: Vec<usize> = if (i == seed || disk[shared as usize]) && blocks_stay_manifold(&ball, &[i]) {
+                vec![i]
+            } else if shared != 0 {
+                face_neighbours(g.dims, c)
+                    .filter(|&nb| candidate(&ball, nb))
+                    .map(|nb| g.index(nb))
+                    .find(|&j| blocks_stay_manifold(&ball, &[i, j]) && delta_euler(g, &ball, &[i, j]) == 0)
+                    .map_or(Vec::new(), |j| vec![i, j])
+            } else {
+                Vec::new()
+            };
+            for &k in &taken {
+                ball[k] = true;
+            }
+            for &k in &taken {
+                push_neighbours(&mut heap, &ball, k);
+            }
         }
-        ball[i] = true;
-        for nb in face_neighbours(g.dims, c) {
-            let j = g.index(nb);
-            if g.inside[j]
-                && !ball[j]
-                && (1..nx - 1).contains(&nb[0])
-                && (1..ny - 1).contains(&nb[1])
-                && (1..nz - 1).contains(&nb[2])
+        // Nothing more one or two at a time: each piece left, whole.
+        let rest = VoxelGrid { inside: (0..n).map(|k| g.inside[k] && !ball[k]).collect(), ..g.clone() };
+        let (label, sizes) = components(&rest, true);
+        let mut pieces: Vec<Vec<usize>> = vec![Vec::new(); sizes.len()];
+        for (k, l) in label.iter().enumerate() {
+            if *l != usize::MAX {
+                pieces[*l].push(k);
+            }
+        }
+        let mut grew = false;
+        for piece in pieces {
+            if piece.iter().all(|&k| candidate(&ball, coords(k)))
+                && delta_euler(g, &ball, &piece) == 0
+                && blocks_stay_manifold(&ball, &piece)
             {
-                heap.push((depth[j].to_bits(), std::cmp::Reverse(j)));
+                for &k in &piece {
+                    ball[k] = true;
+                }
+                for &k in &piece {
+                    push_neighbours(&mut heap, &ball, k);
+                }
+                grew = true;
+            }
+        }
+        if !grew {
+            return ball;
+        }
+    }
+}
+
+/// The neighbour of cell `c` across face `d` (2a: +a, 2a + 1: −a); `c` not on the grid's
+/// outer layer.
+fn face_step(c: [usize; 3], d: usize) -> [usize; 3] {
+    let (a, up) = (d / 2, d.is_multiple_of(2));
+    let mut nb = c;
+    nb[a] = if up { c[a] + 1 } else { c[a] - 1 };
+    nb
+}
+
+/// The change in the Euler characteristic of the solid's boundary when `add` joins `solid`:
+/// counted over the vertices, edges and faces of the added cells only (nothing else changes).
+fn delta_euler(g: &VoxelGrid, solid: &[bool], add: &[usize]) -> i64 {
+    let [nx, ny, _] = g.dims;
+    let coords = |i: usize| [i % nx, (i / nx) % ny, i / (nx * ny)];
+    let mut verts = Vec::new();
+    let mut edges = Vec::new();
+    let mut faces = Vec::new();
+    for &k in add {
+        let c = coords(k);
+        for o in 0..8usize {
+            let v = [c[0] + (o & 1), c[1] + ((o >> 1) & 1), c[2] + ((o >> 2) & 1)];
+            verts.push(v);
+            for a in 0..3 {
+                if (o >> a) & 1 == 0 {
+                    edges.push((v, a));
+                }
+            }
+        }
+        for a in 0..3 {
+            for up in 0..2 {
+                let mut v = c;
+                v[a] += up;
+                faces.push((v, a));
             }
         }
     }
-    ball
+    verts.sort_unstable();
+    verts.dedup();
+    edges.sort_unstable();
+    edges.dedup();
+    faces.sort_unstable();
+    faces.dedup();
+    let mut sorted = add.to_vec();
+    sorted.sort_unstable();
+    let euler = |with: bool| {
+        let at = |c: [usize; 3]| {
+            let i = g.index(c);
+            solid[i] || (with && sorted.binary_search(&i).is_ok())
+        };
+        let mixed = |cells: &mut dyn Iterator<Item = [usize; 3]>| {
+            let mut seen = [false; 2];
+            for c in cells {
+                seen[at(c) as usize] = true;
+            }
+            seen[0] && seen[1]
+        };
+        let v =
+            verts.iter().filter(|v| mixed(&mut (0..8usize).map(|o| [0, 1, 2].map(|a| v[a] - ((o >> a) & 1))))).count();
+        let e = edges
+            .iter()
+            .filter(|(v, a)| {
+                let (b, d) = ((a + 1) % 3, (a + 2) % 3);
+                mixed(&mut (0..4usize).map(|o| {
+                    let mut c = *v;
+                    c[b] -= o & 1;
+                    c[d] -= (o >> 1) & 1;
+                    c
+                }))
+            })
+            .count();
+        let f = faces
+            .iter()
+            .filter(|(v, a)| {
+                let mut below = *v;
+                below[*a] -= 1;
+                at(*v) != at(below)
+            })
+            .count();
+        v as i64 - e as i64 + f as i64
+    };
+    euler(true) - euler(false)
 }
 
 /// Face neighbours of cell `c`.
@@ -578,4 +710,71 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
         grid: Some(GridStats { cells_inside: g.inside_before, added: g.added, left_out: g.left_out }),
     };
     Ok(f.output(placed, seconds))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(n: usize) -> VoxelGrid {
+        VoxelGrid {
+            origin: [0.0; 3],
+            cell: 1.0,
+            dims: [n; 3],
+            inside: vec![false; n * n * n],
+            inside_before: 0,
+            added: 0,
+            left_out: 0,
+        }
+    }
+
+    #[test]
+    fn euler_change_of_a_cube_glued_on_a_disk_a_loop_or_apart() {
+        let g = grid(8);
+        let mut solid = vec![false; g.inside.len()];
+        solid[g.index([2, 2, 2])] = true;
+        assert_eq!(delta_euler(&g, &solid, &[g.index([3, 2, 2])]), 0);
+        // A second sphere.
+        assert_eq!(delta_euler(&g, &solid, &[g.index([5, 2, 2])]), 2);
+        // A ring of cells around (3, 3, 3) in the plane z = 3, one missing: closing it makes a
+        // torus.
+        let mut ring = vec![false; g.inside.len()];
+        let around = [[2, 2], [3, 2], [4, 2], [4, 3], [4, 4], [3, 4], [2, 4], [2, 3]];
+        for &[x, y] in &around[..7] {
+            ring[g.index([x, y, 3])] = true;
+        }
+        assert_eq!(delta_euler(&g, &ring, &[g.index([2, 3, 3])]), -2);
+        // Two cells at once: the gap of two in the ring, closed by both.
+        ring[g.index([2, 4, 3])] = false;
+        assert_eq!(delta_euler(&g, &ring, &[g.index([2, 4, 3]), g.index([2, 3, 3])]), -2);
+        assert_eq!(delta_euler(&g, &ring, &[g.index([2, 4, 3])]), 0);
+    }
+
+    #[test]
+    fn a_ball_regrown_in_a_ball_leaves_nothing_out() {
+        // Noisy spheres and cubes whose grids have no handle: the ball regrown in them must
+        // take every cell. One cell at a time it locked out 2–39 cells of each of most of these.
+        let mut checked = 0;
+        for seed in 0..3u64 {
+            let mut sphere = geometry::generate::icosphere(4);
+            geometry::generate::transform(&mut sphere, 10.0, [0.0; 3]);
+            geometry::generate::add_normal_noise(&mut sphere, 1.5, seed);
+            for mesh in [sphere, geometry::generate::noisy_cube(seed)] {
+                let bb = mesh.bounding_box();
+                let bvh = TriangleBvh::new(&mesh);
+                for cells in [12.0, 16.0] {
+                    for shift in GRID_SHIFTS {
+                        let mut g = inside_cells(&mesh, (bb.max[0] - bb.min[0]) / cells, shift).unwrap();
+                        repair(&mut g, &bvh).unwrap();
+                        if GridMesh::from_cells(g.dims, &g.inside, 2).is_err() {
+                            continue;
+                        }
+                        assert_eq!(grow_ball(&g, &bvh), g.inside, "seed {seed}, {cells} cells, shift {shift}");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked >= 30, "only {checked} grids were balls");
+    }
 }
