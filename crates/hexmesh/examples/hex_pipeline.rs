@@ -435,11 +435,14 @@ fn grid_summary(
     for (name, s) in &out.stages {
         println!("  {name:>9}: {} hexes, min SJ {:.4}, inverted {}", s.hexes, s.min_scaled_jacobian, s.inverted);
     }
+    let diag = mesh.bounding_box().diagonal();
     println!(
-        "  mean SJ {:.3}, max condition {:.2}, Hausdorff {:.4} % of the diagonal",
+        "  mean SJ {:.3}, max condition {:.2}, Hausdorff {:.4} % of the diagonal (hex → input {:.3} %, input → hex {:.3} %)",
         out.quality.scaled_jacobian.mean,
         out.quality.condition.max,
-        100.0 * out.hausdorff.relative
+        100.0 * out.hausdorff.relative,
+        100.0 * out.hausdorff.hex_to_input / diag,
+        100.0 * out.hausdorff.input_to_hex / diag
     );
     if let Ok(path) = std::env::var("RENDER") {
         render_boundary(out, &path)?;

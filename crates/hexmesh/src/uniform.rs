@@ -19,6 +19,38 @@ pub struct GridMesh {
     pub quads: Vec<[u32; 4]>,
     /// Outward direction of every boundary quad (0..6: +X −X +Y −Y +Z −Z).
     pub quad_direction: Vec<u8>,
+    /// Per node, when the cells at its lattice node fall apart into pieces that meet only
+    /// along an edge or at the node (split meshes only), the cells of its own piece in the
+    /// block around the node (bit 0: +x, 1: +y, 2: +z from the node's −x−y−z cell); else 0.
+    pub split: Vec<u8>,
+}
+
+/// For each cell of a 2×2×2 block in `mask` (bit 0: +x, 1: +y, 2: +z), the cells of its
+/// face-connected piece within the block (0 for cells not in `mask`).
+pub fn block_pieces(mask: u8) -> [u8; 8] {
+    let mut piece = [0u8; 8];
+    for start in 0..8u8 {
+        if mask & (1 << start) == 0 || piece[start as usize] != 0 {
+            continue;
+        }
+        let mut seen = 1u8 << start;
+        let mut stack = vec![start];
+        while let Some(c) = stack.pop() {
+            for b in 0..3 {
+                let d = c ^ (1 << b);
+                if mask & (1 << d) != 0 && seen & (1 << d) == 0 {
+                    seen |= 1 << d;
+                    stack.push(d);
+                }
+            }
+        }
+        for c in 0..8 {
+            if seen & (1 << c) != 0 {
+                piece[c] = seen;
+            }
+        }
+    }
+    piece
 }
 
 /// Corner offsets of a VTK hexahedron.
@@ -28,23 +60,44 @@ const HEX_OFFSETS: [[usize; 3]; 8] =
 impl GridMesh {
     /// The mesh of `lattice`'s inside cells (a polycube's solid: its boundary must be a sphere).
     pub fn new(lattice: &Lattice) -> Result<GridMesh, HexError> {
-        GridMesh::from_cells(lattice.dims, &lattice.inside, 2)
+        GridMesh::from_cells(lattice.dims, &lattice.inside, 2, false)
     }
 
     /// The mesh of the cells marked in `inside` (x fastest over `dims`), whose boundary must
-    /// be one closed 2-manifold of Euler characteristic `euler`.
-    pub fn from_cells(dims: [usize; 3], inside: &[bool], euler: i64) -> Result<GridMesh, HexError> {
+    /// be one closed 2-manifold of Euler characteristic `euler`. With `split`, cells that meet
+    /// only along an edge or at a corner do not share the nodes there: each face-connected
+    /// piece of a node's eight cells has a node of its own (the solid is taken face-connected,
+    /// the space outside it through edges and corners too).
+    pub fn from_cells(dims: [usize; 3], inside: &[bool], euler: i64, split: bool) -> Result<GridMesh, HexError> {
         let [nx, ny, _] = dims;
         let is_inside = |c: [i64; 3]| {
             (0..3).all(|a| c[a] >= 0 && (c[a] as usize) < dims[a])
                 && inside[c[0] as usize + nx * (c[1] as usize + ny * c[2] as usize)]
         };
         let node_key = |n: [usize; 3]| n[0] + (nx + 1) * (n[1] + (ny + 1) * n[2]);
-        let mut index: HashMap<usize, u32> = HashMap::new();
+        let pieces: Vec<[u8; 8]> = if split { (0..=255u8).map(block_pieces).collect() } else { Vec::new() };
+        let mut index: HashMap<(usize, u8), u32> = HashMap::new();
         let mut nodes = Vec::new();
-        let mut node = |n: [usize; 3]| {
-            *index.entry(node_key(n)).or_insert_with(|| {
+        let mut split_of = Vec::new();
+        // Node `n` of the hex of cell `c`.
+        let mut node = |n: [usize; 3], c: [usize; 3]| {
+            let piece = if split {
+                let mut mask = 0u8;
+                for bit in 0..8 {
+                    let cc = [0, 1, 2].map(|a| n[a] as i64 - 1 + ((bit >> a) & 1) as i64);
+                    if is_inside(cc) {
+                        mask |= 1 << bit;
+                    }
+                }
+                let own = (0..3).map(|a| (c[a] + 1 - n[a]) << a).sum::<usize>();
+                let p = pieces[mask as usize][own];
+                if p == mask { 0 } else { p }
+            } else {
+                0
+            };
+            *index.entry((node_key(n), piece)).or_insert_with(|| {
                 nodes.push(n);
+                split_of.push(piece);
                 (nodes.len() - 1) as u32
             })
         };
@@ -56,7 +109,7 @@ impl GridMesh {
                 continue;
             }
             let c = [i % nx, (i / nx) % ny, i / (nx * ny)];
-            hexes.push(HEX_OFFSETS.map(|o| node([c[0] + o[0], c[1] + o[1], c[2] + o[2]])));
+            hexes.push(HEX_OFFSETS.map(|o| node([c[0] + o[0], c[1] + o[1], c[2] + o[2]], c)));
             for axis in 0..3 {
                 let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
                 for plus in [true, false] {
@@ -72,7 +125,7 @@ impl GridMesh {
                         n[w] += dw;
                         n
                     };
-                    let mut q = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)].map(&mut node);
+                    let mut q = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)].map(|n| node(n, c));
                     if !plus {
                         q.reverse();
                     }
@@ -81,7 +134,7 @@ impl GridMesh {
                 }
             }
         }
-        let mesh = GridMesh { nodes, hexes, quads, quad_direction };
+        let mesh = GridMesh { nodes, hexes, quads, quad_direction, split: split_of };
         if mesh.hexes.is_empty() {
             return Err(HexError::NotASolid("no lattice cell is inside".into()));
         }
@@ -173,4 +226,24 @@ pub fn edge_neighbours(n: usize, hexes: &[[u32; 8]]) -> Vec<Vec<u32>> {
         l.dedup();
     }
     nbrs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_meeting_along_an_edge_get_nodes_of_their_own_when_split() {
+        // Cells (0, 0, 0) and (1, 1, 0) of a 2×2×1 grid share only the edge x = y = 1.
+        let inside = [true, false, false, true];
+        let dims = [2, 2, 1];
+        assert!(matches!(GridMesh::from_cells(dims, &inside, 4, false), Err(HexError::NotASolid(_))));
+        let m = GridMesh::from_cells(dims, &inside, 4, true).expect("two cubes apart");
+        assert_eq!(m.nodes.len(), 16);
+        assert_eq!(m.nodes.iter().filter(|n| n[0] == 1 && n[1] == 1).count(), 4);
+        assert_eq!(m.split.iter().filter(|&&p| p != 0).count(), 4);
+        // One piece per cell of each mask, the diagonal pair two.
+        assert_eq!(block_pieces(0b1001_0110)[1], 0b0000_0010);
+        assert_eq!(block_pieces(0b0000_0011)[0], 0b0000_0011);
+    }
 }

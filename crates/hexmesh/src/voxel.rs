@@ -9,13 +9,19 @@
 //!    normal).
 //! 2. **Repair.** Only the largest face-connected solid is kept and cavities are filled; where
 //!    cells meet only along an edge or at a corner (the boundary would not be a manifold) the
-//!    outside cell of the configuration nearest the surface is added, until none is left.
-//!    The boundary must then have the input's Euler characteristic. Where the grid joins two
-//!    parts of the surface closer than a cell it has handles the surface has not (a pial
-//!    surface's closed sulci); for a sphere the solid is then grown again as a ball from its
-//!    deepest cell, deeper cells first, each cell (or two, or a piece left over) taken only
-//!    where it keeps the ball a ball ([`grow_ball`]), so every handle is cut where it closed
-//!    last. A mismatch on a surface of another genus is refused.
+//!    grid cannot tell which side of the surface the contact is on, and there are three
+//!    readings ([`solid_at`]): cells added until no such contact is left (keeps a thin blade
+//!    whole — white matter); the contacts left apart, each piece of cells with nodes of its own
+//!    there ([`GridMesh::from_cells`]'s split mesh), with the least certain cell (centre
+//!    nearest the surface) of each block that is still not manifold flipped in or out (keeps a
+//!    sulcus narrower than a cell open — a pial surface); or left apart with cells only added.
+//!    The readings with the surface's topology compete on how far their boundary is from the
+//!    surface before any node moves ([`lattice_gap`]). Where every reading joins two parts of
+//!    the surface closer than a cell into handles the surface has not, for a sphere the solid
+//!    of the first two readings is grown again as a ball from its deepest cell, deeper cells
+//!    first, each cell (or two, or a piece left over) taken only where it keeps the ball a
+//!    ball ([`grow_ball`]), so every handle is cut where it closed last, and the two balls
+//!    compete. A mismatch on a surface of another genus is refused.
 //! 3. **Nodes.** Every boundary node goes to its closest point on the surface and is relaxed on
 //!    it (the closest points crowd onto ridges), the interior by the harmonic extension; then
 //!    the pipeline's common stages — the boundary quads' optimisation on the surface, pillowing (which gives the hexes at the boundary one face
@@ -54,6 +60,12 @@ pub struct GridStats {
     pub cells_inside: usize,
     /// Cells the repair added (where cells met only along an edge or at a corner).
     pub added: usize,
+    /// Inside cells the repair took out (of a split solid's bad blocks, where that cell's
+    /// centre was the nearest the surface).
+    pub removed: usize,
+    /// Whether cells meeting only along an edge or at a corner were left apart, with nodes of
+    /// their own there, rather than repaired.
+    pub split: bool,
     /// Cells left out of the ball grown when the repaired solid's topology was not the
     /// surface's ([`grow_ball`]).
     pub left_out: usize,
@@ -74,9 +86,14 @@ pub struct VoxelGrid {
     pub inside_before: usize,
     /// Cells the repair added.
     pub added: usize,
+    /// Cells the repair took out.
+    pub removed: usize,
     /// Inside cells left out of the grown ball ([`grow_ball`]; 0 when the repaired solid had the
     /// surface's topology).
     pub left_out: usize,
+    /// Whether cells meeting only along an edge or at a corner are apart (a split mesh,
+    /// [`GridMesh::from_cells`]) rather than repaired.
+    pub split: bool,
 }
 
 impl VoxelGrid {
@@ -108,7 +125,7 @@ fn grid_over(mesh: &TriMesh, cell: f64, shift: f64) -> Result<VoxelGrid, HexErro
     let shift = [shift, shift + 1e-4 * std::f64::consts::SQRT_2, shift + 1e-4 * std::f64::consts::E];
     let origin = [0, 1, 2].map(|a| 0.5 * (bb.min[a] + bb.max[a]) - 0.5 * dims[a] as f64 * cell + shift[a] * cell);
     let inside = vec![false; dims.iter().product()];
-    Ok(VoxelGrid { origin, cell, dims, inside, inside_before: 0, added: 0, left_out: 0 })
+    Ok(VoxelGrid { origin, cell, dims, inside, inside_before: 0, added: 0, removed: 0, left_out: 0, split: false })
 }
 
 /// Along the lines of cell centres parallel to `axis`: whether each cell's winding number is
@@ -237,7 +254,7 @@ fn grow_ball(g: &VoxelGrid, bvh: &TriangleBvh) -> Vec<bool> {
         .map(|i| if g.inside[i] { bvh.nearest(g.centre(coords(i))).map_or(0.0, |r| r.0) } else { -1.0 })
         .collect();
     let disk: Vec<bool> = (0..64u8).map(faces_are_a_disk).collect();
-    let manifold: Vec<bool> = (0..=255u8).map(block_is_manifold).collect();
+    let manifold = manifold_table(g.split);
     let mut ball = vec![false; n];
     let Some(seed) = (0..n).filter(|&i| g.inside[i]).max_by(|&a, &b| depth[a].total_cmp(&depth[b]).then(b.cmp(&a)))
     else {
@@ -293,7 +310,9 @@ fn grow_ball(g: &VoxelGrid, bvh: &TriangleBvh) -> Vec<bool> {
                     shared |= 1 << d;
                 }
             }
-            let taken: Vec<usize> = if (i == seed || disk[shared as usize]) && blocks_stay_manifold(&ball, &[i]) {
+            let taken: Vec<usize> = if i == seed
+                || (disk[shared as usize] && blocks_stay_manifold(&ball, &[i]) && delta_euler(g, &ball, &[i]) == 0)
+            {
                 vec![i]
             } else if shared != 0 {
                 face_neighbours(g.dims, c)
@@ -313,7 +332,7 @@ fn grow_ball(g: &VoxelGrid, bvh: &TriangleBvh) -> Vec<bool> {
         }
         // Nothing more one or two at a time: each piece left, whole.
         let rest = VoxelGrid { inside: (0..n).map(|k| g.inside[k] && !ball[k]).collect(), ..g.clone() };
-        let (label, sizes) = components(&rest, true);
+        let (label, sizes) = components(&rest, true, false);
         let mut pieces: Vec<Vec<usize>> = vec![Vec::new(); sizes.len()];
         for (k, l) in label.iter().enumerate() {
             if *l != usize::MAX {
@@ -390,27 +409,45 @@ fn delta_euler(g: &VoxelGrid, solid: &[bool], add: &[usize]) -> i64 {
             let i = g.index(c);
             solid[i] || (with && sorted.binary_search(&i).is_ok())
         };
-        let mixed = |cells: &mut dyn Iterator<Item = [usize; 3]>| {
-            let mut seen = [false; 2];
-            for c in cells {
-                seen[at(c) as usize] = true;
-            }
-            seen[0] && seen[1]
-        };
-        let v =
-            verts.iter().filter(|v| mixed(&mut (0..8usize).map(|o| [0, 1, 2].map(|a| v[a] - ((o >> a) & 1))))).count();
-        let e = edges
+        // A split solid's mesh has a node for each face-connected piece of a node's cells, and
+        // an edge for each of two cells on a diagonal round it.
+        let v: usize = verts
             .iter()
-            .filter(|(v, a)| {
-                let (b, d) = ((a + 1) % 3, (a + 2) % 3);
-                mixed(&mut (0..4usize).map(|o| {
-                    let mut c = *v;
-                    c[b] -= o & 1;
-                    c[d] -= (o >> 1) & 1;
-                    c
-                }))
+            .map(|v| {
+                let mut mask = 0u8;
+                for bit in 0..8 {
+                    if at([0, 1, 2].map(|a| v[a] + ((bit >> a) & 1) - 1)) {
+                        mask |= 1 << bit;
+                    }
+                }
+                if mask == 0 || mask == 255 {
+                    return 0;
+                }
+                if !g.split {
+                    return 1;
+                }
+                let pieces = crate::uniform::block_pieces(mask);
+                (0..8).filter(|&c| pieces[c] != 0 && pieces[c].trailing_zeros() as usize == c).count()
             })
-            .count();
+            .sum();
+        let e: usize = edges
+            .iter()
+            .map(|(v, a)| {
+                let (b, d) = ((a + 1) % 3, (a + 2) % 3);
+                // Round the edge: the cells back (0, 0), (1, 0), (1, 1), (0, 1) along b and d.
+                let round = [(0, 0), (1, 0), (1, 1), (0, 1)].map(|(ob, od)| {
+                    let mut c = *v;
+                    c[b] -= ob;
+                    c[d] -= od;
+                    at(c)
+                });
+                match round.iter().filter(|&&x| x).count() {
+                    0 | 4 => 0,
+                    2 if g.split && round[0] == round[2] => 2,
+                    _ => 1,
+                }
+            })
+            .sum();
         let f = faces
             .iter()
             .filter(|(v, a)| {
@@ -444,9 +481,10 @@ fn face_neighbours(dims: [usize; 3], c: [usize; 3]) -> impl Iterator<Item = [usi
     })
 }
 
-/// Face-connected components of the cells whose flag is `value`: a label per cell
-/// (`usize::MAX` for the others) and each component's size.
-fn components(g: &VoxelGrid, value: bool) -> (Vec<usize>, Vec<usize>) {
+/// Components of the cells whose flag is `value`, face-connected (or with `through_edges`
+/// connected along edges too): a label per cell (`usize::MAX` for the others) and each
+/// component's size.
+fn components(g: &VoxelGrid, value: bool, through_edges: bool) -> (Vec<usize>, Vec<usize>) {
     let n = g.inside.len();
     let mut label = vec![usize::MAX; n];
     let mut sizes = Vec::new();
@@ -462,8 +500,13 @@ fn components(g: &VoxelGrid, value: bool) -> (Vec<usize>, Vec<usize>) {
         while let Some(i) = queue.pop_front() {
             size += 1;
             let c = [i % nx, (i / nx) % ny, i / (nx * ny)];
-            for nb in face_neighbours(g.dims, c) {
-                let j = g.index(nb);
+            let steps = if through_edges { &EDGE_STEPS[..] } else { &EDGE_STEPS[..6] };
+            for d in steps {
+                let nb = [0, 1, 2].map(|a| c[a] as i64 + d[a]);
+                if (0..3).any(|a| nb[a] < 0 || nb[a] >= g.dims[a] as i64) {
+                    continue;
+                }
+                let j = g.index(nb.map(|x| x as usize));
                 if g.inside[j] == value && label[j] == usize::MAX {
                     label[j] = id;
                     queue.push_back(j);
@@ -474,6 +517,28 @@ fn components(g: &VoxelGrid, value: bool) -> (Vec<usize>, Vec<usize>) {
     }
     (label, sizes)
 }
+
+/// Steps to the 6 face neighbours of a cell, then to its 12 edge neighbours.
+const EDGE_STEPS: [[i64; 3]; 18] = [
+    [1, 0, 0],
+    [-1, 0, 0],
+    [0, 1, 0],
+    [0, -1, 0],
+    [0, 0, 1],
+    [0, 0, -1],
+    [1, 1, 0],
+    [1, -1, 0],
+    [-1, 1, 0],
+    [-1, -1, 0],
+    [1, 0, 1],
+    [1, 0, -1],
+    [-1, 0, 1],
+    [-1, 0, -1],
+    [0, 1, 1],
+    [0, 1, -1],
+    [0, -1, 1],
+    [0, -1, -1],
+];
 
 /// Whether the cells of a 2×2×2 block (bit 0: +x, bit 1: +y, bit 2: +z) in `mask` and those
 /// not in it are each face-connected within the block — the boundary between them is then a
@@ -500,11 +565,29 @@ pub fn block_is_manifold(mask: u8) -> bool {
     connected(mask) && connected(!mask)
 }
 
-/// Makes the solid one face-connected piece without cavities whose boundary is a manifold:
-/// the largest component only, cavities filled, and at every node whose eight cells meet only
-/// along an edge or at a corner the outside cell nearest the surface added, until none is left.
-fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh) -> Result<(), HexError> {
-    let (label, sizes) = components(g, true);
+/// Per block mask, whether the boundary is a manifold at the block's centre node (in a split
+/// solid or not).
+fn manifold_table(split: bool) -> Vec<bool> {
+    (0..=255u8).map(if split { block_splits_manifold } else { block_is_manifold }).collect()
+}
+
+/// Whether the boundary of a 2×2×2 block's cells in `mask` is a manifold at its centre node
+/// once each face-connected piece of them has a node of its own (a split mesh,
+/// [`GridMesh::from_cells`]): the cells not in each piece are face-connected within the block.
+pub fn block_splits_manifold(mask: u8) -> bool {
+    let pieces = crate::uniform::block_pieces(mask);
+    (0..8).all(|c| pieces[c] == 0 || block_is_manifold(pieces[c]))
+}
+
+/// Makes the solid one face-connected piece without cavities whose boundary is a manifold
+/// (for a split solid: once each piece of a node's cells has a node of its own): the largest
+/// component only, cavities filled, and at every node whose block is not manifold the outside
+/// cell nearest the surface added, until none is left. With `open`, the cell of the block whose
+/// centre is nearest the surface is flipped instead, in or out (each cell at most once; the
+/// block's nearest outside cell is added when all its cells have flipped), and the largest
+/// piece is kept after each round: where a sulcus runs between cells, its cells stay out.
+fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh, open: bool) -> Result<(), HexError> {
+    let (label, sizes) = components(g, true, false);
     let Some(largest) = (0..sizes.len()).max_by_key(|&i| (sizes[i], std::cmp::Reverse(i))) else {
         return Err(HexError::Grid("has no cell inside the surface: make the cells smaller".into()));
     };
@@ -513,7 +596,9 @@ fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh) -> Result<(), HexError> {
     }
     let fill_cavities = |g: &mut VoxelGrid| {
         // The grid's first cell is outside (an empty layer surrounds the box).
-        let (label, _) = components(g, false);
+        // In a split solid the space outside passes between cells that meet only along an
+        // edge.
+        let (label, _) = components(g, false, g.split);
         let outer = label[0];
         for (i, l) in label.iter().enumerate() {
             if *l != usize::MAX && *l != outer {
@@ -522,9 +607,10 @@ fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh) -> Result<(), HexError> {
         }
     };
     fill_cavities(g);
-    let table: Vec<bool> = (0..=255u8).map(block_is_manifold).collect();
+    let table = manifold_table(g.split);
     let [nx, ny, nz] = g.dims;
     let mut dist: Vec<f64> = vec![f64::NAN; g.inside.len()];
+    let mut frozen = vec![false; g.inside.len()];
     for _round in 0..1000 {
         // Every interior node's block; the fixes of one round are the outside cells nearest
         // the surface of each bad block, gathered first so that the order of the scan does not
@@ -557,17 +643,22 @@ fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh) -> Result<(), HexError> {
         let mut add = Vec::with_capacity(bad.len());
         for b in bad {
             let mut best: Option<(f64, usize)> = None;
-            for bit in 0..8 {
-                let c = [b[0] + (bit & 1), b[1] + ((bit >> 1) & 1), b[2] + ((bit >> 2) & 1)];
-                let i = g.index(c);
-                if g.inside[i] {
-                    continue;
+            for pass in 0..2 {
+                for bit in 0..8 {
+                    let c = [b[0] + (bit & 1), b[1] + ((bit >> 1) & 1), b[2] + ((bit >> 2) & 1)];
+                    let i = g.index(c);
+                    if pass == 0 && (frozen[i] || (g.inside[i] && !open)) || pass == 1 && g.inside[i] {
+                        continue;
+                    }
+                    if dist[i].is_nan() {
+                        dist[i] = bvh.nearest(g.centre(c)).map_or(f64::INFINITY, |r| r.0);
+                    }
+                    if best.is_none_or(|(d, j)| dist[i] < d || (dist[i] == d && i < j)) {
+                        best = Some((dist[i], i));
+                    }
                 }
-                if dist[i].is_nan() {
-                    dist[i] = bvh.nearest(g.centre(c)).map_or(f64::INFINITY, |r| r.0);
-                }
-                if best.is_none_or(|(d, j)| dist[i] < d || (dist[i] == d && i < j)) {
-                    best = Some((dist[i], i));
+                if best.is_some() {
+                    break;
                 }
             }
             if let Some((_, i)) = best {
@@ -577,8 +668,22 @@ fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh) -> Result<(), HexError> {
         add.sort_unstable();
         add.dedup();
         for &i in &add {
-            g.inside[i] = true;
-            g.added += 1;
+            if g.inside[i] {
+                g.inside[i] = false;
+                g.removed += 1;
+            } else {
+                g.inside[i] = true;
+                g.added += 1;
+            }
+            frozen[i] = true;
+        }
+        if open {
+            let (label, sizes) = components(g, true, false);
+            if let Some(largest) = (0..sizes.len()).max_by_key(|&i| (sizes[i], std::cmp::Reverse(i))) {
+                for (i, l) in label.iter().enumerate() {
+                    g.inside[i] = *l == largest;
+                }
+            }
         }
         fill_cavities(g);
     }
@@ -595,28 +700,72 @@ fn solid_at(
     shift: f64,
     euler: i64,
 ) -> Result<(VoxelGrid, GridMesh), HexError> {
-    let mut g = inside_cells(mesh, cell, shift)?;
-    repair(&mut g, bvh)?;
-    match GridMesh::from_cells(g.dims, &g.inside, euler) {
-        Ok(m) => return Ok((g, m)),
-        Err(HexError::NotASolid(_)) => {}
-        Err(e) => return Err(e),
+    let raw = inside_cells(mesh, cell, shift)?;
+    // Three readings of the cells where the grid cannot tell the surface's sides apart. Split,
+    // with the least certain cell of each bad block flipped: keeps sulci open (a pial
+    // surface's). Not split, cells only added: keeps thin blades whole (a white-matter
+    // surface's). Split, cells only added. Those with the surface's topology compete on
+    // `lattice_gap`; when none has it and the surface is a sphere, the balls grown in the first
+    // two compete.
+    let mut solids = Vec::new();
+    let mut unsure = Vec::new();
+    for (split, open) in [(true, true), (false, false), (true, false)] {
+        let mut g = VoxelGrid { split, ..raw.clone() };
+        repair(&mut g, bvh, open)?;
+        match GridMesh::from_cells(g.dims, &g.inside, euler, split) {
+            Ok(m) => solids.push((g, m)),
+            Err(HexError::NotASolid(_)) => unsure.push(g),
+            Err(e) => return Err(e),
+        }
     }
-    if euler != 2 {
-        return Err(HexError::Grid(format!(
-            "has another topology than the surface: it joins parts of the surface closer than a cell ({:.4}); make the cells smaller",
-            g.cell
-        )));
+    if solids.is_empty() {
+        if euler != 2 {
+            return Err(HexError::Grid(format!(
+                "has another topology than the surface: it joins parts of the surface closer than a cell ({cell:.4}); make the cells smaller"
+            )));
+        }
+        for mut g in unsure.into_iter().take(2) {
+            let before = g.count();
+            g.inside = grow_ball(&g, bvh);
+            g.left_out = before - g.count();
+            match GridMesh::from_cells(g.dims, &g.inside, euler, g.split) {
+                Ok(m) => solids.push((g, m)),
+                Err(HexError::NotASolid(m)) => {
+                    return Err(HexError::Grid(format!("grown as a ball is not one ({m}; cell {cell:.4})")));
+                }
+                Err(e) => return Err(e),
+            }
+        }
     }
-    // A sphere: the ball grown inside it, which leaves out the cells that would close a handle.
-    let before = g.count();
-    g.inside = grow_ball(&g, bvh);
-    g.left_out = before - g.count();
-    let m = GridMesh::from_cells(g.dims, &g.inside, euler).map_err(|e| match e {
-        HexError::NotASolid(m) => HexError::Grid(format!("grown as a ball is not one ({m}; cell {:.4})", g.cell)),
-        e => e,
-    })?;
-    Ok((g, m))
+    let gaps: Vec<f64> = solids.iter().map(|(g, m)| lattice_gap(g, m, mesh, bvh)).collect();
+    let best = (0..solids.len()).min_by(|&a, &b| gaps[a].total_cmp(&gaps[b]).then(a.cmp(&b))).expect("a solid");
+    Ok(solids.swap_remove(best))
+}
+
+/// How far the solid's boundary, at its lattice positions, is from the surface: the largest
+/// distance from a surface vertex to it, or from one of its nodes to the surface. The
+/// projection moves the nodes onto the surface, but parts of the surface the boundary does
+/// not come near (a sealed sulcus, a blade cut off) stay far.
+fn lattice_gap(g: &VoxelGrid, m: &GridMesh, mesh: &TriMesh, bvh: &TriangleBvh) -> f64 {
+    let at = |n: [usize; 3]| [0, 1, 2].map(|a| g.origin[a] + n[a] as f64 * g.cell);
+    let positions: Vec<[f64; 3]> = m.nodes.iter().map(|&n| at(n)).collect();
+    let triangles: Vec<[u32; 3]> = m.quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    let boundary = TriMesh { positions, triangles };
+    let boundary_bvh = TriangleBvh::new(&boundary);
+    let to_boundary = mesh
+        .positions
+        .par_iter()
+        .map(|&p| boundary_bvh.nearest(p).map_or(f64::INFINITY, |r| r.0))
+        .reduce(|| 0.0, f64::max);
+    let on = m.boundary_nodes();
+    let to_surface = boundary
+        .positions
+        .par_iter()
+        .zip(&on)
+        .filter(|(_, b)| **b)
+        .map(|(&p, _)| bvh.nearest(p).map_or(f64::INFINITY, |r| r.0))
+        .reduce(|| 0.0, f64::max);
+    to_boundary.max(to_surface)
 }
 
 /// The grid solid of `mesh` at the resolution asked, the grid shifted by `shift` cells along
@@ -672,7 +821,23 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
     let on = grid.boundary_nodes();
     let lattice_pos: Vec<[f64; 3]> =
         grid.nodes.iter().map(|n| [0, 1, 2].map(|a| g.origin[a] + n[a] as f64 * g.cell)).collect();
-    let fixed: Vec<Option<[f64; 3]>> = lattice_pos
+    // The nodes of cells meeting only along an edge or at a corner start apart, each a quarter
+    // cell toward its own cells, so that each finds the surface on its own side.
+    let start: Vec<[f64; 3]> = lattice_pos
+        .iter()
+        .zip(&grid.split)
+        .map(|(&x, &piece)| {
+            if piece == 0 {
+                return x;
+            }
+            let k = piece.count_ones() as f64;
+            let mean = [0, 1, 2].map(|a| {
+                (0..8).filter(|b| piece & (1 << b) != 0).map(|b| ((b >> a) & 1) as f64 - 0.5).sum::<f64>() / k
+            });
+            [0, 1, 2].map(|a| x[a] + 0.5 * g.cell * mean[a])
+        })
+        .collect();
+    let fixed: Vec<Option<[f64; 3]>> = start
         .par_iter()
         .zip(&on)
         .map(|(&x, &b)| if b { Some(bvh.nearest(x).map_or(x, |r| r.2)) } else { None })
@@ -686,7 +851,7 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
     // The lattice is right-handed and its quads face out: orient by the grid, before the
     // projection can fold anything.
     orient(&lattice_pos, &mut hexes, &mut quads);
-    let mut positions: Vec<[f64; 3]> = fixed.iter().zip(&lattice_pos).map(|(f, &x)| f.unwrap_or(x)).collect();
+    let mut positions: Vec<[f64; 3]> = fixed.iter().zip(&start).map(|(f, &x)| f.unwrap_or(x)).collect();
     // The closest points crowd onto convex ridges and thin out in the hollows: relax them.
     let surface = smooth_surface(&mut positions, &mut nodes, &quads, mesh, &bvh, None, p.surface_iterations, 0.5);
     let surface_moves = optimise_quads(
@@ -707,7 +872,13 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
         surface_moves,
         features: Default::default(),
         harmonic_iterations,
-        grid: Some(GridStats { cells_inside: g.inside_before, added: g.added, left_out: g.left_out }),
+        grid: Some(GridStats {
+            cells_inside: g.inside_before,
+            added: g.added,
+            removed: g.removed,
+            split: g.split,
+            left_out: g.left_out,
+        }),
     };
     Ok(f.output(placed, seconds))
 }
@@ -724,7 +895,9 @@ mod tests {
             inside: vec![false; n * n * n],
             inside_before: 0,
             added: 0,
+            removed: 0,
             left_out: 0,
+            split: false,
         }
     }
 
@@ -765,8 +938,8 @@ mod tests {
                 for cells in [12.0, 16.0] {
                     for shift in GRID_SHIFTS {
                         let mut g = inside_cells(&mesh, (bb.max[0] - bb.min[0]) / cells, shift).unwrap();
-                        repair(&mut g, &bvh).unwrap();
-                        if GridMesh::from_cells(g.dims, &g.inside, 2).is_err() {
+                        repair(&mut g, &bvh, false).unwrap();
+                        if GridMesh::from_cells(g.dims, &g.inside, 2, g.split).is_err() {
                             continue;
                         }
                         assert_eq!(grow_ball(&g, &bvh), g.inside, "seed {seed}, {cells} cells, shift {shift}");
