@@ -114,6 +114,12 @@ impl TriangleBvh {
 
     /// The nearest surface point to p: (distance, triangle, point); None for an empty mesh.
     pub fn nearest(&self, p: [f64; 3]) -> Option<(f64, usize, [f64; 3])> {
+        self.nearest_where(p, |_| true)
+    }
+
+    /// The nearest point to p on the triangles `accept` takes: (distance, triangle, point);
+    /// None when it takes none.
+    pub fn nearest_where(&self, p: [f64; 3], accept: impl Fn(usize) -> bool) -> Option<(f64, usize, [f64; 3])> {
         if self.nodes.is_empty() {
             return None;
         }
@@ -144,6 +150,9 @@ impl TriangleBvh {
                 }
                 None => {
                     for &f in &self.order[node.start as usize..node.end as usize] {
+                        if !accept(f as usize) {
+                            continue;
+                        }
                         let [a, b, c] = self.triangles[f as usize];
                         let q = closest_point_triangle(p, a, b, c);
                         let d = sub(p, q);
@@ -155,7 +164,7 @@ impl TriangleBvh {
                 }
             }
         }
-        Some((best.0.sqrt(), best.1, best.2))
+        best.0.is_finite().then(|| (best.0.sqrt(), best.1, best.2))
     }
 }
 
@@ -180,6 +189,22 @@ pub fn vertex_distances(from: &TriMesh, to: &TriangleBvh) -> Option<(f64, f64)> 
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn nearest_where_skips_the_triangles_it_does_not_take() {
+        // A slab 1 thick: from a point inside 0.4 above its bottom (facing down), its top is
+        // the nearest side that faces up.
+        let a = crate::generate::box_mesh([4.0, 4.0, 1.0], 2);
+        let bvh = TriangleBvh::new(&a);
+        let p = [1.1, 1.2, 0.4];
+        let (d, t, _) = bvh.nearest(p).unwrap();
+        assert!((d - 0.4).abs() < 1e-12, "{d}");
+        let up = |f: usize| a.face_cross(f)[2] > 0.0;
+        assert!(!up(t));
+        let (d, t, q) = bvh.nearest_where(p, up).unwrap();
+        assert!(up(t) && (d - 0.6).abs() < 1e-12 && (q[2] - 1.0).abs() < 1e-12, "{d} {q:?}");
+        assert!(bvh.nearest_where(p, |_| false).is_none());
+    }
 
     fn brute(mesh: &TriMesh, p: [f64; 3]) -> f64 {
         mesh.triangles

@@ -6,7 +6,7 @@
 //! `RENDER_TMESH=t.png` a picture of its boundary faces coloured by level; with
 //! `RENDER_GAP=g.png` a picture of the input coloured by its distance to the hex boundary,
 //! and `WORST=1` the ten worst hexes; `RENDER_CHARTS=c.png` the input coloured by polycube
-//! chart (`RAW=1`: before the repairs), `CHARTS=1` how far each chart's normals turn from its axis; `ELEVATION=-40` views the pictures from below, `FOCUS=x,y,z,r` shows only what lies within r of a point; `EDGES_OF=c` prints chart c's polycube edges against their curves on the surface; `COVERAGE`, `COVERAGE_FLOOR` and `COVERAGE_HARD_FLOOR` override the
+//! chart (`RAW=1`: before the repairs), `CHARTS=1` how far each chart's normals turn from its axis; `ELEVATION=-40` views the pictures from below, `FOCUS=x,y,z,r` shows only what lies within r of a point; `EDGES_OF=c` prints chart c's polycube edges against their curves on the surface; `COVERAGE`, `COVERAGE_FLOOR`, `COVERAGE_HARD_FLOOR` and `COVERAGE_PASSES` override the
 //! optimiser's; `DEFORM=k` meshes only the polycube of the copy deformed by k rounds
 //! (`DEFORM_SMOOTH`, `DEFORM_STEP`, `DEFORM_L1=1` for the ℓ1 frame; `DEFORM_OUT=copy.off`
 //! writes the copy), `DEFORM=0` only the input's own; unset, `hex_mesh`'s attempts.
@@ -34,6 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             coverage: env_or("COVERAGE", OptimiseParams::default().coverage)?,
             coverage_floor: env_or("COVERAGE_FLOOR", OptimiseParams::default().coverage_floor)?,
             coverage_hard_floor: env_or("COVERAGE_HARD_FLOOR", OptimiseParams::default().coverage_hard_floor)?,
+            coverage_passes: env_or("COVERAGE_PASSES", OptimiseParams::default().coverage_passes as f64)? as usize,
             ..Default::default()
         },
         tmesh: match std::env::var("TMESH") {

@@ -50,8 +50,10 @@ use crate::surface::{optimise_quads, smooth_surface};
 use crate::uniform::GridMesh;
 
 /// The grid shifts (fractions of a cell) [`crate::hex_mesh`] tries, in order, until a mesh
-/// meets the targets.
-pub const GRID_SHIFTS: [f64; 3] = [0.0, 0.5, 0.25];
+/// meets the targets: eighths, each halving the largest gap left (van der Corput order). The
+/// result is chaotic in the shift (and in the last bits of the grid's origin): session 25's
+/// pial meshes at the eight shifts ended at min SJ 0.10–0.30 and 0.93–1.27 % from the input.
+pub const GRID_SHIFTS: [f64; 8] = [0.0, 0.5, 0.25, 0.75, 0.125, 0.625, 0.375, 0.875];
 
 /// What the grid-based mesher did to its cells.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -111,11 +113,13 @@ impl VoxelGrid {
     }
 }
 
-/// The grid of cells of size `cell` over the surface's bounding box, with one empty layer on
-/// every side, shifted by `shift` cells along every axis from centred on the box.
+/// The grid of cells of size `cell` over the surface's bounding box, with at least one empty
+/// layer on every side, shifted by `shift` (0 to 1) cells along every axis from centred on
+/// the box.
 fn grid_over(mesh: &TriMesh, cell: f64, shift: f64) -> Result<VoxelGrid, HexError> {
     let bb = mesh.bounding_box();
-    let cells: Vec<f64> = (0..3).map(|a| ((bb.max[a] - bb.min[a]) / cell).ceil() + 2.0).collect();
+    // Two cells over the box on each side: shifted by up to a cell, one empty layer is left.
+    let cells: Vec<f64> = (0..3).map(|a| ((bb.max[a] - bb.min[a]) / cell).ceil() + 4.0).collect();
     if cells.iter().product::<f64>() > 2e8 {
         return Err(HexError::InvalidParameter { name: "resolution", message: "too fine for the grid".into() });
     }
@@ -330,7 +334,7 @@ fn grow_ball(g: &VoxelGrid, bvh: &TriangleBvh) -> Vec<bool> {
                 push_neighbours(&mut heap, &ball, k);
             }
         }
-        // Nothing more one or two at a time: each piece left, whole.
+        // Nothing more one or two at a time: each piece left, whole, then all of them.
         let rest = VoxelGrid { inside: (0..n).map(|k| g.inside[k] && !ball[k]).collect(), ..g.clone() };
         let (label, sizes) = components(&rest, true, false);
         let mut pieces: Vec<Vec<usize>> = vec![Vec::new(); sizes.len()];
@@ -338,6 +342,11 @@ fn grow_ball(g: &VoxelGrid, bvh: &TriangleBvh) -> Vec<bool> {
             if *l != usize::MAX {
                 pieces[*l].push(k);
             }
+        }
+        // Pieces whose blocks only stay manifold together: all of them at once, last.
+        let all: Vec<usize> = pieces.concat();
+        if pieces.len() > 1 {
+            pieces.push(all);
         }
         let mut grew = false;
         for piece in pieces {
@@ -579,11 +588,18 @@ pub fn block_splits_manifold(mask: u8) -> bool {
     (0..8).all(|c| pieces[c] == 0 || block_is_manifold(pieces[c]))
 }
 
+/// In the opening repair, a cell is added rather than one taken out only when its centre is
+/// this many cells nearer the surface. Without the lean the pial surface's mesh ended 1.65 %
+/// (shift 0) and 1.40 % (shift ½) from the input, with it 1.08 % and 1.30 %: an added cell
+/// seals a sulcus pocket that the cells taken out would open.
+const OPEN_LEAN: f64 = 0.25;
+
 /// Makes the solid one face-connected piece without cavities whose boundary is a manifold
 /// (for a split solid: once each piece of a node's cells has a node of its own): the largest
 /// component only, cavities filled, and at every node whose block is not manifold the outside
 /// cell nearest the surface added, until none is left. With `open`, the cell of the block whose
-/// centre is nearest the surface is flipped instead, in or out (each cell at most once; the
+/// centre is nearest the surface is flipped instead, in or out (leaning out by [`OPEN_LEAN`];
+/// each cell at most once; the
 /// block's nearest outside cell is added when all its cells have flipped), and the largest
 /// piece is kept after each round: where a sulcus runs between cells, its cells stay out.
 fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh, open: bool) -> Result<(), HexError> {
@@ -653,8 +669,9 @@ fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh, open: bool) -> Result<(), HexErr
                     if dist[i].is_nan() {
                         dist[i] = bvh.nearest(g.centre(c)).map_or(f64::INFINITY, |r| r.0);
                     }
-                    if best.is_none_or(|(d, j)| dist[i] < d || (dist[i] == d && i < j)) {
-                        best = Some((dist[i], i));
+                    let cost = dist[i] + if open && !g.inside[i] { OPEN_LEAN * g.cell } else { 0.0 };
+                    if best.is_none_or(|(d, j)| cost < d || (cost == d && i < j)) {
+                        best = Some((cost, i));
                     }
                 }
                 if best.is_some() {
@@ -837,10 +854,27 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
             [0, 1, 2].map(|a| x[a] + 0.5 * g.cell * mean[a])
         })
         .collect();
+    // Each boundary node to the nearest surface point facing its own way (the sum of its
+    // quads' outward directions): in a slot one cell wide, where a sulcus runs, the other
+    // wall's side of the surface may be nearer.
+    let mut outward = vec![[0.0f64; 3]; grid.nodes.len()];
+    for (q, &d) in grid.quads.iter().zip(&grid.quad_direction) {
+        let (axis, sign) = ((d / 2) as usize, if d % 2 == 0 { 1.0 } else { -1.0 });
+        for &v in q {
+            outward[v as usize][axis] += sign;
+        }
+    }
     let fixed: Vec<Option<[f64; 3]>> = start
         .par_iter()
         .zip(&on)
-        .map(|(&x, &b)| if b { Some(bvh.nearest(x).map_or(x, |r| r.2)) } else { None })
+        .zip(&outward)
+        .map(|((&x, &b), &out)| {
+            b.then(|| {
+                bvh.nearest_where(x, |t| geometry::vec3::dot(mesh.face_cross(t), out) > 0.0)
+                    .or_else(|| bvh.nearest(x))
+                    .map_or(x, |r| r.2)
+            })
+        })
         .collect();
     let mut nodes: Vec<Option<BoundaryNode>> = on
         .iter()
