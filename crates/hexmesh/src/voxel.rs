@@ -553,24 +553,7 @@ const EDGE_STEPS: [[i64; 3]; 18] = [
 /// not in it are each face-connected within the block — the boundary between them is then a
 /// disk at the block's centre node.
 pub fn block_is_manifold(mask: u8) -> bool {
-    let connected = |set: u8| {
-        if set == 0 {
-            return true;
-        }
-        let first = set.trailing_zeros() as u8;
-        let mut seen = 1u8 << first;
-        let mut stack = vec![first];
-        while let Some(c) = stack.pop() {
-            for b in 0..3 {
-                let d = c ^ (1 << b);
-                if set & (1 << d) != 0 && seen & (1 << d) == 0 {
-                    seen |= 1 << d;
-                    stack.push(d);
-                }
-            }
-        }
-        seen == set
-    };
+    let connected = |set: u8| set == 0 || crate::uniform::block_pieces(set)[set.trailing_zeros() as usize] == set;
     connected(mask) && connected(!mask)
 }
 
