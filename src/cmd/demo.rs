@@ -151,6 +151,20 @@ struct TMeshStep {
 /// An all-hex mesh of the generated sphere through its polycube (a cube): lattice, pillow,
 /// optimisation (thesis 4.3), and its volumetric T-mesh; and the generated torus by the
 /// grid-based mesher.
+/// With `--out`, `name` there written by `write`, said, and its path for the report.
+fn write_output(
+    a: &Args,
+    ctx: &super::Ctx,
+    name: &str,
+    write: impl FnOnce(&std::path::Path) -> Result<()>,
+) -> Result<Option<String>> {
+    let Some(dir) = &a.out else { return Ok(None) };
+    let path = dir.join(name);
+    write(&path)?;
+    ctx.say(format!("  wrote {}", path.display()));
+    Ok(Some(path.display().to_string()))
+}
+
 fn hexmesh_demo(a: &Args, ctx: &super::Ctx) -> Result<HexStep> {
     let mesh = icosphere(3);
     let p = hexmesh::HexParams {
@@ -168,15 +182,8 @@ fn hexmesh_demo(a: &Args, ctx: &super::Ctx) -> Result<HexStep> {
         q.inverted,
         100.0 * out.hausdorff.relative
     ));
-    let output = match &a.out {
-        Some(dir) => {
-            let path = dir.join("sphere_hex.vtk");
-            io::write_cell_mesh(&path, &out.mesh.clone().into())?;
-            ctx.say(format!("  wrote {}", path.display()));
-            Some(path.display().to_string())
-        }
-        None => None,
-    };
+    let output =
+        write_output(a, ctx, "sphere_hex.vtk", |path| Ok(io::write_cell_mesh(path, &out.mesh.clone().into())?))?;
     let t = out.tmesh.as_ref().ok_or_else(|| anyhow::anyhow!("the T-mesh was not built"))?;
     ctx.say(format!(
         "sphere T-mesh: {} hexes ({:?} per level), {} hanging nodes, scaled Jacobian min {:.3}, Hausdorff {:.3} %",
@@ -186,15 +193,7 @@ fn hexmesh_demo(a: &Args, ctx: &super::Ctx) -> Result<HexStep> {
         t.stats.quality.scaled_jacobian.min,
         100.0 * t.stats.hausdorff.relative
     ));
-    let tmesh_output = match &a.out {
-        Some(dir) => {
-            let path = dir.join("sphere_tmesh.vtk");
-            super::hexmesh::write_tmesh(&path, t)?;
-            ctx.say(format!("  wrote {}", path.display()));
-            Some(path.display().to_string())
-        }
-        None => None,
-    };
+    let tmesh_output = write_output(a, ctx, "sphere_tmesh.vtk", |path| super::hexmesh::write_tmesh(path, t))?;
     let tmesh = TMeshStep {
         hexes: t.stats.hexes,
         per_level: t.stats.per_level.clone(),
@@ -214,15 +213,8 @@ fn hexmesh_demo(a: &Args, ctx: &super::Ctx) -> Result<HexStep> {
         g.quality.inverted,
         100.0 * g.hausdorff.relative
     ));
-    let grid_output = match &a.out {
-        Some(dir) => {
-            let path = dir.join("torus_grid_hex.vtk");
-            io::write_cell_mesh(&path, &g.mesh.clone().into())?;
-            ctx.say(format!("  wrote {}", path.display()));
-            Some(path.display().to_string())
-        }
-        None => None,
-    };
+    let grid_output =
+        write_output(a, ctx, "torus_grid_hex.vtk", |path| Ok(io::write_cell_mesh(path, &g.mesh.clone().into())?))?;
     let grid = GridStep {
         hexes: g.mesh.len(),
         min_scaled_jacobian: g.quality.scaled_jacobian.min,
