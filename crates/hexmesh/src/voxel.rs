@@ -71,6 +71,8 @@ pub struct GridStats {
     /// Cells left out of the ball grown when the repaired solid's topology was not the
     /// surface's ([`grow_ball`]).
     pub left_out: usize,
+    /// Cells taken out to open pockets of the surface the repair had sealed ([`pockets`]).
+    pub carved: usize,
 }
 
 /// The grid: cells of size `cell` from `origin`, `dims` along each axis.
@@ -96,6 +98,8 @@ pub struct VoxelGrid {
     /// Whether cells meeting only along an edge or at a corner are apart (a split mesh,
     /// [`GridMesh::from_cells`]) rather than repaired.
     pub split: bool,
+    /// Cells taken out to open pockets of the surface the repair had sealed ([`pockets`]).
+    pub carved: usize,
 }
 
 impl VoxelGrid {
@@ -129,7 +133,7 @@ fn grid_over(mesh: &TriMesh, cell: f64, shift: f64) -> Result<VoxelGrid, HexErro
     let shift = [shift, shift + 1e-4 * std::f64::consts::SQRT_2, shift + 1e-4 * std::f64::consts::E];
     let origin = [0, 1, 2].map(|a| 0.5 * (bb.min[a] + bb.max[a]) - 0.5 * dims[a] as f64 * cell + shift[a] * cell);
     let inside = vec![false; dims.iter().product()];
-    Ok(VoxelGrid { origin, cell, dims, inside, inside_before: 0, added: 0, removed: 0, left_out: 0, split: false })
+    Ok(VoxelGrid { origin, cell, dims, inside, inside_before: 0, added: 0, removed: 0, left_out: 0, split: false, carved: 0 })
 }
 
 /// Along the lines of cell centres parallel to `axis`: whether each cell's winding number is
@@ -585,7 +589,10 @@ const OPEN_LEAN: f64 = 0.25;
 /// each cell at most once; the
 /// block's nearest outside cell is added when all its cells have flipped), and the largest
 /// piece is kept after each round: where a sulcus runs between cells, its cells stay out.
-fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh, open: bool) -> Result<(), HexError> {
+fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh, open: bool, keep_out: &[usize]) -> Result<(), HexError> {
+    for &i in keep_out {
+        g.inside[i] = false;
+    }
     let (label, sizes) = components(g, true, false);
     let Some(largest) = (0..sizes.len()).max_by_key(|&i| (sizes[i], std::cmp::Reverse(i))) else {
         return Err(HexError::Grid("has no cell inside the surface: make the cells smaller".into()));
@@ -610,6 +617,9 @@ fn repair(g: &mut VoxelGrid, bvh: &TriangleBvh, open: bool) -> Result<(), HexErr
     let [nx, ny, nz] = g.dims;
     let mut dist: Vec<f64> = vec![f64::NAN; g.inside.len()];
     let mut frozen = vec![false; g.inside.len()];
+    for &i in keep_out {
+        frozen[i] = true;
+    }
     for _round in 0..1000 {
         // Every interior node's block; the fixes of one round are the outside cells nearest
         // the surface of each bad block, gathered first so that the order of the scan does not
@@ -711,8 +721,9 @@ fn solid_at(
     let mut unsure = Vec::new();
     for (split, open) in [(true, true), (false, false), (true, false)] {
         let mut g = VoxelGrid { split, ..raw.clone() };
-        repair(&mut g, bvh, open)?;
+        repair(&mut g, bvh, open, &[])?;
         match GridMesh::from_cells(g.dims, &g.inside, euler, split) {
+            Ok(m) if open => solids.push(carved(&raw, g, m, mesh, bvh, euler)?),
             Ok(m) => solids.push((g, m)),
             Err(HexError::NotASolid(_)) => unsure.push(g),
             Err(e) => return Err(e),
@@ -747,10 +758,7 @@ fn solid_at(
 /// projection moves the nodes onto the surface, but parts of the surface the boundary does
 /// not come near (a sealed sulcus, a blade cut off) stay far.
 fn lattice_gap(g: &VoxelGrid, m: &GridMesh, mesh: &TriMesh, bvh: &TriangleBvh) -> f64 {
-    let at = |n: [usize; 3]| [0, 1, 2].map(|a| g.origin[a] + n[a] as f64 * g.cell);
-    let positions: Vec<[f64; 3]> = m.nodes.iter().map(|&n| at(n)).collect();
-    let triangles: Vec<[u32; 3]> = m.quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-    let boundary = TriMesh { positions, triangles };
+    let boundary = lattice_boundary(g, m);
     let boundary_bvh = TriangleBvh::new(&boundary);
     let to_boundary = mesh
         .positions
@@ -766,6 +774,127 @@ fn lattice_gap(g: &VoxelGrid, m: &GridMesh, mesh: &TriMesh, bvh: &TriangleBvh) -
         .map(|(&p, _)| bvh.nearest(p).map_or(f64::INFINITY, |r| r.0))
         .reduce(|| 0.0, f64::max);
     to_boundary.max(to_surface)
+}
+
+/// The solid's boundary quads, split in triangles, at their lattice positions.
+fn lattice_boundary(g: &VoxelGrid, m: &GridMesh) -> TriMesh {
+    let at = |n: [usize; 3]| [0, 1, 2].map(|a| g.origin[a] + n[a] as f64 * g.cell);
+    let positions: Vec<[f64; 3]> = m.nodes.iter().map(|&n| at(n)).collect();
+    let triangles: Vec<[u32; 3]> = m.quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    TriMesh { positions, triangles }
+}
+
+/// How far inside a solid's lattice boundary, in cells, a surface vertex marks a pocket the
+/// repair sealed ([`pockets`]). A surface the cells follow comes within about half a cell of
+/// their boundary; the pial surface's sealed sulci at 30k hexes left vertices 0.88–1.15 cells
+/// inside, and after the projection those were the 1.1–1.3 % Hausdorff distances.
+const POCKET_DEPTH: f64 = 0.75;
+
+/// The cells to take out of a solid to open the pockets of the surface it sealed: a surface
+/// vertex inside the solid more than [`POCKET_DEPTH`] cells from its lattice boundary lies in
+/// a sulcus the repair closed. From the cell of each such
+/// vertex, the cheapest face-connected path of solid cells to the outside, each cell costing
+/// more the farther its centre is from the surface — a sealed sulcus's cells straddle it, so
+/// the path runs along the sulcus to its mouth.
+fn pockets(g: &VoxelGrid, m: &GridMesh, mesh: &TriMesh, bvh: &TriangleBvh) -> Vec<usize> {
+    let boundary = lattice_boundary(g, m);
+    let boundary_bvh = TriangleBvh::new(&boundary);
+    let [nx, ny, _] = g.dims;
+    let cell_of = |p: [f64; 3]| {
+        let c = [0, 1, 2].map(|a| ((p[a] - g.origin[a]) / g.cell).floor());
+        ((0..3).all(|a| c[a] >= 0.0 && (c[a] as usize) < g.dims[a])).then(|| g.index(c.map(|x| x as usize)))
+    };
+    let mut targets: Vec<usize> = mesh
+        .positions
+        .par_iter()
+        .filter_map(|&p| {
+            let far = boundary_bvh.nearest(p).is_some_and(|r| r.0 > POCKET_DEPTH * g.cell);
+            let i = cell_of(p)?;
+            (far && g.inside[i]).then_some(i)
+        })
+        .collect();
+    targets.sort_unstable();
+    targets.dedup();
+    if targets.is_empty() {
+        return targets;
+    }
+    // Dijkstra from every outside cell through the solid.
+    let coords = |i: usize| [i % nx, (i / nx) % ny, i / (nx * ny)];
+    let n = g.inside.len();
+    let cost: Vec<f64> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            if !g.inside[i] {
+                return 0.0;
+            }
+            let d = bvh.nearest(g.centre(coords(i))).map_or(f64::INFINITY, |r| r.0) / g.cell;
+            0.05 + d * d
+        })
+        .collect();
+    let mut best = vec![f64::INFINITY; n];
+    let mut from = vec![usize::MAX; n];
+    let mut heap = std::collections::BinaryHeap::new();
+    for i in 0..n {
+        if !g.inside[i] {
+            best[i] = 0.0;
+            heap.push((std::cmp::Reverse(0u64), std::cmp::Reverse(i)));
+        }
+    }
+    while let Some((std::cmp::Reverse(bits), std::cmp::Reverse(i))) = heap.pop() {
+        let d = f64::from_bits(bits);
+        if d > best[i] {
+            continue;
+        }
+        for nb in face_neighbours(g.dims, coords(i)) {
+            let j = g.index(nb);
+            if !g.inside[j] {
+                continue;
+            }
+            let e = d + cost[j];
+            if e < best[j] {
+                best[j] = e;
+                from[j] = i;
+                heap.push((std::cmp::Reverse(e.to_bits()), std::cmp::Reverse(j)));
+            }
+        }
+    }
+    let mut carve = vec![false; n];
+    for t in targets {
+        let mut i = t;
+        while g.inside[i] && !carve[i] {
+            carve[i] = true;
+            i = from[i];
+            if i == usize::MAX {
+                break;
+            }
+        }
+    }
+    (0..n).filter(|&i| carve[i]).collect()
+}
+
+/// The opened solid `g` (of the cells `raw`) with the pockets it sealed carved open
+/// ([`pockets`]) and repaired again, those cells kept out; `g` itself when it sealed none or
+/// the carved solid has not the surface's topology.
+fn carved(
+    raw: &VoxelGrid,
+    g: VoxelGrid,
+    m: GridMesh,
+    mesh: &TriMesh,
+    bvh: &TriangleBvh,
+    euler: i64,
+) -> Result<(VoxelGrid, GridMesh), HexError> {
+    let carve = pockets(&g, &m, mesh, bvh);
+    if carve.is_empty() {
+        return Ok((g, m));
+    }
+    let mut c = VoxelGrid { split: true, ..raw.clone() };
+    repair(&mut c, bvh, true, &carve)?;
+    c.carved = carve.len();
+    match GridMesh::from_cells(c.dims, &c.inside, euler, true) {
+        Ok(cm) => Ok((c, cm)),
+        Err(HexError::NotASolid(_)) => Ok((g, m)),
+        Err(e) => Err(e),
+    }
 }
 
 /// The grid solid of `mesh` at the resolution asked, the grid shifted by `shift` cells along
@@ -895,6 +1024,7 @@ pub fn voxel_hex_mesh(mesh: &TriMesh, p: &HexParams) -> Result<HexOutput, HexErr
             removed: g.removed,
             split: g.split,
             left_out: g.left_out,
+            carved: g.carved,
         }),
     };
     Ok(f.output(placed, seconds))
@@ -915,6 +1045,7 @@ mod tests {
             removed: 0,
             left_out: 0,
             split: false,
+            carved: 0,
         }
     }
 
@@ -941,6 +1072,38 @@ mod tests {
     }
 
     #[test]
+    fn a_slot_narrower_than_a_cell_is_carved_open() {
+        // A 10-unit box with a slot 0.25 wide and 7 deep from the top, meshed with unit
+        // cells: at most shifts no cell centre falls in the slot and the repaired solid seals
+        // it. Carved, every surface vertex is within `POCKET_DEPTH` of the lattice boundary.
+        let mut solid = geometry::Grid3::from_vec([40, 40, 40], vec![true; 64000]).unwrap();
+        solid.spacing = [0.25; 3];
+        for z in 12..40 {
+            for y in 0..40 {
+                solid.data[20 + 40 * (y + 40 * z)] = false;
+            }
+        }
+        let mesh = geometry::generate::voxel_surface(&solid);
+        let bvh = TriangleBvh::new(&mesh);
+        let mut sealed = 0;
+        for shift in GRID_SHIFTS {
+            let raw = inside_cells(&mesh, 1.0, shift).unwrap();
+            let mut g = VoxelGrid { split: true, ..raw.clone() };
+            repair(&mut g, &bvh, true, &[]).unwrap();
+            let m = GridMesh::from_cells(g.dims, &g.inside, 2, true).unwrap();
+            if !pockets(&g, &m, &mesh, &bvh).is_empty() {
+                sealed += 1;
+            }
+            let (c, cm) = carved(&raw, g, m, &mesh, &bvh, 2).unwrap();
+            assert!(pockets(&c, &cm, &mesh, &bvh).is_empty(), "shift {shift}: a pocket left after carving");
+            // Sealed, the slot's bottom was 4.75–5 cells from the lattice boundary.
+            let gap = lattice_gap(&c, &cm, &mesh, &bvh);
+            assert!(gap <= 1.5, "shift {shift}: the carved solid's lattice is {gap} cells from the surface");
+        }
+        assert!(sealed >= 4, "only {sealed} shifts sealed the slot");
+    }
+
+    #[test]
     fn a_ball_regrown_in_a_ball_leaves_nothing_out() {
         // Noisy spheres and cubes whose grids have no handle: the ball regrown in them must
         // take every cell. One cell at a time it locked out 2–39 cells of each of most of these.
@@ -955,7 +1118,7 @@ mod tests {
                 for cells in [12.0, 16.0] {
                     for shift in GRID_SHIFTS {
                         let mut g = inside_cells(&mesh, (bb.max[0] - bb.min[0]) / cells, shift).unwrap();
-                        repair(&mut g, &bvh, false).unwrap();
+                        repair(&mut g, &bvh, false, &[]).unwrap();
                         if GridMesh::from_cells(g.dims, &g.inside, 2, g.split).is_err() {
                             continue;
                         }
