@@ -15,6 +15,9 @@
 //!    there ([`GridMesh::from_cells`]'s split mesh), with the least certain cell (centre
 //!    nearest the surface) of each block that is still not manifold flipped in or out (keeps a
 //!    sulcus narrower than a cell open — a pial surface); or left apart with cells only added.
+//!    The opened reading still seals a sulcus whose cells all have their centres inside: from
+//!    each surface vertex deep inside the solid, a path of cells to the outside is carved and
+//!    the reading repaired again ([`pockets`]).
 //!    The readings with the surface's topology compete on how far their boundary is from the
 //!    surface before any node moves ([`lattice_gap`]). Where every reading joins two parts of
 //!    the surface closer than a cell into handles the surface has not, for a sphere the solid
@@ -133,7 +136,18 @@ fn grid_over(mesh: &TriMesh, cell: f64, shift: f64) -> Result<VoxelGrid, HexErro
     let shift = [shift, shift + 1e-4 * std::f64::consts::SQRT_2, shift + 1e-4 * std::f64::consts::E];
     let origin = [0, 1, 2].map(|a| 0.5 * (bb.min[a] + bb.max[a]) - 0.5 * dims[a] as f64 * cell + shift[a] * cell);
     let inside = vec![false; dims.iter().product()];
-    Ok(VoxelGrid { origin, cell, dims, inside, inside_before: 0, added: 0, removed: 0, left_out: 0, split: false, carved: 0 })
+    Ok(VoxelGrid {
+        origin,
+        cell,
+        dims,
+        inside,
+        inside_before: 0,
+        added: 0,
+        removed: 0,
+        left_out: 0,
+        split: false,
+        carved: 0,
+    })
 }
 
 /// Along the lines of cell centres parallel to `axis`: whether each cell's winding number is
