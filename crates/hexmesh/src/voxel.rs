@@ -106,6 +106,22 @@ pub struct VoxelGrid {
 }
 
 impl VoxelGrid {
+    /// A grid with no cell in the solid.
+    fn empty(origin: [f64; 3], cell: f64, dims: [usize; 3]) -> Self {
+        VoxelGrid {
+            origin,
+            cell,
+            dims,
+            inside: vec![false; dims.iter().product()],
+            inside_before: 0,
+            added: 0,
+            removed: 0,
+            left_out: 0,
+            split: false,
+            carved: 0,
+        }
+    }
+
     fn index(&self, c: [usize; 3]) -> usize {
         c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
     }
@@ -135,19 +151,7 @@ fn grid_over(mesh: &TriMesh, cell: f64, shift: f64) -> Result<VoxelGrid, HexErro
     // exactly through a vertex or an edge of a mesh built on a regular grid.
     let shift = [shift, shift + 1e-4 * std::f64::consts::SQRT_2, shift + 1e-4 * std::f64::consts::E];
     let origin = [0, 1, 2].map(|a| 0.5 * (bb.min[a] + bb.max[a]) - 0.5 * dims[a] as f64 * cell + shift[a] * cell);
-    let inside = vec![false; dims.iter().product()];
-    Ok(VoxelGrid {
-        origin,
-        cell,
-        dims,
-        inside,
-        inside_before: 0,
-        added: 0,
-        removed: 0,
-        left_out: 0,
-        split: false,
-        carved: 0,
-    })
+    Ok(VoxelGrid::empty(origin, cell, dims))
 }
 
 /// Along the lines of cell centres parallel to `axis`: whether each cell's winding number is
@@ -1049,18 +1053,7 @@ mod tests {
     use super::*;
 
     fn grid(n: usize) -> VoxelGrid {
-        VoxelGrid {
-            origin: [0.0; 3],
-            cell: 1.0,
-            dims: [n; 3],
-            inside: vec![false; n * n * n],
-            inside_before: 0,
-            added: 0,
-            removed: 0,
-            left_out: 0,
-            split: false,
-            carved: 0,
-        }
+        VoxelGrid::empty([0.0; 3], 1.0, [n; 3])
     }
 
     #[test]
