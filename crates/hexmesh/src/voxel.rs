@@ -810,10 +810,10 @@ const POCKET_DEPTH: f64 = 0.75;
 
 /// The cells to take out of a solid to open the pockets of the surface it sealed: a surface
 /// vertex inside the solid more than [`POCKET_DEPTH`] cells from its lattice boundary lies in
-/// a sulcus the repair closed. From the cell of each such
-/// vertex, the cheapest face-connected path of solid cells to the outside, each cell costing
-/// more the farther its centre is from the surface — a sealed sulcus's cells straddle it, so
-/// the path runs along the sulcus to its mouth.
+/// a sulcus the repair closed. From the cell of each such vertex, the cheapest face-connected
+/// path of solid cells to the outside, each cell costing more the farther its centre is from
+/// the surface — a sealed sulcus's cells straddle it, so the path runs along the sulcus to its
+/// mouth.
 fn pockets(g: &VoxelGrid, m: &GridMesh, mesh: &TriMesh, bvh: &TriangleBvh) -> Vec<usize> {
     let boundary = lattice_boundary(g, m);
     let boundary_bvh = TriangleBvh::new(&boundary);
@@ -907,7 +907,8 @@ fn carved(
     }
     let mut c = VoxelGrid { split: true, ..raw.clone() };
     repair(&mut c, bvh, true, &carve)?;
-    c.carved = carve.len();
+    // The repair may still add a carved cell back where a block needs it.
+    c.carved = carve.iter().filter(|&&i| !c.inside[i]).count();
     match GridMesh::from_cells(c.dims, &c.inside, euler, true) {
         Ok(cm) => Ok((c, cm)),
         Err(HexError::NotASolid(_)) => Ok((g, m)),
