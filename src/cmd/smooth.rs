@@ -6,11 +6,22 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use geoflow::gho::{GhoParams, GhoStats};
 use geoflow::metrics::Metrics;
+use geoflow::weight::Weight;
 use geoflow::{Flow, SmoothParams, smooth};
 use geometry::io;
 use serde::Serialize;
 
 use crate::outcome::input;
+
+/// The values of χ's cases 3–5 ([`Weight`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WeightArg {
+    /// |κ|min / |κ|max.
+    Ratio,
+    /// κmin / (H|K|) and 1/|K|, capped at 1/T².
+    Thesis,
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -57,9 +68,17 @@ pub struct Args {
     /// squared mean edge length (default 0.2).
     #[arg(long)]
     pub dt: Option<f64>,
-    /// The anisotropic weight's threshold T on |κ|, per mean edge length (thesis: 0.01).
-    #[arg(long, default_value_t = 0.01)]
+    /// The anisotropic weight's threshold T on |κ|, per mean edge length (the thesis: 0.01 in
+    /// its voxel units).
+    #[arg(long, default_value_t = 0.4)]
     pub threshold: f64,
+    /// The values of χ's cases 3–5: ratio |κ|min/|κ|max (default), or the thesis' (7.11).
+    #[arg(long, value_enum, default_value_t = WeightArg::Ratio)]
+    pub weight: WeightArg,
+    /// The scale τ (squared mean edge lengths) of the regularised surface whose curvatures χ
+    /// reads (0: the surface itself, as the thesis).
+    #[arg(long, default_value_t = 1.0)]
+    pub chi_scale: f64,
     /// GHO tangential speed v (0: off).
     #[arg(long, default_value_t = 1.0)]
     pub tangent: f64,
@@ -151,6 +170,11 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
     let mut p = SmoothParams { flow, ..Default::default() };
     p.gho = GhoParams {
         threshold: a.threshold,
+        weight: match a.weight {
+            WeightArg::Ratio => Weight::Ratio,
+            WeightArg::Thesis => Weight::Thesis,
+        },
+        chi_scale: a.chi_scale,
         tangent_speed: a.tangent,
         literal: a.literal,
         floor: a.floor,

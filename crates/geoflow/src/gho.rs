@@ -4,7 +4,8 @@
 //! input), in units of the mean edge length h̄ — □H scales as length⁻⁴, so Δt and T only mean
 //! what the thesis means (its meshes are in voxels, h̄ ≈ 1) after this normalisation. A step,
 //! with the normal speed w in the basis, nodal normals n_i = ∫φ_i n / |∫φ_i n|, the lumped
-//! mass D_i = ∫φ_i, the mean curvature's L2 projection h = C⁻¹∫φH and X = diag(χ):
+//! mass D_i = ∫φ_i, the mean curvature h = C⁻¹ b with b_i = ½ (M^L X)_i · n_i (the weak form
+//! ∫φ_i H n = ½∫∇φ_i·∇x, first derivatives only) and X = diag(χ):
 //!
 //!   D w = −X P h(x + Δt w n),   h(x + Δt w n) ≈ h + (Δt/2) D⁻¹ M^L w   (δH = −½Δ(δx·n)),
 //!   ⇒ (D + (Δt/2) X P D⁻¹ M^L) w = −X P h,
@@ -19,6 +20,12 @@
 //! solve fails or a vertex would move more than h̄; an accepted step whose limit surface then
 //! cannot be assembled (a degenerate patch) is taken back and retried at Δt/2 the same way.
 //! Δt grows back after three accepted steps. The flow runs for the time `steps · dt`.
+//!
+//! The anisotropic flow reads χ's principal curvatures off the surface regularised at scale τ,
+//! X_τ = (C + τ M^L)⁻¹ C X (one implicit heat step, the regularisation of Catté et al. 1992 and
+//! Clarenz, Diewald and Rumpf 2000), not off the noisy surface itself, where a crease and a
+//! noise spike have curvatures of the same size. The operator P stays that of the surface
+//! itself: on a flat face its rate is the noise's own curvature, which is what removes it.
 
 use geometry::vec3::{add, cross, dot, norm, scale, sub};
 use geometry::{Topology, TriMesh};
@@ -28,23 +35,25 @@ use subdiv_iga::assemble::{AssemblyParams, Plan};
 use crate::discrete::{Discrete, Which};
 use crate::error::{GeoflowError, invalid};
 use crate::krylov::{bicgstab, cg};
-use crate::operator::{Gho, LOAD_H, LOAD_K1, LOAD_K2, LOAD_N, LOADS, Metric};
-use crate::weight::chi;
-
-/// How far (in spans of the ring's lumped means) the mean curvature's L2 projection may leave
-/// that range; see `try_step`.
-const OVERSHOOT: f64 = 1.0;
+use crate::operator::{Gho, LOAD_K1, LOAD_K2, LOAD_N, LOADS, Metric};
+use crate::weight::{Weight, chi};
 
 /// Parameters of the GHO flows (thesis defaults where it gives them).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GhoParams {
     /// Steps of `dt` (the thesis: 100 on tet meshes, 150 on hex meshes).
     pub steps: usize,
-    /// The time step in h̄ units. The thesis takes 0.02; with the clamped mean-curvature
-    /// projection (see `try_step`) that moves too little in 100 steps, so the default is 0.1.
+    /// The time step in h̄ units. The thesis takes 0.02; 100 steps of it barely move the
+    /// shared denoising pairs, so the default is 0.1.
     pub dt: f64,
-    /// The anisotropic weight's threshold T on |κ|, in 1/h̄ (the thesis: 0.01).
+    /// The anisotropic weight's threshold T on |κ|, in 1/h̄ (the thesis: 0.01, in its voxel
+    /// units; 0.4 tells the creases of the denoising pairs from their noise once regularised).
     pub threshold: f64,
+    /// The values of χ's cases 3–5 ([`Weight`]).
+    pub weight: Weight,
+    /// The scale τ, in h̄², of the surface χ's curvatures are read from: X_τ = (C + τM^L)⁻¹CX
+    /// (0: the surface itself, as the thesis does).
+    pub chi_scale: f64,
     /// The tangential speed v of (7.11) (the thesis leaves it open; 0 turns it off).
     pub tangent_speed: f64,
     /// Rectified (default) or the literal sign(K)·□.
@@ -76,7 +85,9 @@ impl Default for GhoParams {
         GhoParams {
             steps: 100,
             dt: 0.1,
-            threshold: 0.01,
+            threshold: 0.4,
+            weight: Weight::Ratio,
+            chi_scale: 1.0,
             tangent_speed: 1.0,
             literal: false,
             floor: 0.0,
@@ -100,6 +111,9 @@ impl GhoParams {
         }
         if !(self.threshold > 0.0 && self.threshold.is_finite()) {
             return Err(invalid("threshold", format!("{} (positive and finite)", self.threshold)));
+        }
+        if !(self.chi_scale >= 0.0 && self.chi_scale.is_finite()) {
+            return Err(invalid("chi_scale", format!("{} (non-negative and finite)", self.chi_scale)));
         }
         if !(self.floor >= 0.0 && self.floor.is_finite()) {
             return Err(invalid("floor", format!("{} (non-negative and finite)", self.floor)));
@@ -290,7 +304,12 @@ impl GhoRun {
                 }
                 Err(e) => return Err(e.into()),
             };
-            match self.ctx.try_step(&ops, &self.x, &self.y, dt_try) {
+            let smoothed = match self.regularised(&ops) {
+                Ok(s) => s,
+                Err(reason) => return Err(GeoflowError::Diverged { step: self.stats.steps, reason }),
+            };
+            let curv = smoothed.as_ref().unwrap_or(&ops);
+            match self.ctx.try_step(&ops, curv, &self.x, &self.y, dt_try) {
                 Ok((x1, y1, info)) => {
                     let x0 = std::mem::replace(&mut self.x, x1);
                     let y0 = std::mem::replace(&mut self.y, y1);
@@ -322,6 +341,42 @@ impl GhoRun {
                 }
             }
         }
+    }
+
+    /// The operators at X_τ = (C + τM^L)⁻¹ C X, whose curvatures χ reads (None where χ reads
+    /// the surface itself: the isotropic flow, or τ = 0).
+    fn regularised(&self, ops: &Discrete<'_>) -> Result<Option<Discrete<'_>>, String> {
+        let tau = self.ctx.p.chi_scale;
+        if !self.ctx.anisotropic || tau == 0.0 {
+            return Ok(None);
+        }
+        let n = self.x.len();
+        let (dm, ds) = (ops.diag(Which::Mass), ops.diag(Which::Stiffness));
+        let diag: Vec<f64> = (0..n).map(|i| dm[i] + tau * ds[i]).collect();
+        let apply = |v: &[f64], out: &mut [f64]| {
+            let mut lv = vec![0.0; n];
+            ops.mul(Which::Mass, v, out);
+            ops.mul(Which::Stiffness, v, &mut lv);
+            for (o, l) in out.iter_mut().zip(&lv) {
+                *o += tau * l;
+            }
+        };
+        let mut xs = self.x.clone();
+        for c in 0..3 {
+            let xc: Vec<f64> = self.x.iter().map(|p| p[c]).collect();
+            let mut b = vec![0.0; n];
+            ops.mul(Which::Mass, &xc, &mut b);
+            let (sol, s) = cg(apply, &diag, &b, 1e-10, 2000);
+            if !s.converged {
+                return Err(format!("the regularised surface's solve did not converge ({:.1e})", s.relative_residual));
+            }
+            for (p, v) in xs.iter_mut().zip(sol) {
+                p[c] = v;
+            }
+        }
+        Discrete::new(&self.plan, &xs, &self.op)
+            .map(Some)
+            .map_err(|e| format!("the regularised surface (scale {tau}) cannot be assembled: {e}"))
     }
 
     /// The smallest Δt the flow may take: `dt / 2^max_halvings`, except where the flow's
@@ -384,7 +439,16 @@ impl Context {
         TriMesh::new(y.to_vec(), self.unit.triangles.clone()).signed_volume()
     }
 
-    fn try_step(&self, ops: &Discrete<'_>, x: &[[f64; 3]], y: &[[f64; 3]], dt: f64) -> Result<Accepted, String> {
+    /// One attempt at the step `dt` from control points `x` (limit positions `y`); `curv` holds
+    /// the curvatures χ reads (`ops` itself, or the regularised surface's operators).
+    fn try_step(
+        &self,
+        ops: &Discrete<'_>,
+        curv: &Discrete<'_>,
+        x: &[[f64; 3]],
+        y: &[[f64; 3]],
+        dt: f64,
+    ) -> Result<Accepted, String> {
         let (unit, topo, free, anisotropic, p, v0) =
             (&self.unit, &self.topo, &self.free[..], self.anisotropic, &self.p, self.v0);
         let n = x.len();
@@ -396,23 +460,26 @@ impl Context {
                 scale(v, 1.0 / norm(v).max(f64::MIN_POSITIVE))
             })
             .collect();
-        // H's L2 projection h = C⁻¹∫φH, clamped to the range of the lumped means
-        // ∫φ_j H / ∫φ_j over the vertex and its ring, widened by OVERSHOOT times its span. Unclamped, the projection overshoots by an
-        // order of magnitude where the noisy limit surface has curvature spikes (a valence-4
-        // vertex of the Block pair: −64 against local means of −6) and the flow runs away
-        // there; the lumped means alone smear the vertex-scale noise the flow is to remove.
-        let lumped: Vec<f64> = (0..n).map(|i| load(i, LOAD_H) / d[i]).collect();
-        let b_h: Vec<f64> = (0..n).map(|i| load(i, LOAD_H)).collect();
+        // h = C⁻¹ b, b_i = ½ (M^L X)_i · n_i: the weak mean curvature ∫φ_i H n = ½∫∇φ_i·∇x needs
+        // first derivatives only. The L2 projection of the pointwise H (second derivatives)
+        // overshoots by an order of magnitude where a noisy limit surface has curvature spikes
+        // (a valence-4 vertex of the Block pair: −64 against local means of −6) and ran away;
+        // clamped to the ring's range it was stable but denoised more slowly (Twelve 8.49°
+        // against 7.95° now, Fandisk 10.94° against 10.32°; docs/geoflow.md).
+        let mut lx = vec![[0.0; 3]; n];
+        for c in 0..3 {
+            let xc: Vec<f64> = x.iter().map(|p| p[c]).collect();
+            let mut o = vec![0.0; n];
+            ops.mul(Which::Stiffness, &xc, &mut o);
+            for (l, v) in lx.iter_mut().zip(o) {
+                l[c] = v;
+            }
+        }
+        let b_h: Vec<f64> = (0..n).map(|i| 0.5 * dot(lx[i], normals[i])).collect();
         let mass_diag = ops.diag(Which::Mass);
-        let (mut h, s) = cg(|v, out| ops.mul(Which::Mass, v, out), &mass_diag, &b_h, 1e-8, 1000);
+        let (h, s) = cg(|v, out| ops.mul(Which::Mass, v, out), &mass_diag, &b_h, 1e-8, 1000);
         if !s.converged {
             return Err(format!("the mean-curvature projection did not converge ({:.1e})", s.relative_residual));
-        }
-        for (i, hi) in h.iter_mut().enumerate() {
-            let ring = topo.vertex_vertices.row(i).iter().map(|&j| lumped[j as usize]);
-            let (lo, up) = ring.fold((lumped[i], lumped[i]), |(a, b), x| (a.min(x), b.max(x)));
-            let margin = OVERSHOOT * (up - lo);
-            *hi = hi.clamp(lo - margin, up + margin);
         }
         // Row weights: χ (and the literal flow's sign K), zero where fixed.
         let mut cases = [0usize; 5];
@@ -421,9 +488,10 @@ impl Context {
                 if !free[i] {
                     return 0.0;
                 }
-                let (k1, k2) = (load(i, LOAD_K1) / d[i], load(i, LOAD_K2) / d[i]);
+                let kappa = |k: usize| curv.loads[i * LOADS + k] / curv.lumped[i];
+                let (k1, k2) = (kappa(LOAD_K1), kappa(LOAD_K2));
                 let c = if anisotropic {
-                    let (c, case) = chi(k1, k2, p.threshold);
+                    let (c, case) = chi(k1, k2, p.threshold, p.weight);
                     cases[case.number() - 1] += 1;
                     if p.literal { c } else { c.abs() }
                 } else {

@@ -12,8 +12,16 @@
 //! sign(K)·□H multiplies in; with the rectified operator (positive semi-definite everywhere,
 //! [`crate::operator`]) only the magnitude is used. The magnitude grows as 1/κ² toward the
 //! threshold, so it is capped at 1/T² (the value case 5 takes where |κ| = T).
+//!
+//! [`Weight::Ratio`] (the default) keeps the five cases and replaces the values of cases 3–5
+//! by |κ|_min / |κ|_max ∈ [0, 1]: a crease (one curvature large, the other near zero) is
+//! nearly frozen, a balanced saddle moves at full speed, and no vertex moves faster than a flat
+//! one. The thesis' values do the opposite near the threshold — χ ≈ 2/κ² at a crease, 1/T²
+//! just above T — so with T in the range that tells a crease from noise (0.3–1/h̄) creases ran
+//! faster than the faces around them and were rounded (Fandisk: faces at the creases 28° from
+//! the clean normals against 24° after Taubin; measured in docs/geoflow.md).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Which case of (7.11) a vertex fell in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -43,8 +51,19 @@ impl Case {
     }
 }
 
-/// χ (signed, capped at 1/T² in magnitude) and its case, for principal curvatures κ₁, κ₂.
-pub fn chi(k1: f64, k2: f64, t: f64) -> (f64, Case) {
+/// The values χ takes in cases 3–5.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Weight {
+    /// κ_min / (H|K|) and 1/|K| as (7.11) writes them, capped at 1/T².
+    Thesis,
+    /// |κ|_min / |κ|_max: features only ever slow down.
+    #[default]
+    Ratio,
+}
+
+/// χ and its case for principal curvatures κ₁, κ₂: [`Weight::Thesis`] signed and capped at 1/T²
+/// in magnitude, [`Weight::Ratio`] in [0, 1].
+pub fn chi(k1: f64, k2: f64, t: f64, weight: Weight) -> (f64, Case) {
     let (a1, a2) = (k1.abs(), k2.abs());
     if a1 <= t && a2 <= t {
         return (1.0, Case::Flat);
@@ -54,6 +73,16 @@ pub fn chi(k1: f64, k2: f64, t: f64) -> (f64, Case) {
         return (0.0, Case::Feature);
     }
     let h = 0.5 * (k1 + k2);
+    if weight == Weight::Ratio {
+        let case = if a1 <= a2 && a1 <= h.abs() {
+            Case::AlongFirst
+        } else if a2 <= h.abs() {
+            Case::AlongSecond
+        } else {
+            Case::Saddle
+        };
+        return (a1.min(a2) / a1.max(a2), case);
+    }
     let cap = 1.0 / (t * t);
     let clamp = |x: f64| if x.is_finite() { x.clamp(-cap, cap) } else { cap.copysign(x) };
     let ah = h.abs();
@@ -72,27 +101,54 @@ pub fn chi(k1: f64, k2: f64, t: f64) -> (f64, Case) {
 mod tests {
     use super::*;
 
+    const W: Weight = Weight::Thesis;
+
     #[test]
     fn every_case_is_reached_with_its_value() {
         let t = 0.1;
-        assert_eq!(chi(0.05, -0.02, t), (1.0, Case::Flat));
-        assert_eq!(chi(0.5, 0.3, t), (0.0, Case::Feature));
-        assert_eq!(chi(-0.5, -0.3, t), (0.0, Case::Feature));
+        assert_eq!(chi(0.05, -0.02, t, W), (1.0, Case::Flat));
+        assert_eq!(chi(0.5, 0.3, t, W), (0.0, Case::Feature));
+        assert_eq!(chi(-0.5, -0.3, t, W), (0.0, Case::Feature));
         // A cylinder-like point: κ₁ = 0.5, κ₂ = 0.01 — the smallest is κ₂.
-        let (c, case) = chi(0.5, 0.01, t);
+        let (c, case) = chi(0.5, 0.01, t, W);
         let (h, k) = (0.255, 0.005);
         assert_eq!(case, Case::AlongSecond);
         assert!((c - 0.01 / (h * k)).abs() < 1e-9 * c.abs());
-        let (c, case) = chi(-0.02, 0.4, t);
+        let (c, case) = chi(-0.02, 0.4, t, W);
         assert_eq!(case, Case::AlongFirst);
         assert!(c < 0.0, "κ₁ < 0 at a saddle: {c}");
         // A balanced saddle: |H| is the smallest.
-        let (c, case) = chi(0.5, -0.4, t);
+        let (c, case) = chi(0.5, -0.4, t, W);
         assert_eq!(case, Case::Saddle);
         assert!((c - 1.0 / 0.2).abs() < 1e-12);
         // κ₁ = 0 exactly: the limit 1/(H|κ₂|), not a division by zero.
-        assert!((chi(0.0, 0.5, t).0 - 8.0).abs() < 1e-12);
+        assert!((chi(0.0, 0.5, t, W).0 - 8.0).abs() < 1e-12);
         // The cap where the curvatures just pass the threshold.
-        assert!((chi(0.0, 0.10001, 0.1).0 - 100.0).abs() < 1e-9);
+        assert!((chi(0.0, 0.10001, 0.1, W).0 - 100.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_ratio_weight_freezes_creases_and_never_speeds_up() {
+        let t = 0.1;
+        let r = Weight::Ratio;
+        // Cases 1 and 2 as the thesis'.
+        assert_eq!(chi(0.05, -0.02, t, r), (1.0, Case::Flat));
+        assert_eq!(chi(0.5, 0.3, t, r), (0.0, Case::Feature));
+        // A crease: κ₂/κ₁ = 0.02, where the thesis' weight is 1/(H|κ₁|) = 7.8.
+        let (c, case) = chi(0.5, 0.01, t, r);
+        assert_eq!(case, Case::AlongSecond);
+        assert!((c - 0.02).abs() < 1e-12);
+        assert!((chi(0.5, 0.01, t, W).0 - 7.84).abs() < 0.01);
+        // A balanced saddle moves at nearly full speed.
+        let (c, case) = chi(0.5, -0.4, t, r);
+        assert_eq!(case, Case::Saddle);
+        assert!((c - 0.8).abs() < 1e-12);
+        // Never above 1, wherever the curvatures are.
+        for k1 in [-3.0, -0.5, -0.11, 0.0, 0.05, 0.2, 1.0, 4.0] {
+            for k2 in [-2.0, -0.3, 0.0, 0.09, 0.15, 0.7, 3.0] {
+                let c = chi(k1, k2, t, r).0;
+                assert!((0.0..=1.0).contains(&c), "χ({k1}, {k2}) = {c}");
+            }
+        }
     }
 }

@@ -194,3 +194,25 @@ fn bilateral_filtering_beats_the_laplacian_on_a_cube() {
     assert!(b.normal_error_deg.unwrap() < l.normal_error_deg.unwrap(), "{b:?} vs {l:?}");
     assert!(b.volume_change_rel.unwrap().abs() < 0.01, "{b:?}");
 }
+
+/// χ reads its curvatures off the regularised surface: on a noisy cube (noise 0.2 h̄) the face
+/// vertices are told from the edges and corners there, and not on the noisy surface itself,
+/// where noise spikes have the curvature of an edge.
+#[test]
+fn the_regularised_surface_tells_the_cube_faces_from_its_edges() {
+    let noisy = noisy_cube(1);
+    // box_mesh(_, 16): 6 · 15² face-interior vertices, 12 · 15 + 8 on the edges and corners;
+    // 6 · 13² of the face vertices are two rings or more from an edge (the regularised
+    // surface's edges are about two rings wide).
+    let (faces, edges, inner) = (6 * 15 * 15, 12 * 15 + 8, 6 * 13 * 13);
+    assert_eq!(noisy.num_vertices(), faces + edges);
+    let cases = |chi_scale: f64| {
+        let p = GhoParams { steps: 1, dt: 1e-3, chi_scale, ..Default::default() };
+        gho_flow(&noisy, None, true, &p).unwrap().1.chi_cases
+    };
+    let (smoothed, raw) = (cases(1.0), cases(0.0));
+    let flat = |c: [usize; 5]| c[0];
+    assert!(flat(smoothed) >= inner * 9 / 10, "regularised: {smoothed:?}");
+    assert!(noisy.num_vertices() - flat(smoothed) >= edges / 2, "regularised: {smoothed:?}");
+    assert!(flat(raw) < faces / 2, "raw: {raw:?}");
+}

@@ -56,7 +56,16 @@ impl Default for SmoothParams {
             iterations: 3,
             lambda: 0.5,
             mu: -0.53,
-            gho: geoflow::gho::GhoParams { threshold: 1.0, steps: 20, dt: 0.1, ..Default::default() },
+            // The thesis' weight read off the surface itself, as measured on the brain phantom
+            // (docs/geoflow.md, "In the tet mesher"); the denoising default is not measured there.
+            gho: geoflow::gho::GhoParams {
+                threshold: 1.0,
+                steps: 20,
+                dt: 0.1,
+                weight: geoflow::weight::Weight::Thesis,
+                chi_scale: 0.0,
+                ..Default::default()
+            },
         }
     }
 }
