@@ -254,9 +254,7 @@ fn smooth_demo(a: &Args, ctx: &super::Ctx) -> Result<Vec<SmoothStep>> {
     ctx.say(format!("noisy cube: normal error {:.2}°", before.normal_error_deg.unwrap_or(f64::NAN)));
     let mut out = Vec::new();
     for (flow, name) in [(Flow::GhoAniso, "gho-aniso"), (Flow::Laplacian, "laplacian")] {
-        let mut p = SmoothParams { flow, ..Default::default() };
-        p.gho.threshold = 1.0;
-        let s = smooth(&noisy, None, &p)?;
+        let s = smooth(&noisy, None, &SmoothParams { flow, ..Default::default() })?;
         let m = Metrics::of(&noisy, &s.mesh, Some(&clean));
         ctx.say(format!(
             "  {name}: normal error {:.2}°, volume change {:+.4} %, smallest angle {:.1}°",

@@ -60,7 +60,7 @@ pub struct Args {
     /// The smoother.
     #[arg(long, value_enum, default_value_t = FlowArg::GhoAniso)]
     pub flow: FlowArg,
-    /// Steps: GHO steps of --dt (default 100), Laplacian steps or Taubin pairs (10), MCF steps
+    /// Steps: GHO steps of --dt (default 20: t = 2), Laplacian steps or Taubin pairs (10), MCF steps
     /// (3), bilateral normal passes (20).
     #[arg(long)]
     pub steps: Option<usize>,
@@ -87,16 +87,16 @@ pub struct Args {
     pub literal: bool,
     /// GHO curvature floor ε (per mean edge length) of the rectified operator: flat regions
     /// diffuse at ε instead of not at all (0: the thesis' operator).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.2)]
     pub floor: f64,
     /// GHO curvature cap (per mean edge length) of the rectified operator: curvatures above
     /// it diffuse as if they were this large (default: none, the thesis' operator).
     #[arg(long)]
     pub cap: Option<f64>,
-    /// GHO on the limit surface of the input as control mesh (the thesis) instead of the one
-    /// interpolating the input.
+    /// GHO on a limit surface fitted to interpolate the input instead of the limit of the input
+    /// as control mesh (the thesis; default).
     #[arg(long)]
-    pub control_mesh: bool,
+    pub fit: bool,
     /// GHO without the per-step volume restore.
     #[arg(long)]
     pub no_volume_restore: bool,
@@ -178,7 +178,7 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         tangent_speed: a.tangent,
         literal: a.literal,
         floor: a.floor,
-        control_mesh: a.control_mesh,
+        control_mesh: !a.fit,
         cap: a.cap.unwrap_or(f64::INFINITY),
         volume_restore: !a.no_volume_restore,
         ..p.gho

@@ -12,6 +12,7 @@ use geoflow::gho::{GhoParams, GhoRun};
 use geoflow::mcf::McfParams;
 use geoflow::metrics::Metrics;
 use geoflow::umbrella::UmbrellaParams;
+use geoflow::weight::Weight;
 use geoflow::{Flow, SmoothParams, smooth};
 use geometry::TriMesh;
 
@@ -80,8 +81,14 @@ fn main() {
         }
     }
     let last = *gho_steps.iter().max().unwrap_or(&100);
-    for (label, aniso, threshold) in [("gho-iso", false, 0.01), ("gho-aniso", true, 0.01), ("gho-aniso", true, 1.0)] {
-        let p = GhoParams { steps: last, threshold, ..Default::default() };
+    // The defaults, and the thesis' weight and T read off the surface itself. `FIT=1` fits
+    // control points whose limit interpolates the noisy mesh instead of taking it as the
+    // control mesh (the default, as the thesis does).
+    let control_mesh = !std::env::var("FIT").is_ok_and(|v| v == "1");
+    let g = GhoParams { steps: last, control_mesh, ..Default::default() };
+    let thesis = GhoParams { threshold: 0.01, weight: Weight::Thesis, chi_scale: 0.0, floor: 0.0, ..g };
+    for (label, aniso, p) in [("gho-iso", false, g), ("gho-aniso", true, g), ("gho-aniso-thesis", true, thesis)] {
+        let threshold = p.threshold;
         let t = std::time::Instant::now();
         let mut r = match GhoRun::new(&noisy, None, aniso, &p) {
             Ok(r) => r,

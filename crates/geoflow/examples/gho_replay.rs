@@ -13,8 +13,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         fixed[line.trim().parse::<usize>()?] = true;
     }
     let arg = |i: usize, d: f64| a.get(i).map_or(Ok(d), |s| s.parse::<f64>());
-    let p =
-        GhoParams { threshold: arg(2, 1.0)?, steps: arg(3, 20.0)? as usize, dt: arg(4, 0.1)?, ..Default::default() };
+    // The tet mesher's settings (tetmesh::smooth::SmoothParams::default().gho).
+    let p = GhoParams {
+        threshold: arg(2, 1.0)?,
+        steps: arg(3, 20.0)? as usize,
+        dt: arg(4, 0.1)?,
+        weight: geoflow::weight::Weight::Thesis,
+        chi_scale: 0.0,
+        floor: 0.0,
+        control_mesh: false,
+        ..Default::default()
+    };
     println!(
         "{} vertices, {} faces, {} held",
         mesh.num_vertices(),

@@ -41,7 +41,8 @@ use crate::weight::{Weight, chi};
 /// Parameters of the GHO flows (thesis defaults where it gives them).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GhoParams {
-    /// Steps of `dt` (the thesis: 100 on tet meshes, 150 on hex meshes).
+    /// Steps of `dt`. The default, 20 of 0.1, runs for the thesis' time t = 2 (100 steps of
+    /// 0.02 on tet meshes; 150 on hex meshes).
     pub steps: usize,
     /// The time step in h̄ units. The thesis takes 0.02; 100 steps of it barely move the
     /// shared denoising pairs, so the default is 0.1.
@@ -59,14 +60,17 @@ pub struct GhoParams {
     /// Rectified (default) or the literal sign(K)·□.
     pub literal: bool,
     /// The rectified operator's curvature floor ε in 1/h̄ ([`crate::operator::Gho::floor`];
-    /// 0: the thesis' operator).
+    /// 0: the thesis' operator). The default 0.2 gives a flat face a base rate where □ itself
+    /// vanishes; with the ratio weight the creases, frozen, are not rounded by it.
     pub floor: f64,
     /// The rectified operator's curvature cap in 1/h̄ ([`crate::operator::Gho::cap`]; ∞: the
     /// thesis' operator).
     pub cap: f64,
-    /// Take the input as the control mesh (the thesis) rather than fitting control points whose
-    /// limit surface interpolates it (default): the limit of a noisy mesh is smoother than the
-    /// interpolating one, at the price of a first smoothing by the limit stencil.
+    /// Take the input as the control mesh (the thesis; default) rather than fitting control
+    /// points whose limit surface interpolates it: the fit multiplies vertex-scale noise in the
+    /// control net by about 4 (the limit stencil passes the highest frequency at 1/4), the
+    /// control mesh starts from its already smoother limit (Twelve at t = 2: 7.9° against
+    /// 16.6°). The fit keeps zero steps the identity.
     pub control_mesh: bool,
     /// Restore the enclosed volume after every step.
     pub volume_restore: bool,
@@ -83,16 +87,16 @@ pub struct GhoParams {
 impl Default for GhoParams {
     fn default() -> Self {
         GhoParams {
-            steps: 100,
+            steps: 20,
             dt: 0.1,
             threshold: 0.4,
             weight: Weight::Ratio,
             chi_scale: 1.0,
             tangent_speed: 1.0,
             literal: false,
-            floor: 0.0,
+            floor: 0.2,
             cap: f64::INFINITY,
-            control_mesh: false,
+            control_mesh: true,
             volume_restore: true,
             levels: 4,
             quadrature_points: 6,

@@ -66,15 +66,15 @@ fn the_operator_on_a_sphere_is_the_lbo_over_the_radius() {
 fn the_flow_keeps_a_sphere_a_sphere() {
     let m = icosphere(3);
     for aniso in [false, true] {
-        let thesis = GhoParams { dt: 0.02, ..Default::default() };
+        let thesis = GhoParams { dt: 0.02, steps: 100, ..Default::default() };
         let (out, stats) = gho_flow(&m, None, aniso, &thesis).unwrap();
         for p in &out.positions {
             let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
             assert!((r - 1.0).abs() < 1e-3, "aniso {aniso}: a vertex at radius {r}");
         }
         assert_eq!(stats.steps, 100, "{stats:?}");
-        // The default run is five times as long: the mean radius still moves by under 0.1 %.
-        let (out, _) = gho_flow(&m, None, aniso, &GhoParams::default()).unwrap();
+        // Five times as long (t = 10): the mean radius still moves by under 0.1 %.
+        let (out, _) = gho_flow(&m, None, aniso, &GhoParams { steps: 100, ..Default::default() }).unwrap();
         let r = mean_radius(&out);
         assert!((r - 1.0).abs() < 1e-3, "aniso {aniso}: mean radius {r}");
     }
@@ -88,8 +88,16 @@ fn the_isotropic_flow_keeps_the_volume_by_itself() {
     add_normal_noise(&mut sphere, 0.2, 3);
     let mut ring = torus(2.0, 0.7, 40, 16);
     add_normal_noise(&mut ring, 0.2, 4);
-    // The thesis' run (Δt = 0.02): the drift left is the time discretisation's, O(Δt w²).
-    let p = GhoParams { volume_restore: false, tangent_speed: 0.0, dt: 0.02, ..Default::default() };
+    // The thesis' run (Δt = 0.02): the drift left is the time discretisation's, O(Δt w²). The
+    // fitted start is the input itself (the control mesh's limit is not: it has less volume).
+    let p = GhoParams {
+        volume_restore: false,
+        tangent_speed: 0.0,
+        dt: 0.02,
+        steps: 100,
+        control_mesh: false,
+        ..Default::default()
+    };
     for m in [sphere, ring] {
         let (out, stats) = gho_flow(&m, None, false, &p).unwrap();
         let dv = (out.signed_volume() - m.signed_volume()) / m.signed_volume();

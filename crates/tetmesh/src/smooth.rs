@@ -64,6 +64,8 @@ impl Default for SmoothParams {
                 dt: 0.1,
                 weight: geoflow::weight::Weight::Thesis,
                 chi_scale: 0.0,
+                floor: 0.0,
+                control_mesh: false,
                 ..Default::default()
             },
         }
