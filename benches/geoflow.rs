@@ -4,9 +4,10 @@
 //! - `baseline_taubin_pair_torus100k`: one λ|μ pair — the figure the step is read against;
 //! - `baseline_mcf_step_torus100k`: one implicit cotangent MCF step (assembly + sparse LLᵀ);
 //! - `gho_setup_torus100k`: the fit of the limit surface and the assembly plan (once per run);
-//! - `gho_aniso_step_torus100k`: one accepted anisotropic step — assembly of C, M^L and the
-//!   rectified □ with the loads, the mean-curvature projection, the semi-implicit solve, the
-//!   tangential term and the volume restore.
+//! - `gho_aniso_step_torus100k`: one accepted anisotropic step at the defaults — assembly of C,
+//!   M^L and the rectified □ with the loads, the regularised surface χ reads (three CG solves
+//!   and a second assembly), the weak mean curvature, the semi-implicit solve, the tangential
+//!   term and the volume restore.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -30,7 +31,7 @@ fn bench(c: &mut Criterion) {
         let p = McfParams { steps: 1, ..Default::default() };
         b.iter(|| black_box(mcf(&torus, None, &p).expect("mcf")))
     });
-    let p = GhoParams { steps: 1_000_000, threshold: 1.0, ..Default::default() };
+    let p = GhoParams { steps: 1_000_000, ..Default::default() };
     g.bench_function("gho_setup_torus100k", |b| {
         b.iter(|| black_box(GhoRun::new(&torus, None, true, &p).expect("setup")))
     });

@@ -38,6 +38,13 @@ use crate::krylov::{bicgstab, cg};
 use crate::operator::{Gho, LOAD_K1, LOAD_K2, LOAD_N, LOADS, Metric};
 use crate::weight::{Weight, chi};
 
+/// Halvings in a row after which a step that would move a vertex more than h̄ is taken with
+/// those vertices' speeds cut to h̄/Δt instead of being halved again. Slivers of the noisy
+/// input (SharpSphere's: lumped areas of 0.013–0.03 h̄², curvatures of 20–60/h̄) otherwise
+/// hold Δt near 4e-4 for thousands of steps; the flows that never halve this often are not
+/// touched by it.
+const LIMIT_AFTER: u32 = 4;
+
 /// Parameters of the GHO flows (thesis defaults where it gives them).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GhoParams {
@@ -313,7 +320,8 @@ impl GhoRun {
                 Err(reason) => return Err(GeoflowError::Diverged { step: self.stats.steps, reason }),
             };
             let curv = smoothed.as_ref().unwrap_or(&ops);
-            match self.ctx.try_step(&ops, curv, &self.x, &self.y, dt_try) {
+            let limit = halvings >= LIMIT_AFTER;
+            match self.ctx.try_step(&ops, curv, &self.x, &self.y, dt_try, limit) {
                 Ok((x1, y1, info)) => {
                     let x0 = std::mem::replace(&mut self.x, x1);
                     let y0 = std::mem::replace(&mut self.y, y1);
@@ -452,6 +460,7 @@ impl Context {
         x: &[[f64; 3]],
         y: &[[f64; 3]],
         dt: f64,
+        limit: bool,
     ) -> Result<Accepted, String> {
         let (unit, topo, free, anisotropic, p, v0) =
             (&self.unit, &self.topo, &self.free[..], self.anisotropic, &self.p, self.v0);
@@ -549,7 +558,11 @@ impl Context {
                 ph[i]
             );
         }
-        if max_move > 1.0 {
+        if limit {
+            for v in w.iter_mut() {
+                *v = v.clamp(-1.0 / dt, 1.0 / dt);
+            }
+        } else if max_move > 1.0 {
             return Err(format!("a vertex would move {max_move:.2} h̄ in one step"));
         }
         let tau = p.tangent_speed * dt;
