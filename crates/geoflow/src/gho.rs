@@ -38,12 +38,12 @@ use crate::krylov::{bicgstab, cg};
 use crate::operator::{Gho, LOAD_K1, LOAD_K2, LOAD_N, LOADS, Metric};
 use crate::weight::{Weight, chi};
 
-/// Halvings in a row after which a step that would move a vertex more than h̄ is taken with
-/// those vertices' speeds cut to h̄/Δt instead of being halved again. Slivers of the noisy
-/// input (SharpSphere's: lumped areas of 0.013–0.03 h̄², curvatures of 20–60/h̄) otherwise
-/// hold Δt near 4e-4 for thousands of steps; the flows that never halve this often are not
-/// touched by it.
-const LIMIT_AFTER: u32 = 4;
+/// Once Δt is down to `dt / 2^LIMIT_AFTER`, a step that would move a vertex more than h̄ is
+/// taken with those vertices' speeds cut to h̄/Δt instead of being halved again. Slivers of the
+/// noisy input (SharpSphere's: lumped areas of 0.013–0.03 h̄², curvatures of 20–60/h̄)
+/// otherwise hold Δt between 2e-4 and 8e-4 for thousands of steps; the flows whose Δt stays
+/// above that are not touched by it.
+const LIMIT_AFTER: i32 = 4;
 
 /// Parameters of the GHO flows (thesis defaults where it gives them).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -320,7 +320,7 @@ impl GhoRun {
                 Err(reason) => return Err(GeoflowError::Diverged { step: self.stats.steps, reason }),
             };
             let curv = smoothed.as_ref().unwrap_or(&ops);
-            let limit = halvings >= LIMIT_AFTER;
+            let limit = dt_try <= p.dt * 0.5f64.powi(LIMIT_AFTER) * (1.0 + 1e-9);
             match self.ctx.try_step(&ops, curv, &self.x, &self.y, dt_try, limit) {
                 Ok((x1, y1, info)) => {
                     let x0 = std::mem::replace(&mut self.x, x1);
