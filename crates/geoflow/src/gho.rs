@@ -17,7 +17,8 @@
 //! part of the pull toward the area-weighted centroid of the incident faces (thesis (7.11)'s
 //! regularisation), and, by default, the enclosed volume of the output mesh is restored by a
 //! normal offset (a few Newton steps on V). A step is rejected — and retried at Δt/2 — if the
-//! solve fails or a vertex would move more than h̄; an accepted step whose limit surface then
+//! solve fails or a vertex would move more than h̄ (once Δt is down to dt/16, the step is taken
+//! with those vertices' speeds cut to h̄/Δt instead); an accepted step whose limit surface then
 //! cannot be assembled (a degenerate patch) is taken back and retried at Δt/2 the same way.
 //! Δt grows back after three accepted steps. The flow runs for the time `steps · dt`.
 //!
@@ -51,8 +52,8 @@ pub struct GhoParams {
     /// Steps of `dt`. The default, 20 of 0.1, runs for the thesis' time t = 2 (100 steps of
     /// 0.02 on tet meshes; 150 on hex meshes).
     pub steps: usize,
-    /// The time step in h̄ units. The thesis takes 0.02; 100 steps of it barely move the
-    /// shared denoising pairs, so the default is 0.1.
+    /// The time step in h̄ units. The thesis takes 0.02; 100 steps of it barely moved the noisy
+    /// cube with the flow before session 27 (19.8° → 16.1°), so the default is 0.1.
     pub dt: f64,
     /// The anisotropic weight's threshold T on |κ|, in 1/h̄ (the thesis: 0.01, in its voxel
     /// units; 0.4 tells the creases of the denoising pairs from their noise once regularised).
