@@ -285,44 +285,55 @@ impl GhoRun {
     /// `max_halvings` times in a row).
     pub fn step(&mut self) -> Result<(), GeoflowError> {
         let p = self.ctx.p;
+        let tau = if self.ctx.anisotropic { p.chi_scale } else { 0.0 };
         let mut halvings = 0;
+        let mut cache: Option<(Discrete<'_>, Option<Discrete<'_>>)> = None;
         loop {
             let dt_try = self.dt.min((self.t_end - self.t).max(0.0)).max(f64::MIN_POSITIVE);
-            let ops = match Discrete::new(&self.plan, &self.x, &self.op) {
-                Ok(ops) => ops,
-                // The last accepted step made a limit surface with a degenerate patch: it is
-                // taken back and retried at half the step, as a rejected step would be. The
-                // input's own limit surface failing is an error.
-                Err(e @ subdiv_iga::SubdivError::DegenerateLimitSurface { .. }) if self.before.is_some() => {
-                    let (x, y, t) = self.before.take().unwrap_or_default();
-                    let reason = format!("the step to t = {:.4} made {e}", self.t);
-                    (self.x, self.y, self.t) = (x, y, t);
-                    self.stats.steps -= 1;
-                    self.stats.dt_halvings += 1;
-                    halvings += 1;
-                    trace(|| {
-                        format!("step {} t {:.4} dt {:.2e}: taken back: {reason}", self.stats.steps, self.t, self.dt)
-                    });
-                    // The count in this call is not enough: a flow that degenerates at a fixed
-                    // time t* is taken back once per call and creeps toward t* with ever smaller
-                    // steps (seen on the brain's grey-matter boundary: hours without an error).
-                    if halvings > p.max_halvings || 0.5 * self.dt < self.dt_floor() {
-                        return Err(GeoflowError::Diverged { step: self.stats.steps, reason });
+            // The operators at X (and at X_τ) are kept over the retries of one step: only a
+            // take-back changes X.
+            if cache.is_none() {
+                let ops = match Discrete::new(&self.plan, &self.x, &self.op) {
+                    Ok(ops) => ops,
+                    // The last accepted step made a limit surface with a degenerate patch: it is
+                    // taken back and retried at half the step, as a rejected step would be. The
+                    // input's own limit surface failing is an error.
+                    Err(e @ subdiv_iga::SubdivError::DegenerateLimitSurface { .. }) if self.before.is_some() => {
+                        let (x, y, t) = self.before.take().unwrap_or_default();
+                        let reason = format!("the step to t = {:.4} made {e}", self.t);
+                        (self.x, self.y, self.t) = (x, y, t);
+                        self.stats.steps -= 1;
+                        self.stats.dt_halvings += 1;
+                        halvings += 1;
+                        trace(|| {
+                            format!(
+                                "step {} t {:.4} dt {:.2e}: taken back: {reason}",
+                                self.stats.steps, self.t, self.dt
+                            )
+                        });
+                        // The count in this call is not enough: a flow that degenerates at a fixed
+                        // time t* is taken back once per call and creeps toward t* with ever smaller
+                        // steps (seen on the brain's grey-matter boundary: hours without an error).
+                        if halvings > p.max_halvings || 0.5 * self.dt < self.dt_floor() {
+                            return Err(GeoflowError::Diverged { step: self.stats.steps, reason });
+                        }
+                        self.dt *= 0.5;
+                        self.stats.dt_min = self.stats.dt_min.min(self.dt);
+                        self.good = 0;
+                        continue;
                     }
-                    self.dt *= 0.5;
-                    self.stats.dt_min = self.stats.dt_min.min(self.dt);
-                    self.good = 0;
-                    continue;
-                }
-                Err(e) => return Err(e.into()),
-            };
-            let smoothed = match self.regularised(&ops) {
-                Ok(s) => s,
-                Err(reason) => return Err(GeoflowError::Diverged { step: self.stats.steps, reason }),
-            };
-            let curv = smoothed.as_ref().unwrap_or(&ops);
+                    Err(e) => return Err(e.into()),
+                };
+                let smoothed = match regularised(&self.plan, &self.op, &self.x, &ops, tau) {
+                    Ok(s) => s,
+                    Err(reason) => return Err(GeoflowError::Diverged { step: self.stats.steps, reason }),
+                };
+                cache = Some((ops, smoothed));
+            }
+            let Some((ops, smoothed)) = cache.as_ref() else { continue };
+            let curv = smoothed.as_ref().unwrap_or(ops);
             let limit = dt_try <= p.dt * 0.5f64.powi(LIMIT_AFTER) * (1.0 + 1e-9);
-            match self.ctx.try_step(&ops, curv, &self.x, &self.y, dt_try, limit) {
+            match self.ctx.try_step(ops, curv, &self.x, &self.y, dt_try, limit) {
                 Ok((x1, y1, info)) => {
                     let x0 = std::mem::replace(&mut self.x, x1);
                     let y0 = std::mem::replace(&mut self.y, y1);
@@ -356,42 +367,6 @@ impl GhoRun {
         }
     }
 
-    /// The operators at X_τ = (C + τM^L)⁻¹ C X, whose curvatures χ reads (None where χ reads
-    /// the surface itself: the isotropic flow, or τ = 0).
-    fn regularised(&self, ops: &Discrete<'_>) -> Result<Option<Discrete<'_>>, String> {
-        let tau = self.ctx.p.chi_scale;
-        if !self.ctx.anisotropic || tau == 0.0 {
-            return Ok(None);
-        }
-        let n = self.x.len();
-        let (dm, ds) = (ops.diag(Which::Mass), ops.diag(Which::Stiffness));
-        let diag: Vec<f64> = (0..n).map(|i| dm[i] + tau * ds[i]).collect();
-        let apply = |v: &[f64], out: &mut [f64]| {
-            let mut lv = vec![0.0; n];
-            ops.mul(Which::Mass, v, out);
-            ops.mul(Which::Stiffness, v, &mut lv);
-            for (o, l) in out.iter_mut().zip(&lv) {
-                *o += tau * l;
-            }
-        };
-        let mut xs = self.x.clone();
-        for c in 0..3 {
-            let xc: Vec<f64> = self.x.iter().map(|p| p[c]).collect();
-            let mut b = vec![0.0; n];
-            ops.mul(Which::Mass, &xc, &mut b);
-            let (sol, s) = cg(apply, &diag, &b, 1e-10, 2000);
-            if !s.converged {
-                return Err(format!("the regularised surface's solve did not converge ({:.1e})", s.relative_residual));
-            }
-            for (p, v) in xs.iter_mut().zip(sol) {
-                p[c] = v;
-            }
-        }
-        Discrete::new(&self.plan, &xs, &self.op)
-            .map(Some)
-            .map_err(|e| format!("the regularised surface (scale {tau}) cannot be assembled: {e}"))
-    }
-
     /// The smallest Δt the flow may take: `dt / 2^max_halvings`, except where the flow's
     /// remaining time is itself shorter.
     fn dt_floor(&self) -> f64 {
@@ -415,6 +390,47 @@ impl GhoRun {
 
 /// A line per step attempt on stderr when `GEOFLOW_TRACE` is set (long runs, e.g. a mesher's
 /// interfaces, otherwise say nothing until they end).
+/// The operators at X_τ = (C + τM^L)⁻¹ C X, whose curvatures χ reads (None where χ reads the
+/// surface itself: τ = 0). `ops` are the operators at X.
+fn regularised<'a>(
+    plan: &'a Plan,
+    op: &Gho,
+    x: &[[f64; 3]],
+    ops: &Discrete<'_>,
+    tau: f64,
+) -> Result<Option<Discrete<'a>>, String> {
+    if tau == 0.0 {
+        return Ok(None);
+    }
+    let n = x.len();
+    let (dm, ds) = (ops.diag(Which::Mass), ops.diag(Which::Stiffness));
+    let diag: Vec<f64> = (0..n).map(|i| dm[i] + tau * ds[i]).collect();
+    let apply = |v: &[f64], out: &mut [f64]| {
+        let mut lv = vec![0.0; n];
+        ops.mul(Which::Mass, v, out);
+        ops.mul(Which::Stiffness, v, &mut lv);
+        for (o, l) in out.iter_mut().zip(&lv) {
+            *o += tau * l;
+        }
+    };
+    let mut xs = x.to_vec();
+    for c in 0..3 {
+        let xc: Vec<f64> = x.iter().map(|p| p[c]).collect();
+        let mut b = vec![0.0; n];
+        ops.mul(Which::Mass, &xc, &mut b);
+        let (sol, s) = cg(apply, &diag, &b, 1e-10, 2000);
+        if !s.converged {
+            return Err(format!("the regularised surface's solve did not converge ({:.1e})", s.relative_residual));
+        }
+        for (p, v) in xs.iter_mut().zip(sol) {
+            p[c] = v;
+        }
+    }
+    Discrete::new(plan, &xs, op)
+        .map(Some)
+        .map_err(|e| format!("the regularised surface (scale {tau}) cannot be assembled: {e}"))
+}
+
 fn trace(line: impl FnOnce() -> String) {
     if std::env::var_os("GEOFLOW_TRACE").is_some() {
         eprintln!("geoflow: {}", line());
