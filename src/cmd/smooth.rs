@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use geoflow::gho::{GhoParams, GhoStats};
 use geoflow::metrics::Metrics;
-use geoflow::weight::Weight;
+use geoflow::weight::{Placement, Weight};
 use geoflow::{Flow, SmoothParams, smooth};
 use geometry::io;
 use serde::Serialize;
@@ -21,6 +21,16 @@ pub enum WeightArg {
     Ratio,
     /// κmin / (H|K|) and 1/|K|, capped at 1/T².
     Thesis,
+}
+
+/// Where χ enters the flow ([`Placement`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlacementArg {
+    /// χ □(χH): a frozen vertex's curvature is hidden from its neighbours too.
+    Both,
+    /// χ □H, as (7.11) writes it.
+    Outside,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
@@ -75,6 +85,9 @@ pub struct Args {
     /// The values of χ's cases 3–5: ratio |κ|min/|κ|max (default), or the thesis' (7.11).
     #[arg(long, value_enum, default_value_t = WeightArg::Ratio)]
     pub weight: WeightArg,
+    /// Where χ enters the flow: both (χ □(χH), default) or outside (χ □H, the thesis' (7.11)).
+    #[arg(long, value_enum, default_value_t = PlacementArg::Both)]
+    pub chi_placement: PlacementArg,
     /// The scale τ (squared mean edge lengths) of the regularised surface whose curvatures χ
     /// reads (0: the surface itself, as the thesis).
     #[arg(long, default_value_t = 1.0)]
@@ -173,6 +186,10 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         weight: match a.weight {
             WeightArg::Ratio => Weight::Ratio,
             WeightArg::Thesis => Weight::Thesis,
+        },
+        placement: match a.chi_placement {
+            PlacementArg::Both => Placement::Both,
+            PlacementArg::Outside => Placement::Outside,
         },
         chi_scale: a.chi_scale,
         tangent_speed: a.tangent,

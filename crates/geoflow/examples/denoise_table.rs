@@ -5,14 +5,15 @@
 //! `cargo run --release -p geoflow --example denoise_table -- NOISY CLEAN [GHO_STEPS]`
 //! `cargo run --release -p geoflow --example denoise_table -- --noise 0.2 CLEAN [GHO_STEPS]`
 //!
-//! The GHO flows are run once to the largest step count and measured at checkpoints on the way.
+//! The GHO flows are run once to the largest step count and measured at checkpoints on the way;
+//! `GHO=gho-aniso` (a comma-separated list) runs only the GHO configurations named.
 
 use geoflow::bilateral::BilateralParams;
 use geoflow::gho::{GhoParams, GhoRun};
 use geoflow::mcf::McfParams;
 use geoflow::metrics::Metrics;
 use geoflow::umbrella::UmbrellaParams;
-use geoflow::weight::Weight;
+use geoflow::weight::{Placement, Weight};
 use geoflow::{Flow, SmoothParams, smooth};
 use geometry::TriMesh;
 
@@ -86,8 +87,20 @@ fn main() {
     // control mesh (the default, as the thesis does).
     let control_mesh = !std::env::var("FIT").is_ok_and(|v| v == "1");
     let g = GhoParams { steps: last, control_mesh, ..Default::default() };
-    let thesis = GhoParams { threshold: 0.01, weight: Weight::Thesis, chi_scale: 0.0, floor: 0.0, ..g };
+    let thesis = GhoParams {
+        threshold: 0.01,
+        weight: Weight::Thesis,
+        placement: Placement::Outside,
+        chi_scale: 0.0,
+        floor: 0.0,
+        ..g
+    };
+    // `GHO=gho-aniso,…` runs only the GHO configurations named (all three by default).
+    let only = std::env::var("GHO").ok();
     for (label, aniso, p) in [("gho-iso", false, g), ("gho-aniso", true, g), ("gho-aniso-thesis", true, thesis)] {
+        if only.as_ref().is_some_and(|o| !o.split(',').any(|x| x == label)) {
+            continue;
+        }
         let threshold = p.threshold;
         let t = std::time::Instant::now();
         let mut r = match GhoRun::new(&noisy, None, aniso, &p) {

@@ -19,6 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         steps: arg(3, 20.0)? as usize,
         dt: arg(4, 0.1)?,
         weight: geoflow::weight::Weight::Thesis,
+        placement: geoflow::weight::Placement::Outside,
         chi_scale: 0.0,
         floor: 0.0,
         control_mesh: false,

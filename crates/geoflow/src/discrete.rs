@@ -82,6 +82,20 @@ impl<'a> Discrete<'a> {
         }
     }
 
+    /// A applied to each coordinate of the points `x`.
+    pub fn mul3(&self, which: Which, x: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        let mut out = vec![[0.0; 3]; x.len()];
+        let mut o = vec![0.0; x.len()];
+        for c in 0..3 {
+            let xc: Vec<f64> = x.iter().map(|p| p[c]).collect();
+            self.mul(which, &xc, &mut o);
+            for (r, v) in out.iter_mut().zip(&o) {
+                r[c] = *v;
+            }
+        }
+        out
+    }
+
     /// The diagonal of A over the coarse vertices: diag(SᵀA₁S)_a = Σ_ij S_ia A_ij S_ja.
     pub fn diag(&self, which: Which) -> Vec<f64> {
         let vals = self.values(which);

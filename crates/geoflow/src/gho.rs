@@ -37,7 +37,7 @@ use crate::discrete::{Discrete, Which};
 use crate::error::{GeoflowError, invalid};
 use crate::krylov::{bicgstab, cg};
 use crate::operator::{Gho, LOAD_K1, LOAD_K2, LOAD_N, LOADS, Metric};
-use crate::weight::{Weight, chi};
+use crate::weight::{Placement, Weight, chi};
 
 /// Once Δt is down to `dt / 2^LIMIT_AFTER`, a step that would move a vertex more than h̄ is
 /// taken with those vertices' speeds cut to h̄/Δt instead of being halved again. Slivers of the
@@ -60,6 +60,8 @@ pub struct GhoParams {
     pub threshold: f64,
     /// The values of χ's cases 3–5 ([`Weight`]).
     pub weight: Weight,
+    /// Where χ enters the flow ([`Placement`]; the thesis: outside □).
+    pub placement: Placement,
     /// The scale τ, in h̄², of the surface χ's curvatures are read from: X_τ = (C + τM^L)⁻¹CX
     /// (0: the surface itself, as the thesis does).
     pub chi_scale: f64,
@@ -99,6 +101,7 @@ impl Default for GhoParams {
             dt: 0.1,
             threshold: 0.4,
             weight: Weight::Ratio,
+            placement: Placement::Both,
             chi_scale: 1.0,
             tangent_speed: 1.0,
             literal: false,
@@ -388,8 +391,6 @@ impl GhoRun {
     }
 }
 
-/// A line per step attempt on stderr when `GEOFLOW_TRACE` is set (long runs, e.g. a mesher's
-/// interfaces, otherwise say nothing until they end).
 /// The operators at X_τ = (C + τM^L)⁻¹ C X, whose curvatures χ reads (None where χ reads the
 /// surface itself: τ = 0). `ops` are the operators at X.
 fn regularised<'a>(
@@ -413,11 +414,10 @@ fn regularised<'a>(
             *o += tau * l;
         }
     };
+    let cx = ops.mul3(Which::Mass, x);
     let mut xs = x.to_vec();
     for c in 0..3 {
-        let xc: Vec<f64> = x.iter().map(|p| p[c]).collect();
-        let mut b = vec![0.0; n];
-        ops.mul(Which::Mass, &xc, &mut b);
+        let b: Vec<f64> = cx.iter().map(|p| p[c]).collect();
         let (sol, s) = cg(apply, &diag, &b, 1e-10, 2000);
         if !s.converged {
             return Err(format!("the regularised surface's solve did not converge ({:.1e})", s.relative_residual));
@@ -431,6 +431,8 @@ fn regularised<'a>(
         .map_err(|e| format!("the regularised surface (scale {tau}) cannot be assembled: {e}"))
 }
 
+/// A line per step attempt on stderr when `GEOFLOW_TRACE` is set (long runs, e.g. a mesher's
+/// interfaces, otherwise say nothing until they end).
 fn trace(line: impl FnOnce() -> String) {
     if std::env::var_os("GEOFLOW_TRACE").is_some() {
         eprintln!("geoflow: {}", line());
@@ -496,50 +498,52 @@ impl Context {
         // (a valence-4 vertex of the Block pair: −64 against local means of −6) and ran away;
         // clamped to the ring's range it was stable but denoised more slowly (Twelve 8.49°
         // against 7.95° now, Fandisk 10.94° against 10.32°; docs/geoflow.md).
-        let mut lx = vec![[0.0; 3]; n];
-        for c in 0..3 {
-            let xc: Vec<f64> = x.iter().map(|p| p[c]).collect();
-            let mut o = vec![0.0; n];
-            ops.mul(Which::Stiffness, &xc, &mut o);
-            for (l, v) in lx.iter_mut().zip(o) {
-                l[c] = v;
-            }
-        }
+        let lx = ops.mul3(Which::Stiffness, x);
         let b_h: Vec<f64> = (0..n).map(|i| 0.5 * dot(lx[i], normals[i])).collect();
         let mass_diag = ops.diag(Which::Mass);
         let (h, s) = cg(|v, out| ops.mul(Which::Mass, v, out), &mass_diag, &b_h, 1e-8, 1000);
         if !s.converged {
             return Err(format!("the mean-curvature projection did not converge ({:.1e})", s.relative_residual));
         }
-        // Row weights: χ (and the literal flow's sign K), zero where fixed.
         let mut cases = [0usize; 5];
+        // χ at every vertex (the held ones too: with Placement::Both their H is weighted by
+        // their own curvatures, not hidden), and the rows: χ (times sign K for the literal
+        // flow), zero where held.
+        let weights: Vec<f64> = (0..n)
+            .map(|i| {
+                if !anisotropic {
+                    return 1.0;
+                }
+                let kappa = |k: usize| curv.loads[i * LOADS + k] / curv.lumped[i];
+                let (c, case) = chi(kappa(LOAD_K1), kappa(LOAD_K2), p.threshold, p.weight);
+                if free[i] {
+                    cases[case.number() - 1] += 1;
+                }
+                if p.literal { c } else { c.abs() }
+            })
+            .collect();
         let rows: Vec<f64> = (0..n)
             .map(|i| {
                 if !free[i] {
                     return 0.0;
                 }
                 let kappa = |k: usize| curv.loads[i * LOADS + k] / curv.lumped[i];
-                let (k1, k2) = (kappa(LOAD_K1), kappa(LOAD_K2));
-                let c = if anisotropic {
-                    let (c, case) = chi(k1, k2, p.threshold, p.weight);
-                    cases[case.number() - 1] += 1;
-                    if p.literal { c } else { c.abs() }
-                } else {
-                    1.0
-                };
-                if p.literal { c * (k1 * k2).signum() } else { c }
+                if p.literal { weights[i] * (kappa(LOAD_K1) * kappa(LOAD_K2)).signum() } else { weights[i] }
             })
             .collect();
         let pl = ops.diag_product(Which::Extra, Which::Stiffness);
-        let precond: Vec<f64> = (0..n).map(|i| d[i] + 0.5 * dt * (rows[i] * pl[i]).max(0.0)).collect();
+        let inner: Vec<f64> =
+            if anisotropic && p.placement == Placement::Both { weights.clone() } else { vec![1.0; n] };
+        let precond: Vec<f64> = (0..n).map(|i| d[i] + 0.5 * dt * (rows[i] * inner[i] * pl[i]).max(0.0)).collect();
         let mut ph = vec![0.0; n];
-        ops.mul(Which::Extra, &h, &mut ph);
+        let hw: Vec<f64> = (0..n).map(|i| inner[i] * h[i]).collect();
+        ops.mul(Which::Extra, &hw, &mut ph);
         let rhs: Vec<f64> = (0..n).map(|i| -rows[i] * ph[i]).collect();
         let apply = |v: &[f64], out: &mut [f64]| {
             let mut lv = vec![0.0; n];
             ops.mul(Which::Stiffness, v, &mut lv);
-            for (l, di) in lv.iter_mut().zip(d) {
-                *l /= di;
+            for ((l, di), c) in lv.iter_mut().zip(d).zip(&inner) {
+                *l *= c / di;
             }
             let mut plv = vec![0.0; n];
             ops.mul(Which::Extra, &lv, &mut plv);

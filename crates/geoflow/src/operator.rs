@@ -32,16 +32,14 @@ pub enum Metric {
     Literal,
 }
 
-/// Loads, per basis function, in this order.
-pub const LOAD_H: usize = 0;
-/// ∫ φ κ₁.
-pub const LOAD_K1: usize = 1;
+/// Loads, per basis function, in this order: ∫ φ κ₁.
+pub const LOAD_K1: usize = 0;
 /// ∫ φ κ₂.
-pub const LOAD_K2: usize = 2;
+pub const LOAD_K2: usize = 1;
 /// ∫ φ n (three components from here).
-pub const LOAD_N: usize = 3;
+pub const LOAD_N: usize = 2;
 /// Loads per basis function.
-pub const LOADS: usize = 6;
+pub const LOADS: usize = 5;
 
 /// The GHO stiffness and the flow's loads as a subdiv-iga integrand.
 #[derive(Debug, Clone, Copy)]
@@ -80,7 +78,6 @@ impl Integrand for Gho {
 
     fn eval(&self, p: &PointForms, loads: &mut [f64]) -> [f64; 3] {
         let (h, _, [k1, k2]) = p.curvatures();
-        loads[LOAD_H] = h;
         loads[LOAD_K1] = k1;
         loads[LOAD_K2] = k2;
         loads[LOAD_N..LOAD_N + 3].copy_from_slice(&p.normal);

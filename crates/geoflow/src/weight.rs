@@ -61,6 +61,24 @@ pub enum Weight {
     Ratio,
 }
 
+/// Where χ enters the flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Placement {
+    /// ∂x/∂t = χ □H n, as (7.11) writes it.
+    Outside,
+    /// ∂x/∂t = χ □(χH) n. □ couples two rings, so with χ outside only, a flat vertex beside a
+    /// frozen crease still sees the crease's large H and moves: the band along every crease is
+    /// rounded while the crease itself stands still. Weighting H as well hides a frozen vertex's
+    /// curvature from its neighbours. With the input as control mesh (the default) it lowers
+    /// the normal error on every closed pair measured (docs/geoflow.md; the noisy cube of the
+    /// tests: 6.69° against 7.24° at t = 2). From the fitted start, whose control net carries
+    /// the noise four times over, noise tagged as a feature is hidden too, and the results are
+    /// mixed (that cube: 9.73° against 7.50°). χ□χ is positive semi-definite wherever □ is (the
+    /// rectified operator), so the semi-implicit step keeps its form.
+    #[default]
+    Both,
+}
+
 /// χ and its case for principal curvatures κ₁, κ₂: [`Weight::Thesis`] signed and capped at 1/T²
 /// in magnitude, [`Weight::Ratio`] in [0, 1].
 pub fn chi(k1: f64, k2: f64, t: f64, weight: Weight) -> (f64, Case) {
@@ -73,28 +91,27 @@ pub fn chi(k1: f64, k2: f64, t: f64, weight: Weight) -> (f64, Case) {
         return (0.0, Case::Feature);
     }
     let h = 0.5 * (k1 + k2);
+    let ah = h.abs();
+    let case = if a1 <= a2 && a1 <= ah {
+        Case::AlongFirst
+    } else if a2 <= ah {
+        Case::AlongSecond
+    } else {
+        Case::Saddle
+    };
     if weight == Weight::Ratio {
-        let case = if a1 <= a2 && a1 <= h.abs() {
-            Case::AlongFirst
-        } else if a2 <= h.abs() {
-            Case::AlongSecond
-        } else {
-            Case::Saddle
-        };
         return (a1.min(a2) / a1.max(a2), case);
     }
     let cap = 1.0 / (t * t);
     let clamp = |x: f64| if x.is_finite() { x.clamp(-cap, cap) } else { cap.copysign(x) };
-    let ah = h.abs();
     // κ₁/(H|K|) = sign κ₁ / (H|κ₂|): finite where κ₁ = 0.
     let sign = |x: f64| if x < 0.0 { -1.0 } else { 1.0 };
-    if a1 <= a2 && a1 <= ah {
-        (clamp(sign(k1) / (h * a2)), Case::AlongFirst)
-    } else if a2 <= ah {
-        (clamp(sign(k2) / (h * a1)), Case::AlongSecond)
-    } else {
-        (clamp(1.0 / k.abs()), Case::Saddle)
-    }
+    let value = match case {
+        Case::AlongFirst => sign(k1) / (h * a2),
+        Case::AlongSecond => sign(k2) / (h * a1),
+        _ => 1.0 / k.abs(),
+    };
+    (clamp(value), case)
 }
 
 #[cfg(test)]

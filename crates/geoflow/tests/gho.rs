@@ -5,6 +5,7 @@
 use geoflow::gho::{GhoParams, gho_flow};
 use geoflow::metrics::Metrics;
 use geoflow::operator::{Gho, Metric};
+use geoflow::weight::Placement;
 use geoflow::{Flow, GeoflowError, SmoothParams, smooth};
 use geometry::TriMesh;
 use geometry::generate::{add_normal_noise, box_mesh, icosphere, noisy_cube, torus, transform};
@@ -223,4 +224,20 @@ fn the_regularised_surface_tells_the_cube_faces_from_its_edges() {
     assert!(flat(smoothed) >= inner * 9 / 10, "regularised: {smoothed:?}");
     assert!(noisy.num_vertices() - flat(smoothed) >= edges / 2, "regularised: {smoothed:?}");
     assert!(flat(raw) < faces / 2, "raw: {raw:?}");
+}
+
+/// χ inside □ as well (Placement::Both) hides a frozen crease's curvature from the flat
+/// vertices beside it. On the noisy cube at the defaults (the input as control mesh, t = 2) the
+/// faces end nearer the clean normals than with χ outside only (measured: 6.69° against 7.24°;
+/// at t = 4, 6.50° against 7.86°).
+#[test]
+fn weighting_h_inside_the_operator_denoises_the_cube_better() {
+    let clean = box_mesh([2.0, 2.0, 2.0], 16);
+    let noisy = noisy_cube(1);
+    let error = |placement: Placement| {
+        let (out, _) = gho_flow(&noisy, None, true, &GhoParams { placement, ..Default::default() }).unwrap();
+        Metrics::of(&noisy, &out, Some(&clean)).normal_error_deg.unwrap()
+    };
+    let (both, outside) = (error(Placement::Both), error(Placement::Outside));
+    assert!(both < outside - 0.3, "both {both:.2}°, outside {outside:.2}°");
 }

@@ -63,6 +63,7 @@ impl Default for SmoothParams {
                 steps: 20,
                 dt: 0.1,
                 weight: geoflow::weight::Weight::Thesis,
+                placement: geoflow::weight::Placement::Outside,
                 chi_scale: 0.0,
                 floor: 0.0,
                 control_mesh: false,
