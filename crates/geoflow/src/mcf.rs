@@ -74,7 +74,7 @@ pub fn mcf(mesh: &TriMesh, fixed: Option<&[bool]>, p: &McfParams) -> Result<TriM
                 *r = x[i];
             }
         }
-        let llt = SparseLlt::of(pat, &vals, "the implicit mean-curvature system")?;
+        let llt = SparseLlt::of(pat, &vals, "implicit mean-curvature system")?;
         llt.solve_points(&mut rhs);
         x = rhs;
         if p.rescale_volume && closed {
