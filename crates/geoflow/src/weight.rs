@@ -20,6 +20,10 @@
 //! just above T — so with T in the range that tells a crease from noise (0.3–1/h̄) creases ran
 //! faster than the faces around them and were rounded (Fandisk: faces at the creases 28° from
 //! the clean normals against 24° after Taubin; measured in docs/geoflow.md).
+//!
+//! [`Placement`] says where χ enters the flow: outside □ as (7.11) writes it, or (the default)
+//! on H inside □ as well, χ □(χH), so that a frozen vertex's curvature does not move its
+//! neighbours either.
 
 use serde::{Deserialize, Serialize};
 
