@@ -542,8 +542,9 @@ impl Context {
         let apply = |v: &[f64], out: &mut [f64]| {
             let mut lv = vec![0.0; n];
             ops.mul(Which::Stiffness, v, &mut lv);
+            // (l·c)/D: with c = 1 (χ outside) the digits of l/D exactly.
             for ((l, di), c) in lv.iter_mut().zip(d).zip(&inner) {
-                *l *= c / di;
+                *l = *l * c / di;
             }
             let mut plv = vec![0.0; n];
             ops.mul(Which::Extra, &lv, &mut plv);
