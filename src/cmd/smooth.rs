@@ -82,7 +82,8 @@ pub struct Args {
     /// its voxel units).
     #[arg(long, default_value_t = 0.4)]
     pub threshold: f64,
-    /// The values of χ's cases 3–5: ratio |κ|min/|κ|max (default), or the thesis' (7.11).
+    /// The values of χ's cases 3–5: ratio |κ|min/|κ|max (default), or the thesis' (7.11; with
+    /// `--chi-placement outside`, else its values, up to 1/T², enter squared).
     #[arg(long, value_enum, default_value_t = WeightArg::Ratio)]
     pub weight: WeightArg,
     /// Where χ enters the flow: both (χ □(χH), default) or outside (χ □H, the thesis' (7.11)).

@@ -7,12 +7,14 @@
 //! mass D_i = ∫φ_i, the mean curvature h = C⁻¹ b with b_i = ½ (M^L X)_i · n_i (the weak form
 //! ∫φ_i H n = ½∫∇φ_i·∇x, first derivatives only) and X = diag(χ):
 //!
-//!   D w = −X P h(x + Δt w n),   h(x + Δt w n) ≈ h + (Δt/2) D⁻¹ M^L w   (δH = −½Δ(δx·n)),
-//!   ⇒ (D + (Δt/2) X P D⁻¹ M^L) w = −X P h,
+//!   D w = −X P X h(x + Δt w n),   h(x + Δt w n) ≈ h + (Δt/2) D⁻¹ M^L w   (δH = −½Δ(δx·n)),
+//!   ⇒ (D + (Δt/2) X P X D⁻¹ M^L) w = −X P X h,
 //!
-//! solved by BiCGSTAB. For the rectified P ([`crate::operator`]) and χ ≥ 0 the iteration
-//! matrix X P D⁻¹ M^L is a product of positive semi-definite matrices, its eigenvalues real and
-//! ≥ 0: the step is stable for any Δt. Then the speed's mean is removed (∫w dA = 0, which the
+//! solved by BiCGSTAB; with χ outside □ only ([`crate::weight::Placement::Outside`], the
+//! thesis' (7.11)) the inner X is the identity. For the rectified P ([`crate::operator`]),
+//! χ ≥ 0 and no held vertices, the iteration matrix D⁻¹ X P X D⁻¹ M^L is the product of two
+//! positive semi-definite matrices, D⁻¹XPXD⁻¹ and M^L, so its eigenvalues are real and ≥ 0:
+//! the step is stable for any Δt. Then the speed's mean is removed (∫w dA = 0, which the
 //! unweighted flow has exactly and χ breaks), X_i += Δt w_i n_i + vΔt T_i with T_i the tangent
 //! part of the pull toward the area-weighted centroid of the incident faces (thesis (7.11)'s
 //! regularisation), and, by default, the enclosed volume of the output mesh is restored by a
@@ -79,8 +81,8 @@ pub struct GhoParams {
     /// Take the input as the control mesh (the thesis; default) rather than fitting control
     /// points whose limit surface interpolates it: the fit multiplies vertex-scale noise in the
     /// control net by about 4 (the limit stencil passes the highest frequency at 1/4), the
-    /// control mesh starts from its already smoother limit (Twelve at t = 2: 7.9° against
-    /// 16.6°). The fit keeps zero steps the identity.
+    /// control mesh starts from its already smoother limit (Twelve at t = 2, χ outside, session
+    /// 27: 7.9° against 16.6°). The fit keeps zero steps the identity.
     pub control_mesh: bool,
     /// Restore the enclosed volume after every step.
     pub volume_restore: bool,

@@ -19,7 +19,7 @@
 //!   M⁺ = [(s² − |K|) G⁻¹ − G⁻¹ B G⁻¹ B G⁻¹] / s.
 //!
 //! [`Metric::Literal`] keeps M = −adj(B)/g (the flow multiplies rows by the nodal sign of K).
-//! Both integrands also carry the loads the flow needs: ∫φ_i H, ∫φ_i κ₁, ∫φ_i κ₂, ∫φ_i n.
+//! Both integrands also carry the loads the flow needs: ∫φ_i κ₁, ∫φ_i κ₂, ∫φ_i n.
 
 use subdiv_iga::assemble::{Integrand, PointForms, sandwich};
 

@@ -74,11 +74,14 @@ pub enum Placement {
     /// frozen crease still sees the crease's large H and moves: the band along every crease is
     /// rounded while the crease itself stands still. Weighting H as well hides a frozen vertex's
     /// curvature from its neighbours. With the input as control mesh (the default) it lowers
-    /// the normal error on every closed pair measured (docs/geoflow.md; the noisy cube of the
-    /// tests: 6.69° against 7.24° at t = 2). From the fitted start, whose control net carries
-    /// the noise four times over, noise tagged as a feature is hidden too, and the results are
-    /// mixed (that cube: 9.73° against 7.50°). χ□χ is positive semi-definite wherever □ is (the
-    /// rectified operator), so the semi-implicit step keeps its form.
+    /// the normal error on three of the four closed pairs, not SharpSphere, whose strongly
+    /// curved smooth part is tagged as a feature (docs/geoflow.md; the noisy cube of the tests:
+    /// 6.69° against 7.24° at t = 2). From the fitted start, whose control net carries the
+    /// noise four times over, noise tagged as a feature is hidden too, and the flow does worse
+    /// (that cube: 9.73° against 7.50°). Without held vertices χ□χ is positive semi-definite
+    /// wherever □ is (the rectified operator), so the semi-implicit step keeps its form. With
+    /// the thesis' values (up to 1/T²) χ enters squared: pair [`Weight::Thesis`] with
+    /// `Outside` for (7.11).
     #[default]
     Both,
 }
