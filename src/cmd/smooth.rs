@@ -4,6 +4,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use geoflow::bilateral::BilateralParams;
+use geoflow::creases::CreaseParams;
 use geoflow::gho::{GhoParams, GhoStats};
 use geoflow::metrics::Metrics;
 use geoflow::weight::{Placement, Weight};
@@ -31,6 +33,16 @@ pub enum PlacementArg {
     Both,
     /// χ □H, as (7.11) writes it.
     Outside,
+}
+
+/// Where χ's cases apply (`geoflow::creases`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ChiWhereArg {
+    /// Near the creases of the bilateral-filtered input; χ = 1 elsewhere.
+    Creases,
+    /// At every vertex, as the thesis.
+    Everywhere,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
@@ -89,6 +101,23 @@ pub struct Args {
     /// Where χ enters the flow: both (χ □(χH), default) or outside (χ □H, the thesis' (7.11)).
     #[arg(long, value_enum, default_value_t = PlacementArg::Both)]
     pub chi_placement: PlacementArg,
+    /// Where χ's cases apply: everywhere (default, as the thesis), or near the creases of the
+    /// bilateral-filtered input, χ = 1 elsewhere.
+    #[arg(long, value_enum, default_value_t = ChiWhereArg::Everywhere)]
+    pub chi_where: ChiWhereArg,
+    /// With `--chi-where creases`: the dihedral angle (degrees) above which an edge of the
+    /// filtered input is a crease.
+    #[arg(long, default_value_t = 30.0)]
+    pub crease_angle: f64,
+    /// With `--chi-where creases`: the rings around the crease vertices where χ's cases apply.
+    #[arg(long, default_value_t = 1)]
+    pub crease_rings: usize,
+    /// With `--chi-where creases`: σ_s of the bilateral pre-filter that finds the creases.
+    #[arg(long, default_value_t = 0.35)]
+    pub crease_sigma_s: f64,
+    /// With `--chi-where creases`: the pre-filter's normal passes.
+    #[arg(long, default_value_t = 20)]
+    pub crease_passes: usize,
     /// The scale τ (squared mean edge lengths) of the regularised surface whose curvatures χ
     /// reads (0: the surface itself, as the thesis).
     #[arg(long, default_value_t = 1.0)]
@@ -191,6 +220,15 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         placement: match a.chi_placement {
             PlacementArg::Both => Placement::Both,
             PlacementArg::Outside => Placement::Outside,
+        },
+        creases: match a.chi_where {
+            ChiWhereArg::Creases => {
+                let d = CreaseParams::default();
+                let guide =
+                    BilateralParams { sigma_s: a.crease_sigma_s, normal_iterations: a.crease_passes, ..d.guide };
+                Some(CreaseParams { angle_deg: a.crease_angle, rings: a.crease_rings, guide })
+            }
+            ChiWhereArg::Everywhere => None,
         },
         chi_scale: a.chi_scale,
         tangent_speed: a.tangent,

@@ -91,6 +91,7 @@ fn main() {
         threshold: 0.01,
         weight: Weight::Thesis,
         placement: Placement::Outside,
+        creases: None,
         chi_scale: 0.0,
         floor: 0.0,
         ..g

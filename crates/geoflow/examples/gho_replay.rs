@@ -20,6 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         dt: arg(4, 0.1)?,
         weight: geoflow::weight::Weight::Thesis,
         placement: geoflow::weight::Placement::Outside,
+        creases: None,
         chi_scale: 0.0,
         floor: 0.0,
         control_mesh: false,

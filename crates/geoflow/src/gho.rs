@@ -35,6 +35,7 @@ use geometry::{Topology, TriMesh};
 use serde::{Deserialize, Serialize};
 use subdiv_iga::assemble::{AssemblyParams, Plan};
 
+use crate::creases::{CreaseParams, crease_vertices};
 use crate::discrete::{Discrete, Which};
 use crate::error::{GeoflowError, invalid};
 use crate::krylov::{bicgstab, cg};
@@ -64,6 +65,9 @@ pub struct GhoParams {
     pub weight: Weight,
     /// Where χ enters the flow ([`Placement`]; the thesis: outside □).
     pub placement: Placement,
+    /// Where χ's cases apply: everywhere (None, the default, as the thesis), or near the
+    /// creases of the pre-filtered input, χ = 1 elsewhere ([`crate::creases`]).
+    pub creases: Option<CreaseParams>,
     /// The scale τ, in h̄², of the surface χ's curvatures are read from: X_τ = (C + τM^L)⁻¹CX
     /// (0: the surface itself, as the thesis does).
     pub chi_scale: f64,
@@ -104,6 +108,7 @@ impl Default for GhoParams {
             threshold: 0.4,
             weight: Weight::Ratio,
             placement: Placement::Both,
+            creases: None,
             chi_scale: 1.0,
             tangent_speed: 1.0,
             literal: false,
@@ -141,6 +146,9 @@ impl GhoParams {
         if !(self.tangent_speed >= 0.0 && self.tangent_speed.is_finite()) {
             return Err(invalid("tangent_speed", format!("{} (non-negative and finite)", self.tangent_speed)));
         }
+        if let Some(c) = &self.creases {
+            c.validate()?;
+        }
         Ok(())
     }
 }
@@ -158,8 +166,12 @@ pub struct GhoStats {
     pub solver_iterations_max: usize,
     /// The largest relative volume drift of one step before the restore.
     pub volume_drift_raw_max: f64,
-    /// Vertices per case of χ (1–5) at the last step (anisotropic flow only).
+    /// Vertices per case of χ (1–5) at the last step (anisotropic flow only; the vertices away
+    /// from the creases count in case 1).
     pub chi_cases: [usize; 5],
+    /// Vertices where χ's cases apply (near a crease, [`GhoParams::creases`]; all of them
+    /// without; none in the isotropic flow).
+    pub crease_vertices: usize,
     /// Whether the mesh was operated on a refined connectivity (patches with two extraordinary
     /// vertices).
     pub refined: bool,
@@ -244,11 +256,25 @@ impl GhoRun {
             true,
         )?;
         let y = unit.positions.clone();
-        let stats = GhoStats { dt_min: p.dt, refined: plan.is_refined(), ..Default::default() };
+        let near_crease = match (&p.creases, anisotropic) {
+            (Some(c), true) => Some(crease_vertices(mesh, &topo, c)?),
+            _ => None,
+        };
+        let stats = GhoStats {
+            dt_min: p.dt,
+            refined: plan.is_refined(),
+            crease_vertices: match (&near_crease, anisotropic) {
+                (_, false) => 0,
+                (None, true) => n,
+                (Some(m), true) => m.iter().filter(|&&c| c).count(),
+            },
+            ..Default::default()
+        };
         Ok(GhoRun {
             ctx: Context {
                 v0: unit.signed_volume(),
                 held: Held::new(&unit, &topo, &free),
+                near_crease,
                 unit,
                 topo,
                 free,
@@ -457,6 +483,8 @@ struct Context {
     topo: Topology,
     free: Vec<bool>,
     held: Held,
+    /// Where χ's cases apply (None: everywhere).
+    near_crease: Option<Vec<bool>>,
     anisotropic: bool,
     p: GhoParams,
     /// The enclosed volume to keep.
@@ -514,6 +542,12 @@ impl Context {
         let weights: Vec<f64> = (0..n)
             .map(|i| {
                 if !anisotropic {
+                    return 1.0;
+                }
+                if self.near_crease.as_ref().is_some_and(|m| !m[i]) {
+                    if free[i] {
+                        cases[0] += 1;
+                    }
                     return 1.0;
                 }
                 let kappa = |k: usize| curv.loads[i * LOADS + k] / curv.lumped[i];

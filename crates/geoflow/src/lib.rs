@@ -30,6 +30,7 @@
 //! ```
 
 pub mod bilateral;
+pub mod creases;
 pub mod discrete;
 pub mod error;
 pub mod gho;

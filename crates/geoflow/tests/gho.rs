@@ -2,6 +2,7 @@
 //! volume kept, noise removed, fixed vertices kept, the same digits on any thread count, and
 //! bad input refused; the MCF and bilateral baselines against their known behaviour.
 
+use geoflow::creases::CreaseParams;
 use geoflow::gho::{GhoParams, gho_flow};
 use geoflow::metrics::Metrics;
 use geoflow::operator::{Gho, Metric};
@@ -9,6 +10,7 @@ use geoflow::weight::Placement;
 use geoflow::{Flow, GeoflowError, SmoothParams, smooth};
 use geometry::TriMesh;
 use geometry::generate::{add_normal_noise, box_mesh, icosphere, noisy_cube, torus, transform};
+use geometry::vec3::{norm, sub};
 use subdiv_iga::assemble::{AssemblyParams, Plan};
 
 fn mean_radius(m: &TriMesh) -> f64 {
@@ -240,4 +242,20 @@ fn weighting_h_inside_the_operator_denoises_the_cube_better() {
     };
     let (both, outside) = (error(Placement::Both), error(Placement::Outside));
     assert!(both < outside - 0.3, "both {both:.2}°, outside {outside:.2}°");
+}
+
+/// Away from the creases the confined anisotropic flow is the isotropic one: on a noisy sphere,
+/// where the pre-filter finds no crease, the two give the same surface.
+#[test]
+fn with_no_crease_found_the_anisotropic_flow_is_the_isotropic_one() {
+    let mut noisy = icosphere(3);
+    add_normal_noise(&mut noisy, 0.1, 3);
+    let p = GhoParams { steps: 5, creases: Some(CreaseParams::default()), ..Default::default() };
+    let (aniso, stats) = gho_flow(&noisy, None, true, &p).unwrap();
+    let (iso, _) = gho_flow(&noisy, None, false, &p).unwrap();
+    assert_eq!(stats.crease_vertices, 0);
+    assert_eq!(stats.chi_cases[0], noisy.num_vertices());
+    let moved = aniso.positions.iter().zip(&noisy.positions).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
+    let apart = aniso.positions.iter().zip(&iso.positions).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
+    assert!(moved > 1e-3 && apart < 1e-12 * moved.max(1.0), "moved {moved:.2e}, apart {apart:.2e}");
 }

@@ -64,6 +64,7 @@ impl Default for SmoothParams {
                 dt: 0.1,
                 weight: geoflow::weight::Weight::Thesis,
                 placement: geoflow::weight::Placement::Outside,
+                creases: None,
                 chi_scale: 0.0,
                 floor: 0.0,
                 control_mesh: false,
