@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use geoflow::bilateral::BilateralParams;
 use geoflow::creases::CreaseParams;
-use geoflow::gho::{GhoParams, GhoStats};
+use geoflow::gho::{GRADED, GhoParams, GhoStats};
 use geoflow::metrics::Metrics;
 use geoflow::weight::{Placement, Weight};
 use geoflow::{Flow, SmoothParams, smooth};
@@ -268,6 +268,14 @@ pub fn run(a: &Args, ctx: &super::Ctx) -> Result<serde_json::Value> {
         before.min_angle_deg,
         after.min_angle_deg,
     ));
+    if let Some(g) = out.gho.as_ref().filter(|g| g.edge_spread > GRADED) {
+        ctx.say(format!(
+            "note: {name} is graded (its 95th-percentile edge is {:.1} times its 5th): the GHO flows carry the \
+             shape on the Loop limit surface, which on such meshes is far from the mesh itself; expect a poor \
+             result (docs/geoflow.md, \"Which smoother\")",
+            g.edge_spread
+        ));
+    }
     super::to_report(&Report {
         flow: a.flow,
         vertices: out.mesh.num_vertices(),

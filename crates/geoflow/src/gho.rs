@@ -175,7 +175,15 @@ pub struct GhoStats {
     /// Whether the mesh was operated on a refined connectivity (patches with two extraordinary
     /// vertices).
     pub refined: bool,
+    /// The input's [`crate::metrics::edge_length_spread`]; above [`GRADED`] the flow is not
+    /// expected to keep the shape.
+    pub edge_spread: f64,
 }
+
+/// An edge spread above which the GHO flows are not expected to keep the shape: the graded
+/// meshes measured (couplingdown 52, rotor_small 37, femur 9.9) are 11–18° (mean face-normal
+/// angle) from their own limit surface when clean, the other fixtures (spread 1.6–6.9) 0.7–4.2°.
+pub const GRADED: f64 = 8.0;
 
 /// Runs the isotropic (7.5) or anisotropic (7.11) flow on a closed, oriented 2-manifold for
 /// the time `p.steps · p.dt`; vertices marked in `fixed` do not move.
@@ -263,6 +271,7 @@ impl GhoRun {
         let stats = GhoStats {
             dt_min: p.dt,
             refined: plan.is_refined(),
+            edge_spread: crate::metrics::edge_length_spread(mesh, &topo),
             crease_vertices: match (&near_crease, anisotropic) {
                 (_, false) => 0,
                 (None, true) => n,

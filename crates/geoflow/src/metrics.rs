@@ -35,6 +35,23 @@ pub fn min_angle_deg(t: [[f64; 3]; 3]) -> f64 {
         .fold(180.0, f64::min)
 }
 
+/// How graded a mesh is: the 95th over the 5th percentile of its edge lengths (1 for equal
+/// edges; 0 without edges). The GHO flows scale time by the mean edge and carry the shape on the
+/// Loop limit surface, and both fail on a strongly graded mesh: the limit surface of the *clean*
+/// couplingdown (spread 52) is 18° from it, of rotor_small (37) 11°, of femur (9.9) 11°,
+/// against 0.7–4.2° for the other fixtures (spread 1.6–6.9; docs/geoflow.md).
+pub fn edge_length_spread(mesh: &TriMesh, topo: &geometry::Topology) -> f64 {
+    let mut l: Vec<f64> =
+        topo.edges.iter().map(|&[a, b]| norm(sub(mesh.positions[a as usize], mesh.positions[b as usize]))).collect();
+    if l.is_empty() {
+        return 0.0;
+    }
+    l.sort_by(f64::total_cmp);
+    let at = |q: f64| l[((q * (l.len() - 1) as f64).round() as usize).min(l.len() - 1)];
+    let low = at(0.05);
+    if low > 0.0 { at(0.95) / low } else { f64::INFINITY }
+}
+
 /// Mean angle between the face normals of two meshes with the same triangles, degrees.
 pub fn normal_error_deg(a: &TriMesh, b: &TriMesh) -> Option<f64> {
     if a.triangles != b.triangles || a.triangles.is_empty() {
@@ -71,5 +88,28 @@ impl Metrics {
             normal_error_deg: reference.and_then(|r| normal_error_deg(output, r)),
             min_angle_deg: (0..output.num_faces()).map(|f| min_angle_deg(output.corners(f))).fold(180.0, f64::min),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use geometry::Topology;
+
+    #[test]
+    fn the_edge_spread_tells_an_even_mesh_from_a_graded_one() {
+        let even = geometry::generate::icosphere(3);
+        let spread = edge_length_spread(&even, &Topology::new(&even).unwrap());
+        assert!((1.0..1.5).contains(&spread), "icosphere: {spread}");
+        // The polar angle cubed: the edges crowd toward one pole, as a mesh graded toward a
+        // small feature does.
+        let mut graded = even.clone();
+        for p in &mut graded.positions {
+            let (theta, phi) = (p[2].clamp(-1.0, 1.0).acos(), p[1].atan2(p[0]));
+            let t = std::f64::consts::PI * (theta / std::f64::consts::PI).powi(3);
+            *p = [t.sin() * phi.cos(), t.sin() * phi.sin(), t.cos()];
+        }
+        let spread = edge_length_spread(&graded, &Topology::new(&graded).unwrap());
+        assert!(spread > crate::gho::GRADED, "graded icosphere: {spread}");
     }
 }
