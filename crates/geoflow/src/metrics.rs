@@ -36,7 +36,7 @@ pub fn min_angle_deg(t: [[f64; 3]; 3]) -> f64 {
 }
 
 /// How graded a mesh is: the 95th over the 5th percentile of its edge lengths (1 for equal
-/// edges; 0 without edges). The GHO flows scale time by the mean edge and carry the shape on the
+/// edges; 0 without edges; ∞ when the 5th percentile edge has no length). The GHO flows scale time by the mean edge and carry the shape on the
 /// Loop limit surface, and both fail on a strongly graded mesh: the limit surface of the *clean*
 /// couplingdown (spread 52) is 18° from it, of rotor_small (37) 11°, of femur (9.9) 11°,
 /// against 0.7–4.2° for the other fixtures (spread 1.6–6.9; docs/geoflow.md).
